@@ -1,0 +1,3 @@
+//! The `rasp` command line.
+
+fn main() {}

@@ -1,0 +1,4 @@
+//! The rasp text language: grammar, parser, validator and the typed model.
+
+pub mod model;
+pub use model::*;
