@@ -1,0 +1,4 @@
+//! Reach-avoid synthesis: can `psi` guide, the SOS program for `k1`, guides,
+//! and the pipeline from a validated model to a certified controller.
+
+pub mod obstruction;
