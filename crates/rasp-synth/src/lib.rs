@@ -2,3 +2,4 @@
 //! and the pipeline from a validated model to a certified controller.
 
 pub mod obstruction;
+pub mod scaling;
