@@ -1,5 +1,6 @@
 //! Reach-avoid synthesis: can `psi` guide, the SOS program for `k1`, guides,
 //! and the pipeline from a validated model to a certified controller.
 
+pub mod k1;
 pub mod obstruction;
 pub mod scaling;
