@@ -189,11 +189,14 @@ fn build(
             Some(v)
         }
     };
-    let natural = sets.psi.degree().unwrap_or(0) as i64 - 1 + p.k1_degree as i64;
-    let mult_deg = |g: &Poly| match p.multiplier_degree {
-        Some(d) => d,
-        None => even_at_most(natural - g.degree().unwrap_or(0) as i64),
-    };
+    // The degree of sigma: that of grad psi . k1, or of s0 psi when the model
+    // asks for a larger multiplier. Every multiplier gets the largest even
+    // degree that keeps s g within it: a larger one would put s g's leading
+    // form, of the wrong sign, into sigma and force its Gram to be singular.
+    let psi_deg = sets.psi.degree().unwrap_or(0) as i64;
+    let natural = (psi_deg - 1 + p.k1_degree as i64)
+        .max(p.multiplier_degree.map_or(0, |d| d as i64 + psi_deg));
+    let mult_deg = |g: &Poly| even_at_most(natural - g.degree().unwrap_or(0) as i64);
     let mut multipliers: Vec<(String, &Poly)> =
         vec![("s0".into(), &sets.psi), ("s1".into(), &sets.phi)];
     for (r, d) in sets.domain.iter().enumerate() {
@@ -223,7 +226,7 @@ fn build(
 }
 
 /// A round number in `(x/20, x/2]`: one significant digit of half the best rate.
-fn round_rate_below(x: f64) -> Option<Q> {
+pub(crate) fn round_rate_below(x: f64) -> Option<Q> {
     let half = x / 2.0;
     if !(half.is_finite() && half > 0.0) {
         return None;
@@ -337,42 +340,58 @@ pub fn solve_k1(p: &K1Problem, opts: &K1Options) -> Result<K1Result, SosError> {
             })
         }
         K1Form::Margin => {
-            let lambda = match &opts.lambda {
-                Some(l) => l.clone(),
-                None => {
-                    let t0 = Instant::now();
-                    let (built, lambda_var, _) = build(&sets, p, &Rate::Variable, opts, false)?;
-                    let lambda_var = lambda_var.expect("variable rate");
-                    let mut prog = built.prog;
-                    prog.add_ge(LinExpr::constant(Q::from_integer(100.into())), lambda_var)?;
-                    prog.maximize(lambda_var)?;
-                    stats.setup += t0.elapsed();
-                    let sol = prog.solve(&solve_options(opts, None))?;
-                    stats.setup += sol.setup_time;
-                    stats.solve += sol.solve_time;
-                    stats.iterations += sol.iterations;
-                    let best = sol.value(lambda_var);
-                    stats.lambda_max = Some(best);
-                    match (sol.status.is_solved(), round_rate_below(best)) {
-                        (true, Some(l)) => l,
-                        _ => {
-                            let status = if sol.status.is_solved() {
-                                Status::PrimalInfeasible {
-                                    reduced_accuracy: false,
-                                }
-                            } else {
-                                sol.status
-                            };
-                            return Ok(K1Result {
-                                lambda: Q::zero(),
-                                k1: zero_field,
-                                verdict: infeasible(status, p),
-                                stats,
-                                scaled: sets,
-                            });
-                        }
+            // Phase one: the best rate under the coefficient bound.
+            let t0 = Instant::now();
+            let (built, lambda_var, _) = build(&sets, p, &Rate::Variable, opts, false)?;
+            let lambda_var = lambda_var.expect("variable rate");
+            let mut prog = built.prog;
+            prog.add_ge(LinExpr::constant(Q::from_integer(100.into())), lambda_var)?;
+            prog.maximize(lambda_var)?;
+            stats.setup += t0.elapsed();
+            let sol = prog.solve(&solve_options(opts, None))?;
+            stats.setup += sol.setup_time;
+            stats.solve += sol.solve_time;
+            stats.iterations += sol.iterations;
+            let best = sol.value(lambda_var);
+            stats.lambda_max = Some(best);
+            let Some(auto) = sol
+                .status
+                .is_solved()
+                .then(|| round_rate_below(best))
+                .flatten()
+            else {
+                let status = if sol.status.is_solved() {
+                    Status::PrimalInfeasible {
+                        reduced_accuracy: false,
                     }
+                } else {
+                    sol.status
+                };
+                return Ok(K1Result {
+                    lambda: Q::zero(),
+                    k1: zero_field,
+                    verdict: infeasible(status, p),
+                    stats,
+                    scaled: sets,
+                });
+            };
+            // The program is homogeneous in (k_z, lambda, s): a larger rate
+            // than phase one's needs proportionally larger coefficients.
+            let (lambda, bound) = match &opts.lambda {
+                Some(l) => {
+                    let need = 2.0 * lambda_f64(l) / best;
+                    let factor = if need > 1.0 {
+                        q_from_f64_rounded(need.ceil(), 1).unwrap_or_else(Q::one)
+                    } else {
+                        Q::one()
+                    };
+                    (l.clone(), &opts.coeff_bound * factor)
                 }
+                None => (auto, opts.coeff_bound.clone()),
+            };
+            let opts = &K1Options {
+                coeff_bound: bound,
+                ..opts.clone()
             };
             let t0 = Instant::now();
             let (built, _, _) = build(&sets, p, &Rate::Fixed(lambda.clone()), opts, false)?;

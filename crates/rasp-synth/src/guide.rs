@@ -1,0 +1,219 @@
+//! Guide functions: certify that `{psi_g >= 0}` lies inside the safe set and
+//! meets the target, and measure how much of the safe set it covers.
+//!
+//! Containment with margin `eps > 0` is the SOS condition
+//! `psi - eps - s_c psi_g - sum_r s_r d_r` SOS with `s_c`, `s_r` SOS
+//! (`d_r >= 0` the model's domain facts), so `psi >= eps` wherever
+//! `psi_g >= 0` within the domain.
+
+use crate::k1::round_rate_below;
+use crate::scaling::{Scaling, normalise};
+use num_traits::{ToPrimitive, Zero};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rasp_poly::{Poly, Q, q_from_f64_rounded, q_to_string};
+use rasp_sos::{
+    Certificate, CertifyOptions, LinExpr, LinPoly, Margin, SolveOptions, SosError, SosProgram,
+};
+use std::time::{Duration, Instant};
+
+/// The outcome of certifying a guide.
+#[derive(Clone, Debug)]
+pub struct GuideCheck {
+    /// The exact containment certificate, when it verified.
+    pub containment: Option<Box<Certificate>>,
+    /// `eps` (in the scaled `psi`'s units) used for containment.
+    pub eps: Option<Q>,
+    /// Why containment is not certified, if it is not.
+    pub containment_failure: Option<String>,
+    /// An exact point with `psi_g > 0` and `phi < 0`, if found.
+    pub target_point: Option<Vec<Q>>,
+    /// Time spent in the SDPs and the exact checks.
+    pub time: Duration,
+}
+
+impl GuideCheck {
+    /// Whether containment is certified and the guide meets the target.
+    pub fn ok(&self) -> bool {
+        self.containment.is_some() && self.target_point.is_some()
+    }
+
+    /// A one-line reason when not ok.
+    pub fn failure(&self) -> Option<String> {
+        if let Some(f) = &self.containment_failure {
+            return Some(format!(
+                "containment of the guide in the safe set is not certified: {f}"
+            ));
+        }
+        if self.target_point.is_none() {
+            return Some(
+                "no point with psi_g > 0 and phi < 0 was found: the guide does not meet the target"
+                    .into(),
+            );
+        }
+        None
+    }
+}
+
+fn even_at_most(d: i64) -> u32 {
+    let d = d.max(0) as u32;
+    d - d % 2
+}
+
+/// Certifies `{psi_g >= 0} ∩ domain ⊂ {psi >= eps}` and that `{psi_g > 0}`
+/// meets `{phi < 0}`, in the coordinates of `scaling`.
+pub fn check_guide(
+    psi: &Poly,
+    guide: &Poly,
+    phi: &Poly,
+    domain: &[Poly],
+    scaling: &Scaling,
+    region: (&[f64], &[f64]),
+) -> Result<GuideCheck, SosError> {
+    let t0 = Instant::now();
+    let (psi_s, _) = normalise(&scaling.to_scaled(psi));
+    let (g_s, _) = normalise(&scaling.to_scaled(guide));
+    let dom_s: Vec<Poly> = domain
+        .iter()
+        .map(|d| normalise(&scaling.to_scaled(d)).0)
+        .collect();
+    let m = psi.nvars();
+    let deg = psi_s.degree().unwrap_or(0).max(g_s.degree().unwrap_or(0)) as i64;
+    let build = |eps: Option<&Q>| -> Result<(SosProgram, Option<rasp_sos::Var>), SosError> {
+        let mut prog = SosProgram::new(m);
+        let mut p = LinPoly::known(psi_s.clone());
+        let var = match eps {
+            Some(e) => {
+                p -= LinPoly::known(Poly::constant(m, e.clone()));
+                None
+            }
+            None => {
+                let v = prog.new_scalar("eps");
+                p -= LinPoly::term(v, Poly::one(m));
+                Some(v)
+            }
+        };
+        let sc = prog.new_sos_deg("s_c", even_at_most(deg - g_s.degree().unwrap_or(0) as i64));
+        p -= sc.poly.mul_poly(&g_s);
+        for (r, d) in dom_s.iter().enumerate() {
+            let s = prog.new_sos_deg(
+                &format!("s_domain{}", r + 1),
+                even_at_most(deg - d.degree().unwrap_or(0) as i64),
+            );
+            p -= s.poly.mul_poly(d);
+        }
+        prog.add_sos("containment", p)?;
+        Ok((prog, var))
+    };
+    let (mut prog, eps_var) = build(None)?;
+    let eps_var = eps_var.expect("variable eps");
+    prog.add_ge(LinExpr::constant(Q::from_integer(1.into())), eps_var)?;
+    prog.maximize(eps_var)?;
+    let sol = prog.solve(&SolveOptions::default())?;
+    let target_point = target_point(guide, phi, region);
+    let best = sol.value(eps_var);
+    let Some(eps) = (sol.status.is_solved() && best > 0.0)
+        .then(|| round_rate_below(best))
+        .flatten()
+    else {
+        return Ok(GuideCheck {
+            containment: None,
+            eps: None,
+            containment_failure: Some(format!(
+                "the best margin eps is {best:.3e} (solver: {:?}); the guide's set leaves the safe set",
+                sol.status
+            )),
+            target_point,
+            time: t0.elapsed(),
+        });
+    };
+    let (prog, _) = build(Some(&eps))?;
+    let sol = prog.solve(&SolveOptions {
+        margin: Some(Margin { cap: 1.0 }),
+        ..SolveOptions::default()
+    })?;
+    let (containment, failure) = match prog.certify(&sol, &CertifyOptions::default()) {
+        Ok(c) => (Some(Box::new(c)), None),
+        Err(e) => (None, Some(e.to_string())),
+    };
+    Ok(GuideCheck {
+        containment,
+        eps: Some(eps),
+        containment_failure: failure,
+        target_point,
+        time: t0.elapsed(),
+    })
+}
+
+/// A rational point of the region with `guide > 0` and `phi < 0`, checked exactly.
+fn target_point(guide: &Poly, phi: &Poly, (lo, hi): (&[f64], &[f64])) -> Option<Vec<Q>> {
+    let m = guide.nvars();
+    let per = match m {
+        1 => 2000,
+        2 => 200,
+        3 => 40,
+        _ => 12,
+    };
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    let total = (per as u64).pow(m as u32);
+    for k in 0..total {
+        let mut rest = k;
+        let y: Vec<f64> = (0..m)
+            .map(|i| {
+                let j = rest % per as u64;
+                rest /= per as u64;
+                lo[i] + (j as f64 + 0.5) / per as f64 * (hi[i] - lo[i])
+            })
+            .collect();
+        if phi.eval_f64(&y) < 0.0 {
+            let g = guide.eval_f64(&y);
+            if best.as_ref().is_none_or(|b| g > b.0) {
+                best = Some((g, y));
+            }
+        }
+    }
+    let (_, y) = best?;
+    let q: Vec<Q> = y
+        .iter()
+        .map(|v| q_from_f64_rounded(*v, 1000))
+        .collect::<Option<_>>()?;
+    (guide.eval(&q) > Q::zero() && phi.eval(&q) < Q::zero()).then_some(q)
+}
+
+/// Share of the safe set (within the domain and the region) where `guide > 0`,
+/// by Monte Carlo with `samples` seeded uniform points; `None` if no sample
+/// lands in the safe set.
+pub fn coverage(
+    psi: &Poly,
+    guide: &Poly,
+    domain: &[Poly],
+    (lo, hi): (&[f64], &[f64]),
+    samples: usize,
+    seed: u64,
+) -> Option<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (mut safe, mut covered) = (0usize, 0usize);
+    for _ in 0..samples {
+        let y: Vec<f64> = lo
+            .iter()
+            .zip(hi)
+            .map(|(l, h)| rng.gen_range(*l..=*h))
+            .collect();
+        if psi.eval_f64(&y) > 0.0 && domain.iter().all(|d| d.eval_f64(&y) >= 0.0) {
+            safe += 1;
+            if guide.eval_f64(&y) > 0.0 {
+                covered += 1;
+            }
+        }
+    }
+    (safe > 0).then(|| covered as f64 / safe as f64)
+}
+
+/// `eps` as text, for reports.
+pub fn eps_text(eps: &Q) -> String {
+    format!(
+        "{} (~{:.3e})",
+        q_to_string(eps),
+        eps.to_f64().unwrap_or(f64::NAN)
+    )
+}

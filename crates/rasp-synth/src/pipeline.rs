@@ -1,0 +1,429 @@
+//! From a validated model to a certified controller: analysis, the
+//! obstruction check, an optional guide, step one, backstepping, and the
+//! controller as CAS expressions.
+//!
+//! Exact throughout except inside the SDP solver (whose answers are rounded
+//! and re-checked exactly) and the obstruction search (a diagnostic).
+
+use crate::guide::{GuideCheck, check_guide, coverage};
+use crate::k1::{K1Form, K1Options, K1Problem, K1Result, K1Verdict, solve_k1};
+use crate::obstruction::{Obstructions, OutputBox, find_obstructions};
+use crate::scaling::Scaling;
+use num_traits::ToPrimitive;
+use rasp_backstep::{BackstepError, Backstepping, Chains, Design, backstep};
+use rasp_cas::{Analysis, Cas, CasError, Id};
+use rasp_dsl::{Gains, Model};
+use rasp_poly::{Poly, Q, q_parse};
+use rasp_sos::{SdpForm, SosError};
+use std::time::{Duration, Instant};
+
+/// Default degree of `k1` when the model does not give one.
+pub const DEFAULT_K1_DEGREE: u32 = 3;
+/// Default `mu` when the model does not give one.
+pub const DEFAULT_MU: &str = "1";
+/// Default `kappa` when the model does not give one (chosen by measurement,
+/// see the README: it damps the backstepping errors).
+pub const DEFAULT_KAPPA: &str = "-1";
+/// Seed of the Monte Carlo coverage estimate.
+pub const COVERAGE_SEED: u64 = 20261213;
+/// Samples of the Monte Carlo coverage estimate.
+pub const COVERAGE_SAMPLES: usize = 200_000;
+
+/// How to synthesise.
+#[derive(Clone, Debug)]
+pub struct SynthConfig {
+    /// Which SOS program for `k1`.
+    pub form: K1Form,
+    /// Produce a (marked) controller from the paper's form when nothing certifies.
+    pub allow_uncertified: bool,
+    /// Use the paper's `kappa = lambda/2` instead of the default.
+    pub paper_kappa: bool,
+    /// SDP form handed to Clarabel.
+    pub sdp_form: SdpForm,
+}
+
+impl Default for SynthConfig {
+    fn default() -> SynthConfig {
+        SynthConfig {
+            form: K1Form::Margin,
+            allow_uncertified: false,
+            paper_kappa: false,
+            sdp_form: SdpForm::default(),
+        }
+    }
+}
+
+/// Time spent in each stage.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct StageTimes {
+    /// Lowering and analysis in the CAS.
+    pub cas: Duration,
+    /// Critical points and unboundedness of the guiding function.
+    pub obstruction: Duration,
+    /// Certifying the guide (SDPs and exact checks).
+    pub guide: Duration,
+    /// Building the SDPs for `k1`.
+    pub sos_setup: Duration,
+    /// Clarabel, for `k1`.
+    pub sos_solve: Duration,
+    /// Rounding and exact checking of `k1`'s certificate.
+    pub certification: Duration,
+    /// Backstepping and the identity check.
+    pub backstepping: Duration,
+    /// Building the controller as CAS expressions.
+    pub controller: Duration,
+}
+
+/// Why synthesis could not run at all (as opposed to running and not certifying).
+#[derive(Debug, thiserror::Error)]
+pub enum SynthError {
+    /// The CAS rejected the model.
+    #[error("the model cannot be analysed")]
+    Cas(Vec<CasError>),
+    /// The SOS layer failed (a malformed program: a bug).
+    #[error("SOS program: {0}")]
+    Sos(#[from] SosError),
+    /// Backstepping failed; an identity failure is a bug in rasp.
+    #[error("backstepping: {0}")]
+    Backstep(#[from] BackstepError),
+    /// Settings that do not fit the model.
+    #[error("{0}")]
+    Settings(String),
+}
+
+/// The controller, as CAS expressions in the states.
+#[derive(Clone, Debug)]
+pub struct Controller {
+    /// The certificate `Psi(x)`.
+    pub certificate: Id,
+    /// The chain coordinates, chain-major.
+    pub eta: Vec<Id>,
+    /// `v(eta(x))`.
+    pub v: Vec<Id>,
+    /// `u(x) = A(x)^{-1} (v(eta(x)) - alpha(x))`.
+    pub u: Vec<Id>,
+}
+
+/// Everything a synthesis produced.
+pub struct Synthesis {
+    /// The expression arena all ids refer to.
+    pub cas: Cas,
+    /// Relative degree, `A`, `alpha` and the sets.
+    pub analysis: Analysis,
+    /// The function that guides: `psi`, or the model's guide.
+    pub guiding: Poly,
+    /// Name of the guiding function (`psi` or the guide's name).
+    pub guiding_name: String,
+    /// The guide's certification, when the model has one.
+    pub guide: Option<GuideCheck>,
+    /// Share of the safe set the guide covers (1 without a guide).
+    pub coverage: Option<f64>,
+    /// The obstruction search on the guiding function.
+    pub obstructions: Obstructions,
+    /// The box in the outputs used for scaling and searches.
+    pub region: OutputBox,
+    /// Step one, when it ran.
+    pub k1: Option<K1Result>,
+    /// The backstepping design, when it ran.
+    pub design: Option<Design>,
+    /// Backstepping result, when it ran.
+    pub backstep: Option<Backstepping>,
+    /// The controller, when there is one.
+    pub controller: Option<Controller>,
+    /// Exactly certified end to end.
+    pub certified: bool,
+    /// Why not certified.
+    pub reason: Option<String>,
+    /// Stage times.
+    pub times: StageTimes,
+}
+
+fn gains(
+    g: Option<&Gains>,
+    default: &str,
+    gamma: &[u32],
+    what: &str,
+) -> Result<Vec<Vec<Q>>, SynthError> {
+    let default = q_parse(default).expect("default gain parses");
+    match g {
+        None => Ok(gamma
+            .iter()
+            .map(|&g| vec![default.clone(); g.saturating_sub(1) as usize])
+            .collect()),
+        Some(Gains::Uniform(v)) => Ok(gamma
+            .iter()
+            .map(|&g| vec![v.clone(); g.saturating_sub(1) as usize])
+            .collect()),
+        Some(Gains::PerChain(lists)) => {
+            if lists.len() != gamma.len() {
+                return Err(SynthError::Settings(format!(
+                    "{what} gives {} chains, but the system has {} outputs",
+                    lists.len(),
+                    gamma.len()
+                )));
+            }
+            for (i, (l, &g)) in lists.iter().zip(gamma).enumerate() {
+                if l.len() != g.saturating_sub(1) as usize {
+                    return Err(SynthError::Settings(format!(
+                        "{what} for chain {} gives {} levels, but its relative degree {g} needs {}",
+                        i + 1,
+                        l.len(),
+                        g.saturating_sub(1)
+                    )));
+                }
+            }
+            Ok(lists.clone())
+        }
+    }
+}
+
+/// The output box of the model, or a box around the target and the origin.
+fn region_of(model: &Model, m: usize) -> (OutputBox, Vec<Q>, Vec<Q>) {
+    match &model.synthesis.simulation.output_box {
+        Some(b) if b.len() == m => {
+            let lo: Vec<Q> = b.iter().map(|p| p.0.clone()).collect();
+            let hi: Vec<Q> = b.iter().map(|p| p.1.clone()).collect();
+            let f = |v: &[Q]| v.iter().map(|q| q.to_f64().unwrap_or(0.0)).collect();
+            (
+                OutputBox {
+                    lo: f(&lo),
+                    hi: f(&hi),
+                },
+                lo,
+                hi,
+            )
+        }
+        _ => {
+            let lo = vec![Q::from_integer((-10).into()); m];
+            let hi = vec![Q::from_integer(10.into()); m];
+            (
+                OutputBox {
+                    lo: vec![-10.0; m],
+                    hi: vec![10.0; m],
+                },
+                lo,
+                hi,
+            )
+        }
+    }
+}
+
+/// Runs the whole synthesis on a validated model.
+pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthError> {
+    let mut times = StageTimes::default();
+    let t = Instant::now();
+    let mut cas = Cas::new();
+    let analysis = rasp_cas::analyse(model, &mut cas).map_err(SynthError::Cas)?;
+    times.cas = t.elapsed();
+    let m = analysis.outputs.len();
+    let (region, lo, hi) = region_of(model, m);
+    let scaling = Scaling::from_box(&lo, &hi);
+
+    let (guiding, guiding_name) = match (&analysis.guide, &model.guide) {
+        (Some(g), Some(gd)) => (g.clone(), gd.name.clone()),
+        _ => (analysis.psi.clone(), model.safe.name.clone()),
+    };
+    let mut reason: Option<String> = None;
+    let mut guide = None;
+    let mut cover = Some(1.0);
+    if let Some(g) = &analysis.guide {
+        let check = check_guide(
+            &analysis.psi,
+            g,
+            &analysis.phi,
+            &analysis.domain,
+            &scaling,
+            (&region.lo, &region.hi),
+        )?;
+        times.guide = check.time;
+        if let Some(f) = check.failure() {
+            reason = Some(f);
+        }
+        cover = coverage(
+            &analysis.psi,
+            g,
+            &analysis.domain,
+            (&region.lo, &region.hi),
+            COVERAGE_SAMPLES,
+            COVERAGE_SEED,
+        );
+        guide = Some(check);
+    }
+
+    let t = Instant::now();
+    let obstructions = find_obstructions(&guiding, &analysis.phi, &analysis.domain, &region);
+    times.obstruction = t.elapsed();
+    if obstructions.blocks() && reason.is_none() {
+        reason = Some(describe_obstruction(&obstructions, &guiding_name));
+    }
+
+    let gamma = analysis.gamma.clone();
+    let lambda_given = model.synthesis.lambda.clone();
+    let problem = K1Problem {
+        psi: guiding.clone(),
+        phi: analysis.phi.clone(),
+        domain: analysis.domain.clone(),
+        scaling,
+        k1_degree: model.synthesis.k1_degree.unwrap_or(DEFAULT_K1_DEGREE),
+        multiplier_degree: model.synthesis.multiplier_degree,
+    };
+    let mut k1 = None;
+    // No SDP runs when the obstruction already rules out every k1, unless the
+    // user asks for the paper's (uncertified) controller.
+    let blocked = reason.is_some();
+    if !blocked || cfg.allow_uncertified {
+        let form = if blocked { K1Form::Paper } else { cfg.form };
+        let opts = K1Options {
+            form,
+            lambda: lambda_given.clone(),
+            sdp_form: cfg.sdp_form,
+            ..K1Options::default()
+        };
+        let r = solve_k1(&problem, &opts)?;
+        times.sos_setup = r.stats.setup;
+        times.sos_solve = r.stats.solve;
+        times.certification = r.stats.certify;
+        match &r.verdict {
+            K1Verdict::Certified(_) => {}
+            K1Verdict::NumericalOnly(why) => {
+                reason = reason.or_else(|| Some(format!("k1 is numerical only: {why}")))
+            }
+            K1Verdict::Infeasible { status, suggestion } => {
+                reason = reason.or_else(|| {
+                    Some(format!(
+                        "the SOS program for k1 is infeasible ({status}): {suggestion}"
+                    ))
+                })
+            }
+        }
+        k1 = Some(r);
+    }
+
+    let mut design = None;
+    let mut bs = None;
+    let mut controller = None;
+    let usable = k1
+        .as_ref()
+        .is_some_and(|r| !matches!(r.verdict, K1Verdict::Infeasible { .. }));
+    if usable && (reason.is_none() || cfg.allow_uncertified) {
+        let r = k1.as_ref().expect("usable k1");
+        let t = Instant::now();
+        let lambda = r.lambda.clone();
+        let mu = gains(model.synthesis.mu.as_ref(), DEFAULT_MU, &gamma, "mu")?;
+        let kappa = if cfg.paper_kappa {
+            let half = &lambda / Q::from_integer(2.into());
+            gamma
+                .iter()
+                .map(|&g| vec![half.clone(); g.saturating_sub(1) as usize])
+                .collect()
+        } else {
+            let mut k = gains(
+                model.synthesis.kappa.as_ref(),
+                DEFAULT_KAPPA,
+                &gamma,
+                "kappa",
+            )?;
+            // kappa above lambda/2 breaks the certificate; the model's value is
+            // validated by the backstepping, a default is clipped to lambda/2.
+            if model.synthesis.kappa.is_none() {
+                let half = &lambda / Q::from_integer(2.into());
+                for v in k.iter_mut().flatten() {
+                    if *v > half {
+                        *v = half.clone();
+                    }
+                }
+            }
+            k
+        };
+        let d = Design {
+            chains: Chains::new(&gamma.iter().map(|&g| g as usize).collect::<Vec<_>>()),
+            psi: guiding.clone(),
+            k1: r.k1.clone(),
+            lambda,
+            mu,
+            kappa,
+        };
+        let b = backstep(&d)?;
+        times.backstepping = t.elapsed();
+        let t = Instant::now();
+        controller = Some(build_controller(&mut cas, &analysis, &b));
+        times.controller = t.elapsed();
+        design = Some(d);
+        bs = Some(b);
+    }
+    let certified = reason.is_none()
+        && k1
+            .as_ref()
+            .is_some_and(|r| matches!(r.verdict, K1Verdict::Certified(_)))
+        && bs.is_some();
+    if !certified && reason.is_none() {
+        reason = Some("no controller was produced".into());
+    }
+    Ok(Synthesis {
+        cas,
+        analysis,
+        guiding,
+        guiding_name,
+        guide,
+        coverage: cover,
+        obstructions,
+        region,
+        k1,
+        design,
+        backstep: bs,
+        controller,
+        certified,
+        reason,
+        times,
+    })
+}
+
+/// `Psi(x)`, `v(eta(x))` and `u(x)` as expressions in the states.
+fn build_controller(cas: &mut Cas, analysis: &Analysis, b: &Backstepping) -> Controller {
+    let eta: Vec<Id> = analysis.eta.iter().flatten().copied().collect();
+    let certificate = cas.from_poly(&b.certificate, &eta);
+    let v: Vec<Id> = b.v.iter().map(|p| cas.from_poly(p, &eta)).collect();
+    let rhs: Vec<Id> = v
+        .iter()
+        .zip(&analysis.alpha)
+        .map(|(&vi, &ai)| cas.sub(vi, ai))
+        .collect();
+    // A is nonsingular as a matrix of expressions (the analysis checked
+    // det A is not identically zero), so the symbolic solve exists.
+    let u = cas.solve(&analysis.a, &rhs).unwrap_or_else(|_| rhs.clone());
+    Controller {
+        certificate,
+        eta,
+        v,
+        u,
+    }
+}
+
+/// A sentence for the first obstruction found.
+pub fn describe_obstruction(o: &Obstructions, name: &str) -> String {
+    let fmt = |y: &[f64]| {
+        y.iter()
+            .map(|v| format!("{v:.4}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if let Some(p) = o.critical_points.first() {
+        let at = match &p.exact {
+            Some(q) => format!("exactly ({})", q.join(", ")),
+            None => format!("({})", fmt(&p.y)),
+        };
+        return format!(
+            "{name} has a {} at y = {at} with {name} = {:.4} > 0 and phi = {:.4} >= 0, outside the target: there grad {name} = 0, so grad {name} . k1 >= lambda {name} fails for every k1 and lambda > 0. \
+             Add a guide (`guide psi_g = ...`, a polynomial whose positive set lies inside the safe set, meets the target and has no critical point outside it), or search for one with --search-guide",
+            p.kind, p.psi, p.phi
+        );
+    }
+    if let Some(u) = &o.unbounded {
+        return format!(
+            "the safe set is unbounded within the domain (for example y = ({}) has {name} = {:.4e} > 0), so the exponential argument gives no reach guarantee; add a guide with a bounded positive set",
+            fmt(&u.y),
+            u.psi
+        );
+    }
+    String::new()
+}
