@@ -5,6 +5,7 @@ pub mod guide;
 pub mod k1;
 pub mod obstruction;
 pub mod pipeline;
+pub mod report;
 pub mod scaling;
 
 pub use pipeline::{Controller, StageTimes, SynthConfig, SynthError, Synthesis, synthesize};

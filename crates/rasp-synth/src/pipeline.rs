@@ -122,6 +122,8 @@ pub struct Synthesis {
     pub obstructions: Obstructions,
     /// The box in the outputs used for scaling and searches.
     pub region: OutputBox,
+    /// The exact change of variables of the SOS programs.
+    pub scaling: Scaling,
     /// Step one, when it ran.
     pub k1: Option<K1Result>,
     /// The backstepping design, when it ran.
@@ -263,7 +265,7 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
         psi: guiding.clone(),
         phi: analysis.phi.clone(),
         domain: analysis.domain.clone(),
-        scaling,
+        scaling: scaling.clone(),
         k1_degree: model.synthesis.k1_degree.unwrap_or(DEFAULT_K1_DEGREE),
         multiplier_degree: model.synthesis.multiplier_degree,
     };
@@ -368,6 +370,7 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
         coverage: cover,
         obstructions,
         region,
+        scaling,
         k1,
         design,
         backstep: bs,
