@@ -1,0 +1,492 @@
+//! What `rasp check` learns from a model: affine extraction, vector relative
+//! degree, chain coordinates, decoupling matrix, drift and their verdicts.
+
+use std::fmt;
+
+use rasp_dsl::{Model, OutputFn, Span};
+use rasp_poly::Poly;
+
+use crate::cas::Cas;
+use crate::error::CasError;
+use crate::node::Id;
+use crate::zero::{ZeroConfig, ZeroVerdict};
+
+/// Expressions whose tree is larger than this are not printed in full.
+pub const TEXT_LIMIT: u64 = 4000;
+
+/// Trees larger than this are not handed to `simplify` (it would give up anyway).
+const SIMPLIFY_TREE_LIMIT: u64 = 50_000;
+
+/// A control-affine system given as DAG ids (what [`analyse_system`] needs).
+#[derive(Clone, Debug)]
+pub struct ControlSystem {
+    /// State symbols.
+    pub states: Vec<Id>,
+    /// Input symbols.
+    pub inputs: Vec<Id>,
+    /// `xdot[i]`, full right-hand sides (affine in the inputs).
+    pub xdot: Vec<Id>,
+    /// Output names, in order.
+    pub output_names: Vec<String>,
+    /// Output maps `h_i(x)`.
+    pub h: Vec<Id>,
+    /// Declaration spans of the states (for diagnostics), if known.
+    pub state_spans: Vec<Option<Span>>,
+    /// Declaration spans of the outputs, if known.
+    pub output_spans: Vec<Option<Span>>,
+}
+
+/// A non-fatal finding of the analysis.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CasWarning {
+    /// `det A(x)` is not identically zero but vanishes somewhere.
+    Singular {
+        /// The equation of the singular set, `... = 0`.
+        equation: String,
+    },
+    /// `det A(x)` is not constant, but too large to print where it vanishes.
+    MaybeSingular {
+        /// DAG size of `det A`.
+        dag_nodes: usize,
+    },
+    /// `sum gamma < n`: internal dynamics the controller does not steer.
+    InternalDynamics {
+        /// Their dimension `n - sum gamma`.
+        dim: usize,
+    },
+}
+
+impl fmt::Display for CasWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CasWarning::Singular { equation } => write!(
+                f,
+                "the decoupling matrix A(x) is singular where {equation}; the controller is not defined there"
+            ),
+            CasWarning::MaybeSingular { dag_nodes } => write!(
+                f,
+                "det A(x) is not constant and may vanish somewhere (an expression of {dag_nodes} DAG nodes, too large to print)"
+            ),
+            CasWarning::InternalDynamics { dim } => write!(
+                f,
+                "the relative degrees sum to less than the number of states: {dim}-dimensional internal (zero) dynamics are not steered by the controller"
+            ),
+        }
+    }
+}
+
+/// The analysis of the dynamics alone.
+#[derive(Clone, Debug)]
+pub struct SystemAnalysis {
+    /// State symbols.
+    pub states: Vec<Id>,
+    /// Input symbols.
+    pub inputs: Vec<Id>,
+    /// Output names.
+    pub output_names: Vec<String>,
+    /// Drift `f(x) = xdot at u = 0`.
+    pub f: Vec<Id>,
+    /// Input fields: `g[j][i] = d xdot_i / d u_j`.
+    pub g: Vec<Vec<Id>>,
+    /// Output maps.
+    pub h: Vec<Id>,
+    /// Vector relative degree, output order.
+    pub gamma: Vec<u32>,
+    /// Chain coordinates `eta[i][l] = L_f^l h_i`, `l = 0 .. gamma_i - 1`.
+    pub eta: Vec<Vec<Id>>,
+    /// Decoupling matrix `a[i][j] = L_{g_j} L_f^{gamma_i - 1} h_i`.
+    pub a: Vec<Vec<Id>>,
+    /// Drift terms `alpha[i] = L_f^{gamma_i} h_i`.
+    pub alpha: Vec<Id>,
+    /// `det A(x)`.
+    pub det_a: Id,
+    /// `det A(x)` simplified, as text in the language syntax.
+    pub det_a_text: String,
+    /// Warnings (singular set, internal dynamics).
+    pub warnings: Vec<CasWarning>,
+    /// `n - sum gamma`.
+    pub internal_dynamics_dim: usize,
+}
+
+/// Everything `rasp check` reports about a model.
+#[derive(Clone, Debug)]
+pub struct Analysis {
+    /// State symbols.
+    pub states: Vec<Id>,
+    /// Input symbols.
+    pub inputs: Vec<Id>,
+    /// Output symbols (variables of the set polynomials).
+    pub outputs: Vec<Id>,
+    /// Output names.
+    pub output_names: Vec<String>,
+    /// Drift `f(x)`.
+    pub f: Vec<Id>,
+    /// Input fields `g[j][i]`.
+    pub g: Vec<Vec<Id>>,
+    /// Output maps `h_i(x)`.
+    pub h: Vec<Id>,
+    /// Vector relative degree.
+    pub gamma: Vec<u32>,
+    /// Chain coordinates.
+    pub eta: Vec<Vec<Id>>,
+    /// Decoupling matrix.
+    pub a: Vec<Vec<Id>>,
+    /// Drift terms.
+    pub alpha: Vec<Id>,
+    /// `det A(x)`.
+    pub det_a: Id,
+    /// `det A(x)` simplified, as text.
+    pub det_a_text: String,
+    /// Warnings.
+    pub warnings: Vec<CasWarning>,
+    /// `n - sum gamma`.
+    pub internal_dynamics_dim: usize,
+    /// Safe set polynomial `psi(y)` (nvars = number of outputs).
+    pub psi: Poly,
+    /// Target polynomial `phi(y)`.
+    pub phi: Poly,
+    /// Guide polynomial, if the model gives one.
+    pub guide: Option<Poly>,
+    /// Domain facts `d(y) >= 0`.
+    pub domain: Vec<Poly>,
+}
+
+/// Lowers a model and analyses it; collects every error it can.
+pub fn analyse(model: &Model, cas: &mut Cas) -> Result<Analysis, Vec<CasError>> {
+    let low = cas.lower_model(model);
+    let sys = ControlSystem {
+        states: low.states.clone(),
+        inputs: low.inputs.clone(),
+        xdot: low.xdot.clone(),
+        output_names: model.outputs.iter().map(|o| o.0.name.clone()).collect(),
+        h: low.h.clone(),
+        state_spans: model.states.iter().map(|s| Some(s.span)).collect(),
+        output_spans: model.outputs.iter().map(|o| Some(o.0.span)).collect(),
+    };
+    let mut errors = Vec::new();
+    let poly = |cas: &mut Cas, of: &OutputFn, errors: &mut Vec<CasError>| {
+        let id = cas.lower_output_expr(&of.expr, &low.outputs);
+        let p = cas.to_poly(id, &low.outputs);
+        if p.is_none() {
+            errors.push(CasError::NotPolynomial {
+                name: of.name.clone(),
+                span: Some(of.span),
+            });
+        }
+        p.unwrap_or_else(|| Poly::zero(low.outputs.len()))
+    };
+    let psi = poly(cas, &model.safe, &mut errors);
+    let phi = poly(cas, &model.target, &mut errors);
+    let guide = model.guide.as_ref().map(|gd| poly(cas, gd, &mut errors));
+    let domain = model
+        .domain
+        .iter()
+        .map(|d| poly(cas, d, &mut errors))
+        .collect();
+    let sys = match analyse_system(cas, &sys) {
+        Ok(s) if errors.is_empty() => s,
+        Ok(_) => return Err(errors),
+        Err(mut e) => {
+            e.extend(errors);
+            return Err(e);
+        }
+    };
+    Ok(Analysis {
+        states: sys.states,
+        inputs: sys.inputs,
+        outputs: low.outputs,
+        output_names: sys.output_names,
+        f: sys.f,
+        g: sys.g,
+        h: sys.h,
+        gamma: sys.gamma,
+        eta: sys.eta,
+        a: sys.a,
+        alpha: sys.alpha,
+        det_a: sys.det_a,
+        det_a_text: sys.det_a_text,
+        warnings: sys.warnings,
+        internal_dynamics_dim: sys.internal_dynamics_dim,
+        psi,
+        phi,
+        guide,
+        domain,
+    })
+}
+
+/// Affine extraction, relative degree, decoupling matrix and verdicts.
+#[allow(clippy::needless_range_loop)] // (state, input, input) triples by index
+pub fn analyse_system(cas: &mut Cas, sys: &ControlSystem) -> Result<SystemAnalysis, Vec<CasError>> {
+    let cfg = ZeroConfig::default();
+    let n = sys.states.len();
+    let m = sys.inputs.len();
+    let state_name =
+        |cas: &Cas, i: usize| cas.symbol_name(sys.states[i]).unwrap_or("?").to_string();
+    let input_name =
+        |cas: &Cas, j: usize| cas.symbol_name(sys.inputs[j]).unwrap_or("?").to_string();
+    let mut errors = Vec::new();
+    let undefined = cas.undefined();
+    for (i, &x) in sys.xdot.iter().enumerate() {
+        if cas.reachable(&[x]).contains(&undefined) {
+            errors.push(CasError::Undefined {
+                what: format!("der({})", state_name(cas, i)),
+                span: sys.state_spans.get(i).copied().flatten(),
+            });
+        }
+    }
+    for (i, &h) in sys.h.iter().enumerate() {
+        if cas.reachable(&[h]).contains(&undefined) {
+            errors.push(CasError::Undefined {
+                what: format!("output {}", sys.output_names[i]),
+                span: sys.output_spans.get(i).copied().flatten(),
+            });
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+
+    // Affine extraction: f at u = 0, g_j = d xdot / d u_j, and every second
+    // derivative in the inputs must vanish identically.
+    let zero_inputs: Vec<(Id, Id)> = sys.inputs.iter().map(|&u| (u, cas.zero())).collect();
+    let f = cas.subst(&sys.xdot, &zero_inputs);
+    let raw_g: Vec<Vec<Id>> = (0..m)
+        .map(|j| {
+            sys.xdot
+                .iter()
+                .map(|&x| cas.deriv(x, sys.inputs[j]))
+                .collect()
+        })
+        .collect();
+    let mut second = Vec::new();
+    for i in 0..n {
+        for j in 0..m {
+            for k in j..m {
+                second.push((i, j, k, cas.deriv(raw_g[j][i], sys.inputs[k])));
+            }
+        }
+    }
+    let ids: Vec<Id> = second.iter().map(|s| s.3).collect();
+    let verdicts = cas.zero_test_many(&ids, &cfg);
+    let mut bad_state = vec![false; n];
+    for ((i, j, k, _), v) in second.iter().zip(&verdicts) {
+        let what = || {
+            format!(
+                "the second derivative of der({}) in the inputs",
+                state_name(cas, *i)
+            )
+        };
+        match v {
+            ZeroVerdict::Zero { .. } => {}
+            ZeroVerdict::NonZero { .. } if !bad_state[*i] => {
+                bad_state[*i] = true;
+                errors.push(CasError::NotAffine {
+                    state: state_name(cas, *i),
+                    inputs: (input_name(cas, *j), input_name(cas, *k)),
+                    span: sys.state_spans.get(*i).copied().flatten(),
+                });
+            }
+            ZeroVerdict::NonZero { .. } => {}
+            ZeroVerdict::Undetermined { reason } => errors.push(CasError::Undetermined {
+                what: what(),
+                reason: reason.clone(),
+            }),
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    let g: Vec<Vec<Id>> = raw_g
+        .iter()
+        .map(|col| cas.subst(col, &zero_inputs))
+        .collect();
+
+    // Relative degree, chains, decoupling matrix and drift.
+    let mut gamma = Vec::new();
+    let mut eta = Vec::new();
+    let mut a = Vec::new();
+    let mut alpha = Vec::new();
+    for (i, &h) in sys.h.iter().enumerate() {
+        let mut p = h;
+        let mut chain = vec![h];
+        let mut found = false;
+        for r in 1..=n.max(1) {
+            let row: Vec<Id> = g.iter().map(|gj| cas.lie(p, &sys.states, gj)).collect();
+            let verdicts = cas.zero_test_many(&row, &cfg);
+            if let Some(v) = verdicts
+                .iter()
+                .find(|v| matches!(v, ZeroVerdict::Undetermined { .. }))
+            {
+                let reason = match v {
+                    ZeroVerdict::Undetermined { reason } => reason.clone(),
+                    _ => String::new(),
+                };
+                errors.push(CasError::Undetermined {
+                    what: format!("L_g L_f^{} {}", r - 1, sys.output_names[i]),
+                    reason,
+                });
+                break;
+            }
+            if verdicts.iter().any(|v| v.is_nonzero()) {
+                let row: Vec<Id> = row
+                    .iter()
+                    .zip(&verdicts)
+                    .map(|(&e, v)| if v.is_zero() { cas.zero() } else { e })
+                    .collect();
+                gamma.push(r as u32);
+                a.push(row);
+                alpha.push(cas.lie(p, &sys.states, &f));
+                eta.push(chain.clone());
+                found = true;
+                break;
+            }
+            if r < n {
+                p = cas.lie(p, &sys.states, &f);
+                chain.push(p);
+            }
+        }
+        if !found
+            && !errors
+                .iter()
+                .any(|e| matches!(e, CasError::Undetermined { .. }))
+        {
+            errors.push(CasError::RelativeDegreeNotReached {
+                output: sys.output_names[i].clone(),
+                n,
+                span: sys.output_spans.get(i).copied().flatten(),
+            });
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    if a.len() != m {
+        return Err(vec![CasError::Shape(format!(
+            "{} outputs for {} inputs",
+            a.len(),
+            m
+        ))]);
+    }
+    let det_a = cas.det(&a).map_err(|e| vec![e])?;
+    let det_verdict = cas.zero_test_many(&[det_a], &cfg).remove(0);
+    let shown = cas.display(det_a);
+    match det_verdict {
+        ZeroVerdict::Zero { .. } => {
+            let matrix = a
+                .iter()
+                .map(|r| r.iter().map(|&e| cas.display(e).text).collect())
+                .collect();
+            return Err(vec![CasError::RelativeDegreeNotDefined {
+                matrix,
+                det: "0".into(),
+            }]);
+        }
+        ZeroVerdict::Undetermined { reason } => {
+            return Err(vec![CasError::Undetermined {
+                what: "det A(x)".into(),
+                reason,
+            }]);
+        }
+        ZeroVerdict::NonZero { .. } => {}
+    }
+    let mut warnings = Vec::new();
+    match &shown.singular_set {
+        Some(eq) => warnings.push(CasWarning::Singular {
+            equation: eq.clone(),
+        }),
+        None if shown.never_zero => {}
+        None => {
+            // Too large to simplify: warn unless det A is constant.
+            let grads = cas.gradient(det_a, &sys.states);
+            let constant = cas.zero_test_many(&grads, &cfg).iter().all(|v| v.is_zero());
+            if !constant {
+                warnings.push(CasWarning::MaybeSingular {
+                    dag_nodes: cas.dag_size(&[det_a]),
+                });
+            }
+        }
+    }
+    let sum: usize = gamma.iter().map(|&k| k as usize).sum();
+    let internal_dynamics_dim = n.saturating_sub(sum);
+    if internal_dynamics_dim > 0 {
+        warnings.push(CasWarning::InternalDynamics {
+            dim: internal_dynamics_dim,
+        });
+    }
+    Ok(SystemAnalysis {
+        states: sys.states.clone(),
+        inputs: sys.inputs.clone(),
+        output_names: sys.output_names.clone(),
+        f,
+        g,
+        h: sys.h.clone(),
+        gamma,
+        eta,
+        a,
+        alpha,
+        det_a,
+        det_a_text: shown.text,
+        warnings,
+        internal_dynamics_dim,
+    })
+}
+
+/// Text of an expression for people, with where it vanishes.
+#[derive(Clone, Debug)]
+pub struct Shown {
+    /// The simplified form when small enough, else the DAG form, else a size note.
+    pub text: String,
+    /// `numerator = 0`, when the simplified numerator is not constant and not
+    /// visibly positive.
+    pub singular_set: Option<String>,
+    /// Whether the simplified numerator visibly never vanishes.
+    pub never_zero: bool,
+}
+
+impl Cas {
+    /// A readable text of `id` (simplified if possible, bounded in size).
+    pub fn display(&mut self, id: Id) -> Shown {
+        let tree = self.tree_size(&[id]);
+        let simplified = if tree <= SIMPLIFY_TREE_LIMIT {
+            self.simplify(id)
+        } else {
+            None
+        };
+        let (best, singular_set, never_zero) = match simplified {
+            Some(s) => {
+                let best = if self.tree_size(&[s.id]) <= tree {
+                    s.id
+                } else {
+                    id
+                };
+                let num_const = self.as_const(s.numerator).is_some();
+                let eq = (!num_const && !s.numerator_never_zero).then(|| {
+                    if self.tree_size(&[s.monic_numerator]) <= TEXT_LIMIT {
+                        format!("{} = 0", self.to_text(s.monic_numerator))
+                    } else {
+                        format!(
+                            "an expression of {} DAG nodes vanishes",
+                            self.dag_size(&[s.monic_numerator])
+                        )
+                    }
+                });
+                (best, eq, num_const || s.numerator_never_zero)
+            }
+            None => (id, None, false),
+        };
+        let text = if self.tree_size(&[best]) <= TEXT_LIMIT {
+            self.to_text(best)
+        } else {
+            format!(
+                "<expression of {} DAG nodes, {} nodes as a tree>",
+                self.dag_size(&[best]),
+                self.tree_size(&[best])
+            )
+        };
+        Shown {
+            text,
+            singular_set,
+            never_zero,
+        }
+    }
+}

@@ -1,0 +1,324 @@
+//! From a numerical solution to an exact certificate: round, project, check.
+//!
+//! Rounding uses a fixed denominator `N` (`round(x N) / N`), which keeps the
+//! numbers short; best rational approximations would not. Only the Gram
+//! matrices of SOS *constraints* are projected, since their polynomial is
+//! determined once everything else is rounded; the projection onto
+//! `{Q : m^T Q m = p}` is orthogonal and splits by monomial, so it spreads
+//! each coefficient residual evenly over the entries that produce it.
+//! The candidate is then handed to [`verify`], so nothing is called
+//! certified that the verifier has not re-derived.
+
+use crate::certificate::{
+    CertExpr, CertGram, CertLinPoly, CertPolyEq, CertScalar, CertSos, CertTerm, CertValue, CertVar,
+    Certificate, FORMAT, VerifyError, verify,
+};
+use crate::expr::{LinExpr, LinPoly};
+use crate::program::{SosProgram, VarKind};
+use crate::psd;
+use crate::solution::{Solution, Status};
+use num_traits::Zero;
+use rasp_poly::{Q, q_from_f64_rounded};
+use std::collections::HashMap;
+use thiserror::Error;
+
+/// Options of [`SosProgram::certify`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CertifyOptions {
+    /// Rounding denominators, tried in order (smallest certificate first).
+    pub denominators: Vec<u64>,
+}
+
+impl Default for CertifyOptions {
+    fn default() -> CertifyOptions {
+        CertifyOptions {
+            denominators: vec![10_000, 100_000, 1_000_000, 10_000_000, 100_000_000],
+        }
+    }
+}
+
+/// Why one rounding attempt failed.
+#[derive(Clone, Debug, PartialEq, Eq, Error)]
+pub enum AttemptError {
+    /// A value is NaN or infinite.
+    #[error("variable {0} has no finite value")]
+    NonFinite(String),
+    /// A monomial of an SOS constraint that no pair of basis monomials produces.
+    #[error(
+        "SOS constraint {what}: coefficient {coeff} of {monomial:?} cannot come from the basis"
+    )]
+    Unrepresentable {
+        /// Which constraint.
+        what: String,
+        /// The monomial.
+        monomial: Vec<u32>,
+        /// Its nonzero coefficient.
+        coeff: Q,
+    },
+    /// The exact check of the rounded, projected candidate failed.
+    #[error("{0}")]
+    Verify(VerifyError),
+}
+
+/// The solution could not be certified exactly: a numerical answer only.
+#[derive(Clone, Debug, PartialEq, Eq, Error)]
+pub enum NumericalOnly {
+    /// The solver's status admits no certificate.
+    #[error("numerical only: solver status {0:?} has no feasible point to round")]
+    NotSolved(Status),
+    /// The solution belongs to another program.
+    #[error("numerical only: the solution does not belong to this program")]
+    Mismatch,
+    /// Every rounding denominator failed; the reason of each.
+    #[error("numerical only: {}", .0.iter().map(|(n, e)| format!("N={n}: {e}")).collect::<Vec<_>>().join("; "))]
+    Failed(Vec<(u64, AttemptError)>),
+}
+
+fn cert_expr(e: &LinExpr) -> CertExpr {
+    CertExpr {
+        constant: e.constant.clone(),
+        terms: e
+            .terms
+            .iter()
+            .map(|(v, c)| CertTerm {
+                var: v.0,
+                coeff: c.clone(),
+            })
+            .collect(),
+    }
+}
+
+fn cert_linpoly(p: &LinPoly) -> CertLinPoly {
+    CertLinPoly {
+        known: p.constant.clone(),
+        terms: p.terms.iter().map(|(v, q)| (v.0, q.clone())).collect(),
+    }
+}
+
+fn round_matrix(m: &[Vec<f64>], n: u64) -> Option<Vec<Vec<Q>>> {
+    let side = m.len();
+    let mut out = vec![vec![Q::zero(); side]; side];
+    for (i, j) in psd::packed_entries(side) {
+        let q = q_from_f64_rounded(m[i][j], n)?;
+        out[j][i] = q.clone();
+        out[i][j] = q;
+    }
+    Some(out)
+}
+
+/// Moves `q` to the nearest (Frobenius) matrix with `m^T q m == p`.
+fn project(
+    what: &str,
+    basis: &[Vec<u32>],
+    q: &mut [Vec<Q>],
+    p: &rasp_poly::Poly,
+) -> Result<(), AttemptError> {
+    let mut classes: HashMap<Vec<u32>, Vec<(usize, usize)>> = HashMap::new();
+    for (i, j) in psd::packed_entries(basis.len()) {
+        let e: Vec<u32> = basis[i].iter().zip(&basis[j]).map(|(a, b)| a + b).collect();
+        classes.entry(e).or_default().push((i, j));
+    }
+    for (e, c) in p.terms() {
+        if !classes.contains_key(e) && !c.is_zero() {
+            return Err(AttemptError::Unrepresentable {
+                what: what.to_string(),
+                monomial: e.to_vec(),
+                coeff: c.clone(),
+            });
+        }
+    }
+    for (e, entries) in &classes {
+        let mut sum = Q::zero();
+        let mut count = 0i64;
+        for &(i, j) in entries {
+            let k = if i == j { 1 } else { 2 };
+            sum += &q[i][j] * Q::from_integer(k.into());
+            count += k;
+        }
+        let delta = (p.coeff(e) - sum) / Q::from_integer(count.into());
+        if delta.is_zero() {
+            continue;
+        }
+        for &(i, j) in entries {
+            q[i][j] += &delta;
+            if i != j {
+                q[j][i] += &delta;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Moves the rounded free variables so that every equality constraint
+/// holds exactly: a basic solution of `A d = residual` (Gauss-Jordan over Q
+/// on the free columns). Gram entries are held fixed; an equality that no
+/// free variable can repair is left for the verifier to report.
+fn repair_equalities(prog: &SosProgram, values: &mut [Q]) {
+    let mut rows: Vec<LinExpr> = prog
+        .scalars
+        .iter()
+        .filter(|s| s.kind == crate::program::ScalarKind::Zero)
+        .map(|s| s.expr.clone())
+        .collect();
+    for (_, p) in &prog.poly_eqs {
+        rows.extend(p.support().iter().map(|e| p.coeff(e)));
+    }
+    let is_free = |v: &crate::expr::Var| prog.vars[v.0].kind == VarKind::Free;
+    let mut cols: Vec<usize> = rows
+        .iter()
+        .flat_map(|r| r.terms.keys().filter(|v| is_free(v)).map(|v| v.0))
+        .collect();
+    cols.sort_unstable();
+    cols.dedup();
+    if cols.is_empty() {
+        return;
+    }
+    let col_of: HashMap<usize, usize> = cols.iter().enumerate().map(|(k, &v)| (v, k)).collect();
+    // Augmented matrix [A | residual], residual = -(value of the row).
+    let mut m: Vec<Vec<Q>> = Vec::with_capacity(rows.len());
+    for r in &rows {
+        let Some(val) = r.eval(values) else { return };
+        let mut line = vec![Q::zero(); cols.len() + 1];
+        for (v, c) in &r.terms {
+            if let Some(&k) = col_of.get(&v.0) {
+                line[k] = c.clone();
+            }
+        }
+        line[cols.len()] = -val;
+        m.push(line);
+    }
+    let mut pivots = Vec::new();
+    let mut top = 0;
+    for k in 0..cols.len() {
+        let Some(p) = (top..m.len()).find(|&i| !m[i][k].is_zero()) else {
+            continue;
+        };
+        m.swap(top, p);
+        let piv = m[top][k].clone();
+        for x in m[top].iter_mut() {
+            *x /= &piv;
+        }
+        let pivot_row = m[top].clone();
+        for (i, row) in m.iter_mut().enumerate() {
+            if i != top && !row[k].is_zero() {
+                let f = row[k].clone();
+                for (x, y) in row.iter_mut().zip(&pivot_row) {
+                    *x -= &f * y;
+                }
+            }
+        }
+        pivots.push((top, k));
+        top += 1;
+    }
+    for (r, k) in pivots {
+        values[cols[k]] += &m[r][cols.len()];
+    }
+}
+
+impl SosProgram {
+    /// Tries to turn a numerical solution into an exact, verified certificate.
+    pub fn certify(
+        &self,
+        sol: &Solution,
+        opts: &CertifyOptions,
+    ) -> Result<Certificate, NumericalOnly> {
+        if matches!(
+            sol.status,
+            Status::PrimalInfeasible { .. } | Status::DualInfeasible { .. }
+        ) {
+            return Err(NumericalOnly::NotSolved(sol.status));
+        }
+        if sol.values.len() != self.vars.len()
+            || sol.sos_grams.len() != self.sos.len()
+            || sol.var_grams.len() != self.grams.len()
+        {
+            return Err(NumericalOnly::Mismatch);
+        }
+        let mut failures = Vec::new();
+        for &n in &opts.denominators {
+            match self.attempt(sol, n.max(1)) {
+                Ok(c) => return Ok(c),
+                Err(e) => failures.push((n, e)),
+            }
+        }
+        Err(NumericalOnly::Failed(failures))
+    }
+
+    fn attempt(&self, sol: &Solution, n: u64) -> Result<Certificate, AttemptError> {
+        let mut values = Vec::with_capacity(self.vars.len());
+        for (k, v) in self.vars.iter().enumerate() {
+            let q = q_from_f64_rounded(sol.values[k], n)
+                .ok_or_else(|| AttemptError::NonFinite(v.name.clone()))?;
+            values.push(q);
+        }
+        repair_equalities(self, &mut values);
+        let mut sos_variables = Vec::with_capacity(self.grams.len());
+        for g in &self.grams {
+            let side = g.basis.len();
+            let mut m = vec![vec![Q::zero(); side]; side];
+            for (k, (i, j)) in psd::packed_entries(side).enumerate() {
+                let x = values[g.entries[k].0].clone();
+                m[j][i] = x.clone();
+                m[i][j] = x;
+            }
+            sos_variables.push(CertGram {
+                name: g.name.clone(),
+                basis: g.basis.clone(),
+                gram: m,
+            });
+        }
+        let mut sos_constraints = Vec::with_capacity(self.sos.len());
+        for (c, g) in self.sos.iter().zip(&sol.sos_grams) {
+            let what = format!("SOS constraint {}", c.name);
+            let mut q = round_matrix(g, n).ok_or_else(|| AttemptError::NonFinite(what.clone()))?;
+            let p =
+                c.p.eval(&values)
+                    .ok_or(AttemptError::NonFinite(what.clone()))?;
+            project(&what, &c.basis, &mut q, &p)?;
+            sos_constraints.push(CertSos {
+                name: c.name.clone(),
+                p: cert_linpoly(&c.p),
+                basis: c.basis.clone(),
+                gram: q,
+            });
+        }
+        let variables = self
+            .vars
+            .iter()
+            .zip(values)
+            .map(|(v, q)| CertVar {
+                name: v.name.clone(),
+                value: match v.kind {
+                    VarKind::Free => CertValue::Free(q),
+                    VarKind::Gram { gram, i, j } => CertValue::Gram { gram, i, j },
+                },
+            })
+            .collect();
+        let cert = Certificate {
+            format: FORMAT.to_string(),
+            nvars: self.nvars,
+            denominator: n,
+            variables,
+            sos_variables,
+            sos_constraints,
+            poly_equalities: self
+                .poly_eqs
+                .iter()
+                .map(|(name, p)| CertPolyEq {
+                    name: name.clone(),
+                    p: cert_linpoly(p),
+                })
+                .collect(),
+            scalar_constraints: self
+                .scalars
+                .iter()
+                .map(|s| CertScalar {
+                    expr: cert_expr(&s.expr),
+                    kind: s.kind,
+                })
+                .collect(),
+        };
+        verify(&cert).map_err(AttemptError::Verify)?;
+        Ok(cert)
+    }
+}

@@ -1,0 +1,199 @@
+//! The numerical answer of a solve.
+
+use crate::expr::{LinPoly, Var};
+use crate::program::{GramId, SosId, SosProgram};
+use crate::solve::SdpForm;
+use crate::standard::StandardForm;
+use std::time::Duration;
+
+/// Outcome of the interior-point solve, in terms of the SOS program as
+/// posed (whichever embedding Clarabel saw).
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// Solved to the requested tolerance.
+    Solved,
+    /// Solved to Clarabel's reduced tolerance.
+    AlmostSolved,
+    /// The SOS program has no solution (Clarabel found a certificate).
+    PrimalInfeasible {
+        /// The certificate only meets Clarabel's reduced tolerance.
+        reduced_accuracy: bool,
+    },
+    /// The SOS program is unbounded (its dual is infeasible).
+    DualInfeasible {
+        /// The certificate only meets Clarabel's reduced tolerance.
+        reduced_accuracy: bool,
+    },
+    /// Iteration limit reached.
+    MaxIterations,
+    /// Time limit reached.
+    MaxTime,
+    /// Clarabel stopped making progress.
+    InsufficientProgress,
+    /// Clarabel reported a numerical error.
+    NumericalError,
+}
+
+impl Status {
+    /// Solved, to full or reduced accuracy.
+    pub fn is_solved(self) -> bool {
+        matches!(self, Status::Solved | Status::AlmostSolved)
+    }
+}
+
+/// Size of the SDP handed to Clarabel.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SdpSize {
+    /// Embedding used.
+    pub form: SdpForm,
+    /// Number of Clarabel variables.
+    pub clarabel_columns: usize,
+    /// Number of Clarabel constraint rows.
+    pub clarabel_rows: usize,
+    /// Side of every PSD block: SOS variables first, then SOS constraints.
+    pub psd_sides: Vec<usize>,
+}
+
+/// Values and diagnostics of a solve.
+#[derive(Clone, Debug)]
+pub struct Solution {
+    /// What Clarabel concluded.
+    pub status: Status,
+    /// Clarabel's own status, or why it was not run.
+    pub clarabel_status: String,
+    /// Interior-point iterations.
+    pub iterations: u32,
+    /// Value of every decision variable, indexed by [`Var::index`].
+    pub values: Vec<f64>,
+    /// Value of the caller's objective at `values`, if one was set.
+    pub objective: Option<f64>,
+    /// The margin `t` when the margin objective was used.
+    pub margin: Option<f64>,
+    /// Gram matrix of every SOS constraint, in [`SosId`] order.
+    pub sos_grams: Vec<Vec<Vec<f64>>>,
+    /// Gram matrix of every SOS variable, in [`GramId`] order.
+    pub var_grams: Vec<Vec<Vec<f64>>>,
+    /// Per SOS constraint: largest coefficient of `p - m^T G m`.
+    pub residuals: Vec<f64>,
+    /// Building the SDP and Clarabel's set-up.
+    pub setup_time: Duration,
+    /// Clarabel's iterations.
+    pub solve_time: Duration,
+    /// Size of the SDP.
+    pub size: SdpSize,
+}
+
+impl Solution {
+    pub(crate) fn not_run(
+        prog: &SosProgram,
+        status: Status,
+        why: String,
+        size: SdpSize,
+        setup_time: Duration,
+    ) -> Solution {
+        Solution {
+            status,
+            clarabel_status: why,
+            iterations: 0,
+            values: vec![f64::NAN; prog.vars.len()],
+            objective: None,
+            margin: None,
+            sos_grams: prog.sos.iter().map(|c| nan_matrix(c.basis.len())).collect(),
+            var_grams: prog
+                .grams
+                .iter()
+                .map(|g| nan_matrix(g.basis.len()))
+                .collect(),
+            residuals: vec![f64::NAN; prog.sos.len()],
+            setup_time,
+            solve_time: Duration::ZERO,
+            size,
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn from_w(
+        prog: &SosProgram,
+        sf: &StandardForm,
+        w: &[f64],
+        status: Status,
+        clarabel_status: String,
+        iterations: u32,
+        size: SdpSize,
+        setup_time: Duration,
+        solve_time: Duration,
+    ) -> Solution {
+        let lay = &sf.layout;
+        let values: Vec<f64> = (0..prog.vars.len())
+            .map(|k| lay.var_value(prog, Var(k), w))
+            .collect();
+        let var_grams: Vec<_> = (0..prog.grams.len())
+            .map(|b| lay.block_matrix(b, w))
+            .collect();
+        let sos_grams: Vec<_> = (0..prog.sos.len())
+            .map(|k| lay.block_matrix(prog.grams.len() + k, w))
+            .collect();
+        let residuals = prog
+            .sos
+            .iter()
+            .zip(&sos_grams)
+            .map(|(c, g)| gram_residual(&c.p, &c.basis, g, &values))
+            .collect();
+        let objective = prog.objective.as_ref().map(|(_, e)| e.eval_f64(&values));
+        Solution {
+            status,
+            clarabel_status,
+            iterations,
+            objective,
+            margin: lay.t_slot.map(|t| w[t]),
+            values,
+            sos_grams,
+            var_grams,
+            residuals,
+            setup_time,
+            solve_time,
+            size,
+        }
+    }
+
+    /// Value of one decision variable (NaN for a foreign one).
+    pub fn value(&self, v: Var) -> f64 {
+        self.values.get(v.0).copied().unwrap_or(f64::NAN)
+    }
+
+    /// Gram matrix of an SOS constraint.
+    pub fn gram(&self, id: SosId) -> Option<&[Vec<f64>]> {
+        self.sos_grams.get(id.0).map(|g| g.as_slice())
+    }
+
+    /// Gram matrix of an SOS variable.
+    pub fn var_gram(&self, id: GramId) -> Option<&[Vec<f64>]> {
+        self.var_grams.get(id.0).map(|g| g.as_slice())
+    }
+
+    /// Coefficients of an affine polynomial at the solution.
+    pub fn poly_value(&self, p: &LinPoly) -> Vec<(Vec<u32>, f64)> {
+        p.eval_f64(&self.values).into_iter().collect()
+    }
+}
+
+fn nan_matrix(n: usize) -> Vec<Vec<f64>> {
+    vec![vec![f64::NAN; n]; n]
+}
+
+/// Largest coefficient of `p(values) - m^T G m`.
+pub(crate) fn gram_residual(
+    p: &LinPoly,
+    basis: &[Vec<u32>],
+    g: &[Vec<f64>],
+    values: &[f64],
+) -> f64 {
+    let mut coeffs = p.eval_f64(values);
+    for (i, mi) in basis.iter().enumerate() {
+        for (j, mj) in basis.iter().enumerate() {
+            let e: Vec<u32> = mi.iter().zip(mj).map(|(a, b)| a + b).collect();
+            *coeffs.entry(e).or_insert(0.0) -= g[i][j];
+        }
+    }
+    coeffs.values().fold(0.0, |m, x| m.max(x.abs()))
+}
