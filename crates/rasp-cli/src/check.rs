@@ -1,0 +1,304 @@
+//! `rasp check`: parse and validate a model, report a summary or the errors.
+//!
+//! Everything the command reports is gathered in one [`CheckReport`], built by
+//! [`build_report`]; the text summary and the JSON object are two views of
+//! it, so later stages add their findings in one place.
+
+use std::fmt::Write as _;
+use std::io::IsTerminal;
+use std::process::ExitCode;
+
+use rasp_dsl::{Diagnostics, Model, format_expr, line_col, number::format_rational};
+use serde::Serialize;
+
+use crate::cli::CheckArgs;
+
+/// Exit status of a valid model.
+const EXIT_VALID: u8 = 0;
+/// Exit status of an invalid model.
+const EXIT_INVALID: u8 = 1;
+/// Exit status of a usage or I/O error.
+const EXIT_USAGE: u8 = 2;
+
+/// One error, located for machines.
+#[derive(Debug, Serialize)]
+pub struct ErrorReport {
+    /// 1-based line of the start.
+    pub line: usize,
+    /// 1-based column (characters) of the start.
+    pub column: usize,
+    /// 1-based line of the end.
+    pub end_line: usize,
+    /// 1-based column of the end (exclusive).
+    pub end_column: usize,
+    /// The headline.
+    pub message: String,
+    /// The hint, if any.
+    pub help: Option<String>,
+}
+
+/// A parameter and its exact value (`981/100`).
+#[derive(Debug, Serialize)]
+pub struct ParamReport {
+    /// Name.
+    pub name: String,
+    /// Exact value as a fraction.
+    pub value: String,
+}
+
+/// A named function of the outputs and its expression.
+#[derive(Debug, Serialize)]
+pub struct FunctionReport {
+    /// Name as written.
+    pub name: String,
+    /// Expression in the outputs.
+    pub expr: String,
+}
+
+/// Everything `rasp check` reports about one file.
+#[derive(Debug, Serialize)]
+pub struct CheckReport {
+    /// The file as given.
+    pub path: String,
+    /// Model name (`model NAME`, else the file stem).
+    pub model: String,
+    /// Whether the model is valid.
+    pub valid: bool,
+    /// State names.
+    pub states: Vec<String>,
+    /// Input names.
+    pub inputs: Vec<String>,
+    /// Output names.
+    pub outputs: Vec<String>,
+    /// Output definitions `y = h(x)`, in output order.
+    pub output_exprs: Vec<String>,
+    /// Parameters with exact values.
+    pub params: Vec<ParamReport>,
+    /// Number of scalar let-slots.
+    pub lets: usize,
+    /// Safe set `psi > 0`.
+    pub safe: Option<FunctionReport>,
+    /// Target set `phi < 0`.
+    pub target: Option<FunctionReport>,
+    /// Guide, if any.
+    pub guide: Option<FunctionReport>,
+    /// Domain facts `expr >= 0`.
+    pub domain: Vec<FunctionReport>,
+    /// Errors, in source order (empty when valid).
+    pub errors: Vec<ErrorReport>,
+}
+
+fn function(model: &Model, f: &rasp_dsl::OutputFn) -> FunctionReport {
+    FunctionReport {
+        name: f.name.clone(),
+        expr: model.display(&f.expr),
+    }
+}
+
+/// Builds the report of one parsed (or rejected) file.
+pub fn build_report(path: &str, source: &str, result: &Result<Model, Diagnostics>) -> CheckReport {
+    let stem = std::path::Path::new(path)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("model")
+        .to_string();
+    match result {
+        Ok(model) => {
+            let names = model.names();
+            CheckReport {
+                path: path.to_string(),
+                model: model.name.clone(),
+                valid: true,
+                states: model.states.iter().map(|s| s.name.clone()).collect(),
+                inputs: model.inputs.iter().map(|s| s.name.clone()).collect(),
+                outputs: model.outputs.iter().map(|(s, _)| s.name.clone()).collect(),
+                output_exprs: model
+                    .outputs
+                    .iter()
+                    .map(|(_, e)| format_expr(e, &names))
+                    .collect(),
+                params: model
+                    .params
+                    .iter()
+                    .map(|p| ParamReport {
+                        name: p.name.clone(),
+                        value: format_rational(&p.value),
+                    })
+                    .collect(),
+                lets: model.lets.len(),
+                safe: Some(function(model, &model.safe)),
+                target: Some(function(model, &model.target)),
+                guide: model.guide.as_ref().map(|g| function(model, g)),
+                domain: model.domain.iter().map(|d| function(model, d)).collect(),
+                errors: Vec::new(),
+            }
+        }
+        Err(diagnostics) => CheckReport {
+            path: path.to_string(),
+            model: stem,
+            valid: false,
+            states: Vec::new(),
+            inputs: Vec::new(),
+            outputs: Vec::new(),
+            output_exprs: Vec::new(),
+            params: Vec::new(),
+            lets: 0,
+            safe: None,
+            target: None,
+            guide: None,
+            domain: Vec::new(),
+            errors: diagnostics
+                .iter()
+                .map(|d| {
+                    let (line, column) = d.line_col(source);
+                    let (end_line, end_column) = line_col(source, d.span.end);
+                    ErrorReport {
+                        line,
+                        column,
+                        end_line,
+                        end_column,
+                        message: d.message.clone(),
+                        help: d.help.clone(),
+                    }
+                })
+                .collect(),
+        },
+    }
+}
+
+/// The readable summary of a valid model.
+pub fn render_summary(report: &CheckReport) -> String {
+    let mut out = String::new();
+    let none = |v: &[String]| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.join(", ")
+        }
+    };
+    let _ = writeln!(out, "{}: model {} is valid", report.path, report.model);
+    let _ = writeln!(out, "  states   {}", none(&report.states));
+    let _ = writeln!(out, "  inputs   {}", none(&report.inputs));
+    for (i, (name, expr)) in report.outputs.iter().zip(&report.output_exprs).enumerate() {
+        let head = if i == 0 { "outputs" } else { "" };
+        let _ = writeln!(out, "  {head:<8} {name} = {expr}");
+    }
+    let params: Vec<String> = report
+        .params
+        .iter()
+        .map(|p| format!("{} = {}", p.name, p.value))
+        .collect();
+    let _ = writeln!(out, "  params   {}", none(&params));
+    let _ = writeln!(
+        out,
+        "  lets     {} scalar slot{}",
+        report.lets,
+        if report.lets == 1 { "" } else { "s" }
+    );
+    let set = |f: &Option<FunctionReport>, meaning: &str| match f {
+        Some(f) => format!("{} = {}   ({} {meaning})", f.name, f.expr, f.name),
+        None => "none".to_string(),
+    };
+    let _ = writeln!(out, "  safe     {}", set(&report.safe, "> 0"));
+    let _ = writeln!(out, "  target   {}", set(&report.target, "< 0"));
+    let _ = writeln!(
+        out,
+        "  guide    {}",
+        set(&report.guide, "> 0 inside the safe set")
+    );
+    if report.domain.is_empty() {
+        let _ = writeln!(out, "  domain   none");
+    }
+    for (i, d) in report.domain.iter().enumerate() {
+        let head = if i == 0 { "domain" } else { "" };
+        let _ = writeln!(out, "  {head:<8} {} = {} >= 0", d.name, d.expr);
+    }
+    out
+}
+
+/// Runs `rasp check` and returns the exit status.
+pub fn run(args: &CheckArgs) -> ExitCode {
+    let path = args.file.display().to_string();
+    let bytes = match std::fs::read(&args.file) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("rasp: cannot read {path}: {e}");
+            return ExitCode::from(EXIT_USAGE);
+        }
+    };
+    let source = match String::from_utf8(bytes) {
+        Ok(s) => s,
+        Err(e) => return not_utf8(args, &path, &e),
+    };
+    let result = rasp_dsl::parse_model(&source, &path);
+    let report = build_report(&path, &source, &result);
+    if args.json {
+        match serde_json::to_string_pretty(&report) {
+            Ok(text) => println!("{text}"),
+            Err(e) => {
+                eprintln!("rasp: cannot write the report: {e}");
+                return ExitCode::from(EXIT_USAGE);
+            }
+        }
+    } else {
+        match &result {
+            Ok(_) => print!("{}", render_summary(&report)),
+            Err(diagnostics) => {
+                let color =
+                    std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
+                eprint!("{}", diagnostics.render(&source, &path, color));
+                let n = diagnostics.len();
+                eprintln!("{path}: {n} error{}", if n == 1 { "" } else { "s" });
+            }
+        }
+    }
+    ExitCode::from(if result.is_ok() {
+        EXIT_VALID
+    } else {
+        EXIT_INVALID
+    })
+}
+
+/// A file that is not UTF-8 text is an invalid model, located at the first bad byte.
+fn not_utf8(args: &CheckArgs, path: &str, e: &std::string::FromUtf8Error) -> ExitCode {
+    let valid_up_to = e.utf8_error().valid_up_to();
+    let prefix = String::from_utf8_lossy(&e.as_bytes()[..valid_up_to]).into_owned();
+    let (line, column) = line_col(&prefix, prefix.len());
+    let message = format!("the file is not UTF-8 text (invalid byte at offset {valid_up_to})");
+    if args.json {
+        let report = CheckReport {
+            path: path.to_string(),
+            model: std::path::Path::new(path)
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("model")
+                .to_string(),
+            valid: false,
+            states: Vec::new(),
+            inputs: Vec::new(),
+            outputs: Vec::new(),
+            output_exprs: Vec::new(),
+            params: Vec::new(),
+            lets: 0,
+            safe: None,
+            target: None,
+            guide: None,
+            domain: Vec::new(),
+            errors: vec![ErrorReport {
+                line,
+                column,
+                end_line: line,
+                end_column: column + 1,
+                message,
+                help: None,
+            }],
+        };
+        if let Ok(text) = serde_json::to_string_pretty(&report) {
+            println!("{text}");
+        }
+    } else {
+        eprintln!("{path}:{line}:{column}: {message}");
+        eprintln!("{path}: 1 error");
+    }
+    ExitCode::from(EXIT_INVALID)
+}
