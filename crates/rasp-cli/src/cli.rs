@@ -18,6 +18,30 @@ pub struct Cli {
 pub enum Command {
     /// Parse and validate a model; print a summary or the errors.
     Check(CheckArgs),
+    /// Synthesise a certified reach-avoid controller into a directory.
+    Synth(SynthArgs),
+}
+
+/// Arguments of `rasp synth`.
+#[derive(Debug, Args)]
+pub struct SynthArgs {
+    /// The model file (`.rasp`).
+    pub file: PathBuf,
+    /// Output directory (default `out/<model name>`); replaced only when the run succeeds.
+    #[arg(short, long)]
+    pub out: Option<PathBuf>,
+    /// Also print `report.json` on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// When nothing certifies, still write a controller from the paper's form, marked NOT certified.
+    #[arg(long)]
+    pub allow_uncertified: bool,
+    /// Solve the paper's form (minimise delta) instead of the certifiable margin form; never certifies.
+    #[arg(long)]
+    pub paper_form: bool,
+    /// Use the paper's backstepping gains kappa = lambda/2 instead of the measured default.
+    #[arg(long)]
+    pub paper_kappa: bool,
 }
 
 /// Arguments of `rasp check`.

@@ -1,7 +1,11 @@
 //! The `rasp` command line.
 
+mod artifacts;
 mod check;
 mod cli;
+mod load;
+mod output;
+mod synth;
 
 use std::process::ExitCode;
 
@@ -12,5 +16,6 @@ fn main() -> ExitCode {
     let cli = cli::Cli::parse();
     match cli.command {
         cli::Command::Check(args) => check::run(&args),
+        cli::Command::Synth(args) => synth::run(&args),
     }
 }

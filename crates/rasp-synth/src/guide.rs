@@ -109,7 +109,7 @@ pub fn check_guide(
     let eps_var = eps_var.expect("variable eps");
     prog.add_ge(LinExpr::constant(Q::from_integer(1.into())), eps_var)?;
     prog.maximize(eps_var)?;
-    let sol = prog.solve(&SolveOptions::default())?;
+    let sol = crate::k1::solve_robust(&prog, &SolveOptions::default())?;
     let target_point = target_point(guide, phi, region);
     let best = sol.value(eps_var);
     let Some(eps) = (sol.status.is_solved() && best > 0.0)
@@ -128,10 +128,13 @@ pub fn check_guide(
         });
     };
     let (prog, _) = build(Some(&eps))?;
-    let sol = prog.solve(&SolveOptions {
-        margin: Some(Margin { cap: 1.0 }),
-        ..SolveOptions::default()
-    })?;
+    let sol = crate::k1::solve_robust(
+        &prog,
+        &SolveOptions {
+            margin: Some(Margin { cap: 1.0 }),
+            ..SolveOptions::default()
+        },
+    )?;
     let (containment, failure) = match prog.certify(&sol, &CertifyOptions::default()) {
         Ok(c) => (Some(Box::new(c)), None),
         Err(e) => (None, Some(e.to_string())),

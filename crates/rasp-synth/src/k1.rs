@@ -268,6 +268,38 @@ fn solve_options(opts: &K1Options, margin: Option<Margin>) -> SolveOptions {
     }
 }
 
+/// Solves, and when Clarabel runs into numerical trouble (not a verdict of
+/// infeasibility) solves again in the other SDP form: the two embeddings
+/// condition differently, and one often succeeds where the other stalls.
+pub(crate) fn solve_robust(
+    prog: &SosProgram,
+    opts: &SolveOptions,
+) -> Result<rasp_sos::Solution, SosError> {
+    let first = prog.solve(opts)?;
+    let trouble = matches!(
+        first.status,
+        Status::NumericalError
+            | Status::InsufficientProgress
+            | Status::MaxIterations
+            | Status::MaxTime
+    );
+    if !trouble {
+        return Ok(first);
+    }
+    let other = match opts.form {
+        SdpForm::Image => SdpForm::Kernel,
+        SdpForm::Kernel => SdpForm::Image,
+    };
+    let mut second = prog.solve(&SolveOptions {
+        form: other,
+        ..opts.clone()
+    })?;
+    second.setup_time += first.setup_time;
+    second.solve_time += first.solve_time;
+    second.iterations += first.iterations;
+    Ok(second)
+}
+
 fn infeasible(status: Status, p: &K1Problem) -> K1Verdict {
     K1Verdict::Infeasible {
         status: format!("{status:?}"),
@@ -306,7 +338,7 @@ pub fn solve_k1(p: &K1Problem, opts: &K1Options) -> Result<K1Result, SosError> {
             prog.minimize(delta)?;
             stats.setup += t0.elapsed();
             stats.basis_sizes = prog.basis_sizes();
-            let sol = prog.solve(&solve_options(opts, None))?;
+            let sol = solve_robust(&prog, &solve_options(opts, None))?;
             stats.setup += sol.setup_time;
             stats.solve += sol.solve_time;
             stats.iterations += sol.iterations;
@@ -348,7 +380,7 @@ pub fn solve_k1(p: &K1Problem, opts: &K1Options) -> Result<K1Result, SosError> {
             prog.add_ge(LinExpr::constant(Q::from_integer(100.into())), lambda_var)?;
             prog.maximize(lambda_var)?;
             stats.setup += t0.elapsed();
-            let sol = prog.solve(&solve_options(opts, None))?;
+            let sol = solve_robust(&prog, &solve_options(opts, None))?;
             stats.setup += sol.setup_time;
             stats.solve += sol.solve_time;
             stats.iterations += sol.iterations;
@@ -397,9 +429,7 @@ pub fn solve_k1(p: &K1Problem, opts: &K1Options) -> Result<K1Result, SosError> {
             let (built, _, _) = build(&sets, p, &Rate::Fixed(lambda.clone()), opts, false)?;
             stats.setup += t0.elapsed();
             stats.basis_sizes = built.prog.basis_sizes();
-            let sol = built
-                .prog
-                .solve(&solve_options(opts, Some(Margin { cap: 1.0 })))?;
+            let sol = solve_robust(&built.prog, &solve_options(opts, Some(Margin { cap: 1.0 })))?;
             stats.setup += sol.setup_time;
             stats.solve += sol.solve_time;
             stats.iterations += sol.iterations;

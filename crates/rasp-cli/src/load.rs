@@ -1,0 +1,91 @@
+//! Reading a model file: the one place the CLI turns a path into a `Model`
+//! or into rendered diagnostics.
+
+use rasp_cas::CasError;
+use rasp_dsl::{Diagnostic, Diagnostics, Model};
+use std::io::IsTerminal;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// Exit status of a valid model / certified run.
+pub const EXIT_OK: u8 = 0;
+/// Exit status of an invalid model.
+pub const EXIT_INVALID: u8 = 1;
+/// Exit status of a usage or I/O error.
+pub const EXIT_USAGE: u8 = 2;
+/// Exit status of a run that completed without certifying anything.
+pub const EXIT_UNCERTIFIED: u8 = 3;
+/// Exit status of an internal failure (a bug in rasp, such as a failed identity check).
+pub const EXIT_INTERNAL: u8 = 4;
+
+/// A model read from disk, with its source for later diagnostics.
+pub struct Loaded {
+    /// The path as given.
+    pub path: String,
+    /// The file's text.
+    pub source: String,
+    /// The validated model.
+    pub model: Model,
+    /// Time to read and parse.
+    pub parse_time: Duration,
+}
+
+/// Whether diagnostics on stderr should be coloured.
+pub fn stderr_color() -> bool {
+    std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none()
+}
+
+/// Reads and parses `file`; on failure prints what went wrong and returns the exit status.
+pub fn load(file: &Path) -> Result<Loaded, u8> {
+    let path = file.display().to_string();
+    let t = Instant::now();
+    let source = match std::fs::read(file) {
+        Ok(bytes) => match String::from_utf8(bytes) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!(
+                    "{path}: the file is not UTF-8 text (invalid byte at offset {})",
+                    e.utf8_error().valid_up_to()
+                );
+                return Err(EXIT_INVALID);
+            }
+        },
+        Err(e) => {
+            eprintln!("rasp: cannot read {path}: {e}");
+            return Err(EXIT_USAGE);
+        }
+    };
+    match rasp_dsl::parse_model(&source, &path) {
+        Ok(model) => Ok(Loaded {
+            path,
+            source,
+            model,
+            parse_time: t.elapsed(),
+        }),
+        Err(d) => {
+            print_diagnostics(&d, &source, &path);
+            Err(EXIT_INVALID)
+        }
+    }
+}
+
+/// Prints diagnostics and a count line on stderr.
+pub fn print_diagnostics(d: &Diagnostics, source: &str, path: &str) {
+    eprint!("{}", d.render(source, path, stderr_color()));
+    let n = d.len();
+    eprintln!("{path}: {n} error{}", if n == 1 { "" } else { "s" });
+}
+
+/// The CAS's errors as diagnostics pointing into the source (the whole file
+/// when an error carries no span).
+pub fn cas_diagnostics(errors: &[CasError]) -> Diagnostics {
+    Diagnostics::from_vec(
+        errors
+            .iter()
+            .map(|e| {
+                let span = e.span().unwrap_or_default();
+                Diagnostic::new(span, e.to_string())
+            })
+            .collect(),
+    )
+}
