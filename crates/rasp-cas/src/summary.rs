@@ -23,7 +23,8 @@ pub struct CheckSummary {
     pub internal_dynamics_dim: usize,
     /// Warnings as sentences.
     pub warnings: Vec<String>,
-    /// Output names, for the human rendering.
+    /// Output names, for the human rendering (the model's own list is in the report).
+    #[serde(skip)]
     pub outputs: Vec<String>,
     /// DAG nodes of `A(x)` (all entries, shared).
     pub decoupling_dag_nodes: usize,

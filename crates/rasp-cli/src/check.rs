@@ -86,6 +86,9 @@ pub struct CheckReport {
     pub domain: Vec<FunctionReport>,
     /// Errors, in source order (empty when valid).
     pub errors: Vec<ErrorReport>,
+    /// What the CAS found: relative degree, decoupling matrix, warnings.
+    #[serde(flatten)]
+    pub cas: Option<rasp_cas::CheckSummary>,
 }
 
 fn function(model: &Model, f: &rasp_dsl::OutputFn) -> FunctionReport {
@@ -131,6 +134,7 @@ pub fn build_report(path: &str, source: &str, result: &Result<Model, Diagnostics
                 guide: model.guide.as_ref().map(|g| function(model, g)),
                 domain: model.domain.iter().map(|d| function(model, d)).collect(),
                 errors: Vec::new(),
+                cas: None,
             }
         }
         Err(diagnostics) => CheckReport {
@@ -147,22 +151,45 @@ pub fn build_report(path: &str, source: &str, result: &Result<Model, Diagnostics
             target: None,
             guide: None,
             domain: Vec::new(),
-            errors: diagnostics
-                .iter()
-                .map(|d| {
-                    let (line, column) = d.line_col(source);
-                    let (end_line, end_column) = line_col(source, d.span.end);
-                    ErrorReport {
-                        line,
-                        column,
-                        end_line,
-                        end_column,
-                        message: d.message.clone(),
-                        help: d.help.clone(),
-                    }
-                })
-                .collect(),
+            errors: error_reports(diagnostics, source),
+            cas: None,
         },
+    }
+}
+
+fn error_reports(diagnostics: &Diagnostics, source: &str) -> Vec<ErrorReport> {
+    diagnostics
+        .iter()
+        .map(|d| {
+            let (line, column) = d.line_col(source);
+            let (end_line, end_column) = line_col(source, d.span.end);
+            ErrorReport {
+                line,
+                column,
+                end_line,
+                end_column,
+                message: d.message.clone(),
+                help: d.help.clone(),
+            }
+        })
+        .collect()
+}
+
+/// Runs the CAS on a valid model: adds its summary, or its errors (which
+/// make the model invalid), and returns them as diagnostics for rendering.
+fn add_analysis(report: &mut CheckReport, model: &Model, source: &str) -> Option<Diagnostics> {
+    let mut cas = rasp_cas::Cas::new();
+    match rasp_cas::analyse(model, &mut cas) {
+        Ok(a) => {
+            report.cas = Some(rasp_cas::CheckSummary::new(&a, &mut cas));
+            None
+        }
+        Err(errors) => {
+            let d = crate::load::cas_diagnostics(&errors);
+            report.valid = false;
+            report.errors = error_reports(&d, source);
+            Some(d)
+        }
     }
 }
 
@@ -231,7 +258,15 @@ pub fn run(args: &CheckArgs) -> ExitCode {
         Err(e) => return not_utf8(args, &path, &e),
     };
     let result = rasp_dsl::parse_model(&source, &path);
-    let report = build_report(&path, &source, &result);
+    let mut report = build_report(&path, &source, &result);
+    let cas_errors = match &result {
+        Ok(model) => add_analysis(&mut report, model, &source),
+        Err(_) => None,
+    };
+    let result = match cas_errors {
+        Some(d) => Err(d),
+        None => result,
+    };
     if args.json {
         match serde_json::to_string_pretty(&report) {
             Ok(text) => println!("{text}"),
@@ -242,7 +277,14 @@ pub fn run(args: &CheckArgs) -> ExitCode {
         }
     } else {
         match &result {
-            Ok(_) => print!("{}", render_summary(&report)),
+            Ok(_) => {
+                print!("{}", render_summary(&report));
+                if let Some(cas) = &report.cas {
+                    for line in cas.to_string().lines() {
+                        println!("  {line}");
+                    }
+                }
+            }
             Err(diagnostics) => {
                 let color =
                     std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
@@ -292,6 +334,7 @@ fn not_utf8(args: &CheckArgs, path: &str, e: &std::string::FromUtf8Error) -> Exi
                 message,
                 help: None,
             }],
+            cas: None,
         };
         if let Ok(text) = serde_json::to_string_pretty(&report) {
             println!("{text}");

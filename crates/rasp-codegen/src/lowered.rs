@@ -1,0 +1,298 @@
+//! A whole control law lowered to programs, and its interpreter, which
+//! computes exactly what the generated code computes.
+
+use rasp_cas::Id;
+use rasp_poly::Poly;
+
+use crate::builder::Builder;
+use crate::error::CodegenError;
+use crate::law::{Certification, ControlLaw};
+use crate::lower::CasLowerer;
+use crate::polyeval::{PolyStrategy, lower_polys};
+use crate::program::{Program, Reg};
+use crate::solve::{PIVOT_TOLERANCE, solve};
+
+/// Outcome of one evaluation of the control law (the C status codes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Status {
+    /// `u` holds the control input (C: 0).
+    Ok,
+    /// The decoupling matrix is singular within the pivot tolerance (C: 1).
+    Singular,
+    /// A state, an intermediate result or the input is NaN or infinite (C: 2).
+    NonFinite,
+}
+
+impl Status {
+    /// The C return code: 0, 1 or 2.
+    pub fn code(self) -> i32 {
+        match self {
+            Status::Ok => 0,
+            Status::Singular => 1,
+            Status::NonFinite => 2,
+        }
+    }
+}
+
+/// Choices of the lowering.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Config {
+    /// How polynomials in eta are evaluated.
+    pub poly: PolyStrategy,
+    /// Relative pivot threshold of the solve.
+    pub pivot_tolerance: f64,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            poly: PolyStrategy::default(),
+            pivot_tolerance: PIVOT_TOLERANCE,
+        }
+    }
+}
+
+/// Names and provenance of a law, for the headers of generated files.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LawInfo {
+    /// The model name as a C identifier.
+    pub ident: String,
+    /// The model name as written.
+    pub name: String,
+    /// The model file.
+    pub source: String,
+    /// Certification status.
+    pub certified: Certification,
+    /// State names.
+    pub states: Vec<String>,
+    /// Input names.
+    pub inputs: Vec<String>,
+    /// Output names.
+    pub outputs: Vec<String>,
+    /// Relative degrees.
+    pub chains: Vec<usize>,
+    /// Names of the chain coordinates.
+    pub eta_names: Vec<String>,
+    /// Short definitions of the chain coordinates in the states, where they
+    /// fit on a line (`None` for long ones).
+    pub eta_text: Vec<Option<String>>,
+}
+
+/// The control law as three programs over the states: the control program
+/// (outputs `A(x)` row-major, then `v(eta(x)) - alpha(x)`), the certificate
+/// and the chain coordinates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoweredLaw {
+    info: LawInfo,
+    config: Config,
+    control: Program,
+    certificate: Program,
+    eta: Program,
+}
+
+/// Reusable buffers for evaluations without allocation.
+#[derive(Clone, Debug, Default)]
+pub struct Scratch {
+    regs: Vec<f64>,
+    out: Vec<f64>,
+    w: Vec<f64>,
+}
+
+/// Longest chain-coordinate definition printed in a header comment.
+const ETA_TEXT_LIMIT: usize = 72;
+
+impl LoweredLaw {
+    /// Lowers `law` with the default configuration.
+    pub fn new(law: &ControlLaw) -> Result<LoweredLaw, CodegenError> {
+        LoweredLaw::with_config(law, Config::default())
+    }
+
+    /// Lowers `law`.
+    pub fn with_config(law: &ControlLaw, config: Config) -> Result<LoweredLaw, CodegenError> {
+        law.validate()?;
+        let tol = config.pivot_tolerance;
+        if !(tol.is_finite() && (0.0..1.0).contains(&tol)) {
+            return Err(CodegenError::PivotTolerance(tol));
+        }
+        let states: Vec<Id> = law.states.iter().map(|s| s.1).collect();
+        let nx = states.len();
+
+        // Control: eta, v(eta), A, alpha in one program so that they share
+        // every common subexpression.
+        let a_ids: Vec<Id> = law.a.iter().flatten().copied().collect();
+        let mut b = Builder::new(nx);
+        let mut low = CasLowerer::new(law.cas, &states);
+        let all: Vec<Id> = law
+            .eta
+            .iter()
+            .chain(&a_ids)
+            .chain(&law.alpha)
+            .copied()
+            .collect();
+        low.prepare(&all);
+        let eta = lower_all(&mut low, &mut b, &law.eta)?;
+        let v_polys: Vec<&Poly> = law.v.iter().collect();
+        let v = lower_polys(&mut b, &v_polys, &eta, config.poly);
+        let a = lower_all(&mut low, &mut b, &a_ids)?;
+        let alpha = lower_all(&mut low, &mut b, &law.alpha)?;
+        let rhs: Vec<Reg> = v.iter().zip(&alpha).map(|(&v, &al)| b.sub(v, al)).collect();
+        let outputs: Vec<Reg> = a.iter().chain(&rhs).copied().collect();
+        let control = b.finish(&outputs);
+
+        let mut b = Builder::new(nx);
+        let mut low = CasLowerer::new(law.cas, &states);
+        low.prepare(&law.eta);
+        let eta = lower_all(&mut low, &mut b, &law.eta)?;
+        let psi = lower_polys(&mut b, &[&law.certificate], &eta, config.poly);
+        let certificate = b.finish(&psi);
+
+        let mut b = Builder::new(nx);
+        let mut low = CasLowerer::new(law.cas, &states);
+        low.prepare(&law.eta);
+        let eta = lower_all(&mut low, &mut b, &law.eta)?;
+        let eta = b.finish(&eta);
+
+        let eta_text = law
+            .eta
+            .iter()
+            .map(|&id| {
+                // tree_size bounds the text before it is built.
+                if law.cas.tree_size(&[id]) > ETA_TEXT_LIMIT as u64 {
+                    return None;
+                }
+                let t = law.cas.to_text(id);
+                (t.len() <= ETA_TEXT_LIMIT).then_some(t)
+            })
+            .collect();
+        let info = LawInfo {
+            ident: law.ident(),
+            name: law.name.clone(),
+            source: law.source.clone(),
+            certified: law.certified.clone(),
+            states: law.states.iter().map(|s| s.0.clone()).collect(),
+            inputs: law.inputs.clone(),
+            outputs: law.outputs.clone(),
+            chains: law.chains.clone(),
+            eta_names: law.eta_names(),
+            eta_text,
+        };
+        Ok(LoweredLaw {
+            info,
+            config,
+            control,
+            certificate,
+            eta,
+        })
+    }
+
+    /// Names and provenance.
+    pub fn info(&self) -> &LawInfo {
+        &self.info
+    }
+
+    /// The configuration it was lowered with.
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// Number of states.
+    pub fn nx(&self) -> usize {
+        self.info.states.len()
+    }
+
+    /// Number of inputs.
+    pub fn nu(&self) -> usize {
+        self.info.inputs.len()
+    }
+
+    /// Number of chain coordinates.
+    pub fn neta(&self) -> usize {
+        self.info.eta_names.len()
+    }
+
+    /// The control program: outputs `A(x)` row-major, then `v - alpha`.
+    pub fn control_program(&self) -> &Program {
+        &self.control
+    }
+
+    /// The certificate program: one output, `Psi(x)`.
+    pub fn certificate_program(&self) -> &Program {
+        &self.certificate
+    }
+
+    /// The chain-coordinate program: outputs `eta(x)`.
+    pub fn eta_program(&self) -> &Program {
+        &self.eta
+    }
+
+    /// `u = A(x)^-1 (v(eta(x)) - alpha(x))`; `u` is zeroed unless the status
+    /// is `Ok`. A state or input slice of the wrong length counts as a
+    /// non-finite input.
+    pub fn control(&self, x: &[f64], u: &mut [f64]) -> Status {
+        self.control_with(x, u, &mut Scratch::default())
+    }
+
+    /// [`LoweredLaw::control`] with caller-provided buffers.
+    pub fn control_with(&self, x: &[f64], u: &mut [f64], s: &mut Scratch) -> Status {
+        let m = self.nu();
+        let status = self.control_status(x, u.len(), s);
+        match status {
+            Status::Ok => u.copy_from_slice(&s.w[..m]),
+            _ => u.fill(0.0),
+        }
+        status
+    }
+
+    fn control_status(&self, x: &[f64], u_len: usize, s: &mut Scratch) -> Status {
+        let m = self.nu();
+        if x.len() != self.nx() || u_len != m || !all_finite(x) {
+            return Status::NonFinite;
+        }
+        s.out.clear();
+        s.out.resize(self.control.n_outputs(), 0.0);
+        if self.control.eval(x, &mut s.out, &mut s.regs).is_err() || !all_finite(&s.out) {
+            return Status::NonFinite;
+        }
+        s.w.clear();
+        s.w.resize(m, 0.0);
+        let (a, b) = s.out.split_at_mut(m * m);
+        if !solve(a, b, m, self.config.pivot_tolerance, &mut s.w) {
+            return Status::Singular;
+        }
+        if !all_finite(&s.w) {
+            return Status::NonFinite;
+        }
+        Status::Ok
+    }
+
+    /// `Psi(x)`; NaN for a non-finite state or a slice of the wrong length.
+    pub fn certificate(&self, x: &[f64]) -> f64 {
+        if x.len() != self.nx() || !all_finite(x) {
+            return f64::NAN;
+        }
+        let mut out = [0.0];
+        match self.certificate.eval(x, &mut out, &mut Vec::new()) {
+            Ok(()) => out[0],
+            Err(_) => f64::NAN,
+        }
+    }
+
+    /// `eta(x)` into `out`; all NaN for a non-finite state or wrong lengths.
+    pub fn eta(&self, x: &[f64], out: &mut [f64]) {
+        if x.len() != self.nx() || !all_finite(x) {
+            out.fill(f64::NAN);
+            return;
+        }
+        if self.eta.eval(x, out, &mut Vec::new()).is_err() {
+            out.fill(f64::NAN);
+        }
+    }
+}
+
+fn lower_all(low: &mut CasLowerer, b: &mut Builder, ids: &[Id]) -> Result<Vec<Reg>, CodegenError> {
+    ids.iter().map(|&id| low.lower(b, id)).collect()
+}
+
+fn all_finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}

@@ -1,0 +1,247 @@
+//! Lowering polynomials in the chain coordinates: multivariate Horner, or a
+//! monomial table shared by all polynomials of one program.
+//!
+//! Horner has the fewest operations for one dense polynomial, but one long
+//! chain of dependent operations; the table computes every monomial once
+//! (one multiplication each, from a monomial already in the table) and sums
+//! the terms pairwise, which shares work between `v_1 .. v_m` and leaves
+//! the processor independent operations to overlap.
+
+use std::collections::BTreeMap;
+
+use num_traits::Zero;
+use rasp_poly::{Poly, Q};
+
+use crate::builder::Builder;
+use crate::lower::{Signed1, power, scaled, signed_sum};
+use crate::program::Reg;
+use crate::round::q_to_f64;
+
+/// How polynomials in eta are lowered.
+///
+/// Measured on the examples (`examples/law_table.rs`): the generated C and
+/// Rust run equally fast either way within the noise of the measurement
+/// (the eta, `A(x)` and `alpha(x)` code around the polynomials gives the
+/// processor enough independent work to hide Horner's dependency chains),
+/// while Horner usually needs fewer instructions. So the default picks
+/// whichever is smaller, per program.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum PolyStrategy {
+    /// Multivariate Horner, variables in order, one polynomial at a time.
+    Horner,
+    /// A monomial table shared by all polynomials of the program.
+    Table,
+    /// Whichever of the two gives fewer instructions for the program.
+    #[default]
+    Fewest,
+}
+
+/// Lowers `polys` over the registers `vars` (variable `k` is `vars[k]`).
+pub(crate) fn lower_polys(
+    b: &mut Builder,
+    polys: &[&Poly],
+    vars: &[Reg],
+    strategy: PolyStrategy,
+) -> Vec<Reg> {
+    match strategy {
+        PolyStrategy::Horner => polys.iter().map(|p| horner(b, p, vars)).collect(),
+        PolyStrategy::Table => {
+            let mut table = MonomialTable::new(vars);
+            polys.iter().map(|p| table.poly(b, p)).collect()
+        }
+        PolyStrategy::Fewest => {
+            let mut hb = b.clone();
+            let h = lower_polys(&mut hb, polys, vars, PolyStrategy::Horner);
+            let mut tb = b.clone();
+            let t = lower_polys(&mut tb, polys, vars, PolyStrategy::Table);
+            let h_ops = hb.finish(&h).op_count();
+            let t_ops = tb.finish(&t).op_count();
+            if h_ops < t_ops {
+                *b = hb;
+                h
+            } else {
+                *b = tb;
+                t
+            }
+        }
+    }
+}
+
+/// Monomials computed so far, by exponent vector.
+struct MonomialTable<'v> {
+    vars: &'v [Reg],
+    known: BTreeMap<Vec<u32>, Reg>,
+}
+
+impl<'v> MonomialTable<'v> {
+    fn new(vars: &'v [Reg]) -> MonomialTable<'v> {
+        MonomialTable {
+            vars,
+            known: BTreeMap::new(),
+        }
+    }
+
+    /// The register of `x^exps` (not the constant monomial).
+    fn monomial(&mut self, b: &mut Builder, exps: &[u32]) -> Reg {
+        if let Some(&r) = self.known.get(exps) {
+            return r;
+        }
+        let degree: u32 = exps.iter().sum();
+        let r = if degree == 1 {
+            let k = exps.iter().position(|&e| e == 1).unwrap_or(0);
+            self.vars[k]
+        } else {
+            // One multiplication by a variable from a monomial already
+            // known, if there is one; else through the lowest variable.
+            let divisors: Vec<usize> = (0..exps.len()).filter(|&k| exps[k] > 0).collect();
+            let pick = divisors
+                .iter()
+                .copied()
+                .find(|&k| {
+                    let mut d = exps.to_vec();
+                    d[k] -= 1;
+                    self.known.contains_key(&d)
+                })
+                .unwrap_or(divisors[0]);
+            let mut d = exps.to_vec();
+            d[pick] -= 1;
+            let rest = self.monomial(b, &d);
+            b.mul(rest, self.vars[pick])
+        };
+        self.known.insert(exps.to_vec(), r);
+        r
+    }
+
+    fn poly(&mut self, b: &mut Builder, p: &Poly) -> Reg {
+        let mut items: Vec<Signed1> = Vec::with_capacity(p.len());
+        let mut constant: Option<&Q> = None;
+        // Terms come in graded order, so lower monomials enter the table
+        // before the monomials built from them.
+        for (exps, c) in p.terms() {
+            if exps.iter().all(|&e| e == 0) {
+                constant = Some(c);
+                continue;
+            }
+            let m = self.monomial(b, exps);
+            items.push(scaled(b, c, m));
+        }
+        if let Some(c) = constant {
+            let neg = c < &Q::zero();
+            let k = b.constant(q_to_f64(&if neg { -c } else { c.clone() }));
+            items.push(Signed1 {
+                negative: neg,
+                reg: k,
+            });
+        }
+        signed_sum(b, &items)
+    }
+}
+
+/// A polynomial as a list of (exponents, coefficient) terms.
+type Terms<'p> = Vec<(&'p [u32], &'p Q)>;
+
+/// Multivariate Horner: `p = sum_k x_0^k q_k(x_1, ...)`, Horner in `x_0`
+/// with the `q_k` done the same way in the remaining variables.
+fn horner(b: &mut Builder, p: &Poly, vars: &[Reg]) -> Reg {
+    let terms: Terms = p.terms().collect();
+    horner_terms(b, &terms, vars, 0)
+}
+
+fn horner_terms(b: &mut Builder, terms: &Terms, vars: &[Reg], var: usize) -> Reg {
+    if terms.is_empty() {
+        return b.constant(0.0);
+    }
+    if var >= vars.len() {
+        // Only the constant term is left.
+        let c: Q = terms.iter().map(|t| t.1.clone()).sum();
+        return b.constant(q_to_f64(&c));
+    }
+    let mut groups: BTreeMap<u32, Terms> = BTreeMap::new();
+    for &(e, c) in terms {
+        groups.entry(e[var]).or_default().push((e, c));
+    }
+    let x = vars[var];
+    // From the highest power down: acc = acc * x^(gap) + q_k.
+    let mut acc: Option<(Reg, u32)> = None;
+    for (&k, group) in groups.iter().rev() {
+        let q = horner_terms(b, group, vars, var + 1);
+        acc = Some(match acc {
+            None => (q, k),
+            Some((a, prev)) => {
+                let xp = power(b, x, u64::from(prev - k));
+                let t = b.mul(a, xp);
+                (b.add(t, q), k)
+            }
+        });
+    }
+    match acc {
+        Some((a, 0)) => a,
+        Some((a, k)) => {
+            let xp = power(b, x, u64::from(k));
+            b.mul(a, xp)
+        }
+        None => b.constant(0.0),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn q(n: i64, d: i64) -> Q {
+        Q::new(n.into(), d.into())
+    }
+
+    /// Lowers `polys` with `strategy` and compares with `Poly::eval_f64`.
+    fn check(polys: &[Poly], strategy: PolyStrategy, ops: usize) {
+        let n = polys[0].nvars();
+        let mut b = Builder::new(n);
+        let vars: Vec<Reg> = (0..n).map(|k| b.input(k)).collect();
+        let refs: Vec<&Poly> = polys.iter().collect();
+        let regs = lower_polys(&mut b, &refs, &vars, strategy);
+        let prog = b.finish(&regs);
+        assert_eq!(prog.op_count(), ops, "{strategy:?}: {prog:?}");
+        for x in [[0.5, -1.25, 2.0], [1.5, 0.75, -0.3]] {
+            let x = &x[..n];
+            let mut out = vec![0.0; polys.len()];
+            prog.eval(x, &mut out, &mut Vec::new()).expect("arity");
+            for (p, got) in polys.iter().zip(&out) {
+                let want = p.eval_f64(x);
+                assert!(
+                    (got - want).abs() <= 1e-13 * want.abs().max(1.0),
+                    "{got} vs {want}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn both_strategies_agree_with_eval() {
+        // p = 3 x^2 y - x y + 1/2 y^3 - 7,  r = x^2 y + y
+        let p = Poly::from_terms(
+            2,
+            [
+                (vec![2, 1], q(3, 1)),
+                (vec![1, 1], q(-1, 1)),
+                (vec![0, 3], q(1, 2)),
+                (vec![0, 0], q(-7, 1)),
+            ],
+        );
+        let r = Poly::from_terms(2, [(vec![2, 1], q(1, 1)), (vec![0, 1], q(1, 1))]);
+        // Horner: p = ((3y) x - y) x + (y^3/2 - 7) with y^3 = y^2 y: 9
+        // operations; r = y x^2 + y: 3 more (x^2 is not in p's Horner form).
+        check(&[p.clone(), r.clone()], PolyStrategy::Horner, 12);
+        // Table: xy, y^2, y^3, x^2 y = (xy) x: 4; p: two scalings (-xy
+        // needs none) and 3 sums; r: one sum, its monomials are known.
+        check(&[p.clone(), r.clone()], PolyStrategy::Table, 10);
+        check(&[p, r], PolyStrategy::Fewest, 10);
+    }
+
+    #[test]
+    fn constants_and_zero() {
+        check(&[Poly::zero(2)], PolyStrategy::Horner, 0);
+        check(&[Poly::zero(2)], PolyStrategy::Table, 0);
+        check(&[Poly::constant(2, q(-5, 3))], PolyStrategy::Table, 0);
+        check(&[Poly::constant(2, q(-5, 3))], PolyStrategy::Horner, 0);
+    }
+}

@@ -1,0 +1,272 @@
+//! The Rust printer: `NAME_controller.rs`, one module, `std` only.
+
+use crate::formatter::Formatter;
+use crate::header::{FnNames, header_lines};
+use crate::lowered::LoweredLaw;
+use crate::program::{Func, Inst, Program};
+use crate::render::{Expr, Plan, Prec, Syntax, at_least, plan, shortest, text};
+
+struct Rust;
+
+impl Syntax for Rust {
+    fn literal(&self, c: f64) -> (String, Prec) {
+        if c.is_nan() {
+            return ("f64::NAN".into(), Prec::Postfix);
+        }
+        if c.is_infinite() {
+            return if c > 0.0 {
+                ("f64::INFINITY".into(), Prec::Postfix)
+            } else {
+                ("f64::NEG_INFINITY".into(), Prec::Postfix)
+            };
+        }
+        let p = if c.is_sign_negative() {
+            Prec::Unary
+        } else {
+            Prec::Postfix
+        };
+        (shortest(c), p)
+    }
+
+    fn call(&self, f: Func, arg: (String, Prec), literal: bool) -> String {
+        let name = match f {
+            Func::Sin => "sin",
+            Func::Cos => "cos",
+            Func::Exp => "exp",
+            Func::Log => "ln",
+            Func::Sqrt => "sqrt",
+        };
+        // A method on an unsuffixed literal does not type-check.
+        let arg = if literal {
+            (format!("{}_f64", arg.0), arg.1)
+        } else {
+            arg
+        };
+        format!("{}.{name}()", at_least(arg, Prec::Postfix))
+    }
+}
+
+fn expr(e: &Expr) -> String {
+    text(e, &Rust).0
+}
+
+fn temps(f: &mut Formatter, plan: &Plan) {
+    for (k, e) in plan.temps.iter().enumerate() {
+        f.line(format!("let t{k} = {};", expr(e)));
+    }
+}
+
+/// Whether the program reads the state at all (else `x` is unused).
+fn reads_state(p: &Program) -> bool {
+    p.insts().iter().any(|i| matches!(i, Inst::Input(_)))
+}
+
+/// The module source.
+pub(crate) fn emit(law: &LoweredLaw) -> String {
+    let info = law.info();
+    let id = &info.ident;
+    let m = law.nu();
+    let mut f = Formatter::new();
+    let names = FnNames {
+        control: "control",
+        certificate: "certificate",
+        eta: "eta",
+    };
+    for l in header_lines(law, &format!("{id}_controller.rs"), &names) {
+        f.line(if l.is_empty() {
+            "//!".to_string()
+        } else {
+            format!("//! {l}")
+        });
+    }
+    f.blank();
+    f.line("// Coefficients are exact rationals rounded to the nearest f64; one that");
+    f.line("// happens to lie near a named constant such as PI is not that constant.");
+    f.line("#![allow(clippy::approx_constant)]");
+    f.blank();
+    f.line("/// Number of states.");
+    f.line(format!("pub const NX: usize = {};", law.nx()));
+    f.line("/// Number of inputs.");
+    f.line(format!("pub const NU: usize = {};", law.nu()));
+    f.line("/// Number of chain coordinates.");
+    f.line(format!("pub const NETA: usize = {};", law.neta()));
+    f.blank();
+    f.line("/// Relative pivot threshold of the solve.");
+    f.line(format!(
+        "const PIVOT_TOL: f64 = {};",
+        shortest(law.config().pivot_tolerance)
+    ));
+    f.blank();
+    f.line("/// Outcome of [`control`].");
+    f.line("#[derive(Clone, Copy, Debug, PartialEq, Eq)]");
+    f.block("pub enum Status {", "}", |f| {
+        f.line("/// `u` holds the control input.");
+        f.line("Ok,");
+        f.line("/// The decoupling matrix A(x) is singular within the pivot threshold.");
+        f.line("Singular,");
+        f.line("/// A state, an intermediate value or the input is NaN or infinite.");
+        f.line("NonFinite,");
+    });
+    f.blank();
+
+    let p = law.control_program();
+    let pl = plan(p);
+    f.line("/// `u = A(x)^-1 (v(eta(x)) - alpha(x))`; `u` is zeroed unless the status is `Ok`.");
+    let xname = if reads_state(p) { "x" } else { "_x" };
+    f.block(
+        format!("pub fn control({xname}: &[f64; NX], u: &mut [f64; NU]) -> Status {{"),
+        "}",
+        |f| {
+            f.block(
+                format!("if !{xname}.iter().all(|v| v.is_finite()) {{"),
+                "}",
+                |f| {
+                    f.line("*u = [0.0; NU];");
+                    f.line("return Status::NonFinite;");
+                },
+            );
+            temps(f, &pl);
+            f.line("// decoupling matrix A(x)");
+            f.line("let mut a = [[0.0; NU]; NU];");
+            for (k, e) in pl.outputs[..m * m].iter().enumerate() {
+                f.line(format!("a[{}][{}] = {};", k / m, k % m, expr(e)));
+            }
+            f.line("// v(eta(x)) - alpha(x)");
+            f.line("let mut b = [0.0; NU];");
+            for (k, e) in pl.outputs[m * m..].iter().enumerate() {
+                f.line(format!("b[{k}] = {};", expr(e)));
+            }
+            f.line("let status = finish(&mut a, &mut b, u);");
+            f.block("if status != Status::Ok {", "}", |f| {
+                f.line("*u = [0.0; NU];");
+            });
+            f.line("status");
+        },
+    );
+    f.blank();
+    f.line("/// Checks, solves `a u = b` and checks again.");
+    f.block(
+        "fn finish(a: &mut [[f64; NU]; NU], b: &mut [f64; NU], u: &mut [f64; NU]) -> Status {",
+        "}",
+        |f| {
+            f.block(
+                "if !a.iter().flatten().chain(b.iter()).all(|v| v.is_finite()) {",
+                "}",
+                |f| f.line("return Status::NonFinite;"),
+            );
+            f.line("let mut w = [0.0; NU];");
+            f.block("if !solve(a, b, &mut w) {", "}", |f| {
+                f.line("return Status::Singular;");
+            });
+            f.block("if !w.iter().all(|v| v.is_finite()) {", "}", |f| {
+                f.line("return Status::NonFinite;");
+            });
+            f.line("*u = w;");
+            f.line("Status::Ok");
+        },
+    );
+    f.blank();
+    solve(&mut f);
+    f.blank();
+
+    let p = law.certificate_program();
+    let pl = plan(p);
+    let xname = if reads_state(p) { "x" } else { "_x" };
+    f.line("/// The certificate `Psi(x)`; NaN for a non-finite state.");
+    f.block(
+        format!("pub fn certificate({xname}: &[f64; NX]) -> f64 {{"),
+        "}",
+        |f| {
+            f.block(
+                format!("if !{xname}.iter().all(|v| v.is_finite()) {{"),
+                "}",
+                |f| {
+                    f.line("return f64::NAN;");
+                },
+            );
+            temps(f, &pl);
+            f.line(expr(&pl.outputs[0]));
+        },
+    );
+    f.blank();
+
+    let p = law.eta_program();
+    let pl = plan(p);
+    let xname = if reads_state(p) { "x" } else { "_x" };
+    f.line("/// The chain coordinates `eta(x)`; NaN for a non-finite state.");
+    f.block(
+        format!("pub fn eta({xname}: &[f64; NX], eta: &mut [f64; NETA]) {{"),
+        "}",
+        |f| {
+            f.block(
+                format!("if !{xname}.iter().all(|v| v.is_finite()) {{"),
+                "}",
+                |f| {
+                    f.line("*eta = [f64::NAN; NETA];");
+                    f.line("return;");
+                },
+            );
+            temps(f, &pl);
+            for (k, (e, name)) in pl.outputs.iter().zip(&info.eta_names).enumerate() {
+                f.line(format!("eta[{k}] = {}; // {name}", expr(e)));
+            }
+        },
+    );
+    f.finish()
+}
+
+/// The elimination, line for line the algorithm of `crate::solve`.
+fn solve(f: &mut Formatter) {
+    f.line("/// Solves `a w = b` by Gaussian elimination with partial pivoting,");
+    f.line("/// overwriting `a` and `b`; `false` when a pivot is at most `PIVOT_TOL`");
+    f.line("/// times the largest `|a_ij|` (A(x) singular for the controller).");
+    f.line("// The same row and column numbers index `a`, `b` and `w`, which reads");
+    f.line("// more plainly than zipped iterators and matches the C version.");
+    f.line("#[allow(clippy::needless_range_loop)]");
+    f.block(
+        "fn solve(a: &mut [[f64; NU]; NU], b: &mut [f64; NU], w: &mut [f64; NU]) -> bool {",
+        "}",
+        |f| {
+            f.line("let mut scale = 0.0_f64;");
+            f.block("for row in a.iter() {", "}", |f| {
+                f.block("for e in row {", "}", |f| {
+                    f.line("let e = e.abs();");
+                    f.block("if e > scale {", "}", |f| f.line("scale = e;"));
+                });
+            });
+            f.block("for k in 0..NU {", "}", |f| {
+                f.line("let mut p = k;");
+                f.line("let mut best = a[k][k].abs();");
+                f.block("for i in k + 1..NU {", "}", |f| {
+                    f.line("let e = a[i][k].abs();");
+                    f.block("if e > best {", "}", |f| {
+                        f.line("best = e;");
+                        f.line("p = i;");
+                    });
+                });
+                f.block("if best <= PIVOT_TOL * scale {", "}", |f| {
+                    f.line("return false;");
+                });
+                f.block("if p != k {", "}", |f| {
+                    f.line("a.swap(k, p);");
+                    f.line("b.swap(k, p);");
+                });
+                f.block("for i in k + 1..NU {", "}", |f| {
+                    f.line("let g = a[i][k] / a[k][k];");
+                    f.block("for j in k + 1..NU {", "}", |f| {
+                        f.line("a[i][j] -= g * a[k][j];");
+                    });
+                    f.line("b[i] -= g * b[k];");
+                });
+            });
+            f.block("for k in (0..NU).rev() {", "}", |f| {
+                f.line("let mut s = b[k];");
+                f.block("for j in k + 1..NU {", "}", |f| {
+                    f.line("s -= a[k][j] * w[j];");
+                });
+                f.line("w[k] = s / a[k][k];");
+            });
+            f.line("true");
+        },
+    );
+}

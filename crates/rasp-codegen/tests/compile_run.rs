@@ -1,0 +1,410 @@
+//! Compile-and-run: the generated C (strict gcc flags) and Rust (rustc,
+//! warnings denied, and clippy) evaluated at 1,000 seeded random states per
+//! example, against the interpreter (bit for bit) and against an
+//! independent reference (CAS evaluator + nalgebra).
+
+mod common;
+
+use std::io::Write;
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+use common::{Example, example, singular_state};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rasp_codegen::{Lang, LoweredLaw, Status, write_lowered};
+
+/// Random states per example.
+const SAMPLES: usize = 1000;
+/// Every this many samples is moved onto the singular set of A(x).
+const SINGULAR_EVERY: usize = 20;
+/// Condition numbers up to this must give status 0 and match the reference.
+const WELL_CONDITIONED: f64 = 1e4;
+/// Condition numbers above this must give status 1 (singular).
+const ILL_CONDITIONED: f64 = 1e13;
+
+const C_DRIVER: &str = r#"#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "NAME_controller.h"
+
+static double get(char **p)
+{
+    uint64_t bits = strtoull(*p, p, 16);
+    double d;
+    memcpy(&d, &bits, sizeof d);
+    return d;
+}
+
+static void put(double d)
+{
+    uint64_t bits;
+    memcpy(&bits, &d, sizeof bits);
+    printf(" %016llx", (unsigned long long)bits);
+}
+
+int main(void)
+{
+    char line[4096];
+    while (fgets(line, sizeof line, stdin)) {
+        double x[NAME_NX], u[NAME_NU], eta[NAME_NETA];
+        char *p = line;
+        int i, status;
+        for (i = 0; i < NAME_NX; ++i) {
+            x[i] = get(&p);
+        }
+        status = NAME_control(x, u);
+        printf("%d", status);
+        for (i = 0; i < NAME_NU; ++i) {
+            put(u[i]);
+        }
+        put(NAME_certificate(x));
+        NAME_eta(x, eta);
+        for (i = 0; i < NAME_NETA; ++i) {
+            put(eta[i]);
+        }
+        printf("\n");
+    }
+    return 0;
+}
+"#;
+
+const RUST_DRIVER: &str = r#"mod NAME_controller;
+
+use std::io::{BufRead, Write};
+
+use NAME_controller::{NETA, NU, NX, Status};
+
+fn main() {
+    let stdin = std::io::stdin();
+    let mut out = std::io::BufWriter::new(std::io::stdout());
+    for line in stdin.lock().lines() {
+        let line = line.expect("stdin");
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .map(|h| f64::from_bits(u64::from_str_radix(h, 16).expect("hex")))
+            .collect();
+        let x: [f64; NX] = v.try_into().expect("NX values");
+        let mut u = [0.0; NU];
+        let code = match NAME_controller::control(&x, &mut u) {
+            Status::Ok => 0,
+            Status::Singular => 1,
+            Status::NonFinite => 2,
+        };
+        let mut eta = [0.0; NETA];
+        NAME_controller::eta(&x, &mut eta);
+        let psi = NAME_controller::certificate(&x);
+        write!(out, "{code}").expect("stdout");
+        for v in u.iter().chain([psi].iter()).chain(eta.iter()) {
+            write!(out, " {:016x}", v.to_bits()).expect("stdout");
+        }
+        writeln!(out).expect("stdout");
+    }
+}
+"#;
+
+/// One line of driver output.
+#[derive(Clone, Debug, PartialEq)]
+struct Answer {
+    status: i32,
+    u: Vec<f64>,
+    psi: f64,
+    eta: Vec<f64>,
+}
+
+fn run(cmd: &mut Command, what: &str) {
+    let out = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("{what}: cannot run: {e}"));
+    assert!(
+        out.status.success(),
+        "{what} failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn drive(exe: &Path, input: &str, nu: usize, neta: usize) -> Vec<Answer> {
+    let mut child = Command::new(exe)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("driver starts");
+    child
+        .stdin
+        .take()
+        .expect("stdin")
+        .write_all(input.as_bytes())
+        .expect("driver reads");
+    let out = child.wait_with_output().expect("driver runs");
+    assert!(out.status.success(), "driver {} failed", exe.display());
+    String::from_utf8(out.stdout)
+        .expect("utf-8")
+        .lines()
+        .map(|l| {
+            let mut it = l.split_whitespace();
+            let status = it.next().and_then(|s| s.parse().ok()).expect("status");
+            let vals: Vec<f64> = it
+                .map(|h| f64::from_bits(u64::from_str_radix(h, 16).expect("hex")))
+                .collect();
+            assert_eq!(vals.len(), nu + 1 + neta, "line {l}");
+            Answer {
+                status,
+                u: vals[..nu].to_vec(),
+                psi: vals[nu],
+                eta: vals[nu + 1..].to_vec(),
+            }
+        })
+        .collect()
+}
+
+/// Builds both drivers for `ex` in `dir`; returns (C, Rust) executables.
+fn build(ex: &Example, law: &LoweredLaw, dir: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
+    let id = &law.info().ident;
+    write_lowered(law, Lang::C, dir).expect("C written");
+    write_lowered(law, Lang::Rust, dir).expect("Rust written");
+    std::fs::write(dir.join("main.c"), C_DRIVER.replace("NAME", id)).expect("driver");
+    std::fs::write(dir.join("main.rs"), RUST_DRIVER.replace("NAME", id)).expect("driver");
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let strict = [
+        "-std=c99",
+        "-Wall",
+        "-Wextra",
+        "-Wpedantic",
+        "-Werror",
+        "-O2",
+    ];
+    run(
+        Command::new(&cc).current_dir(dir).args(strict).args([
+            "-c",
+            &format!("{id}_controller.c"),
+            "-o",
+            "controller.o",
+        ]),
+        &format!("{}: cc of the generated C", ex.name),
+    );
+    let c_exe = dir.join("c_driver");
+    run(
+        Command::new(&cc)
+            .current_dir(dir)
+            .args(strict)
+            .args(["main.c", "controller.o", "-lm", "-o"])
+            .arg(&c_exe),
+        &format!("{}: cc of the C driver", ex.name),
+    );
+    let rs_exe = dir.join("rust_driver");
+    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+    run(
+        Command::new(&rustc)
+            .current_dir(dir)
+            .args(["--edition", "2021", "-O", "-D", "warnings", "main.rs", "-o"])
+            .arg(&rs_exe),
+        &format!("{}: rustc of the generated Rust", ex.name),
+    );
+    // Clippy on the module alone, as a library: every default lint denied.
+    run(
+        Command::new("clippy-driver")
+            .current_dir(dir)
+            .args(["--edition", "2021", "--crate-type", "lib", "-D", "warnings"])
+            .args(["--emit", "metadata", "-o"])
+            .arg(dir.join("controller.rmeta"))
+            .arg(format!("{id}_controller.rs")),
+        &format!("{}: clippy on the generated Rust", ex.name),
+    );
+    (c_exe, rs_exe)
+}
+
+/// The states to evaluate: random in the model's box, some moved onto the
+/// singular set, and a few non-finite ones at the end.
+fn states(ex: &Example) -> Vec<Vec<f64>> {
+    let bx = ex.state_box();
+    let mut rng = ChaCha8Rng::seed_from_u64(0x5eed ^ ex.name.len() as u64);
+    let mut xs: Vec<Vec<f64>> = (0..SAMPLES)
+        .map(|k| {
+            let x: Vec<f64> = bx.iter().map(|&(lo, hi)| rng.gen_range(lo..=hi)).collect();
+            if k % SINGULAR_EVERY == 0 {
+                singular_state(&ex.name, x)
+            } else {
+                x
+            }
+        })
+        .collect();
+    let n = bx.len();
+    for (k, bad) in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY]
+        .into_iter()
+        .enumerate()
+    {
+        for i in [k % n, n - 1] {
+            let mut x = xs[k].clone();
+            x[i] = bad;
+            xs.push(x);
+        }
+    }
+    xs
+}
+
+fn close(a: f64, b: f64, rel: f64) -> bool {
+    (a.is_nan() && b.is_nan()) || a == b || (a - b).abs() <= rel * a.abs().max(b.abs())
+}
+
+/// The interpreter's answer at `x`.
+fn interpret(law: &LoweredLaw, x: &[f64]) -> Answer {
+    let mut u = vec![0.0; law.nu()];
+    let status = law.control(x, &mut u).code();
+    let mut eta = vec![0.0; law.neta()];
+    law.eta(x, &mut eta);
+    Answer {
+        status,
+        u,
+        psi: law.certificate(x),
+        eta,
+    }
+}
+
+fn agree(got: &Answer, want: &Answer) -> bool {
+    got.status == want.status
+        && got.u.iter().zip(&want.u).all(|(a, b)| close(*a, *b, 1e-15))
+        && close(got.psi, want.psi, 1e-15)
+        && got
+            .eta
+            .iter()
+            .zip(&want.eta)
+            .all(|(a, b)| close(*a, *b, 1e-15))
+}
+
+/// Bit-for-bit equality (any NaN equals any NaN).
+fn identical(a: &Answer, b: &Answer) -> bool {
+    let same = |x: &f64, y: &f64| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan());
+    a.status == b.status
+        && a.u.iter().zip(&b.u).all(|(x, y)| same(x, y))
+        && same(&a.psi, &b.psi)
+        && a.eta.iter().zip(&b.eta).all(|(x, y)| same(x, y))
+}
+
+/// Counts of how the states were judged.
+#[derive(Debug, Default)]
+struct Tally {
+    well: usize,
+    singular: usize,
+    gray: usize,
+    non_finite: usize,
+    bitwise: usize,
+}
+
+fn check(name: &str) {
+    let ex = example(name);
+    let law = LoweredLaw::new(&ex.law()).expect("lowers");
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (c_exe, rs_exe) = build(&ex, &law, dir.path());
+    let xs = states(&ex);
+    let input: String = xs
+        .iter()
+        .map(|x| {
+            let hex: Vec<String> = x.iter().map(|v| format!("{:016x}", v.to_bits())).collect();
+            hex.join(" ") + "\n"
+        })
+        .collect();
+    let (nu, neta) = (law.nu(), law.neta());
+    let c_out = drive(&c_exe, &input, nu, neta);
+    let rs_out = drive(&rs_exe, &input, nu, neta);
+    assert_eq!(c_out.len(), xs.len());
+    assert_eq!(rs_out.len(), xs.len());
+    let mut tally = Tally::default();
+    for (k, x) in xs.iter().enumerate() {
+        let mine = interpret(&law, x);
+        for (lang, got) in [("C", &c_out[k]), ("Rust", &rs_out[k])] {
+            assert!(
+                agree(got, &mine),
+                "{name} {lang} at {x:?}: {got:?} vs interpreter {mine:?}"
+            );
+        }
+        if identical(&c_out[k], &mine) && identical(&rs_out[k], &mine) {
+            tally.bitwise += 1;
+        }
+        let got = &c_out[k];
+        if x.iter().any(|v| !v.is_finite()) {
+            tally.non_finite += 1;
+            assert_eq!(got.status, Status::NonFinite.code(), "{name} at {x:?}");
+            assert!(got.u.iter().all(|&v| v == 0.0), "{name}: u is zeroed");
+            assert!(
+                got.psi.is_nan() && got.eta.iter().all(|v| v.is_nan()),
+                "{name} at {x:?}"
+            );
+            continue;
+        }
+        let r = ex.reference(x);
+        for (g, w) in got.eta.iter().zip(&r.eta) {
+            assert!(
+                (g - w).abs() <= 1e-12 * w.abs().max(1.0),
+                "{name} eta at {x:?}: {g} vs {w}"
+            );
+        }
+        assert!(
+            (got.psi - r.psi).abs() <= 1e-9 * r.psi_scale.max(f64::MIN_POSITIVE),
+            "{name} Psi at {x:?}: {} vs {} (scale {})",
+            got.psi,
+            r.psi,
+            r.psi_scale
+        );
+        match (&r.u, r.cond) {
+            (Some(u_ref), cond) if cond <= WELL_CONDITIONED => {
+                tally.well += 1;
+                assert_eq!(got.status, 0, "{name} at {x:?}: cond {cond:e}");
+                let norm = u_ref.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let err = got
+                    .u
+                    .iter()
+                    .zip(u_ref)
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                assert!(
+                    err <= 1e-9 * norm,
+                    "{name} u at {x:?}: {:?} vs {u_ref:?} (relative error {:e})",
+                    got.u,
+                    err / norm
+                );
+            }
+            (_, cond) if cond > ILL_CONDITIONED => {
+                tally.singular += 1;
+                assert_eq!(
+                    got.status,
+                    Status::Singular.code(),
+                    "{name} at {x:?}: cond {cond:e}"
+                );
+                assert!(got.u.iter().all(|&v| v == 0.0), "{name}: u is zeroed");
+            }
+            _ => {
+                tally.gray += 1;
+                assert!(got.status <= 1, "{name} at {x:?}");
+            }
+        }
+    }
+    eprintln!("{name}: {tally:?}");
+    let expected_singular = SAMPLES / SINGULAR_EVERY;
+    assert!(tally.singular >= expected_singular, "{name}: {tally:?}");
+    assert!(
+        tally.well >= SAMPLES * 8 / 10,
+        "{name}: too few well-conditioned states: {tally:?}"
+    );
+    assert_eq!(
+        tally.bitwise,
+        xs.len(),
+        "{name}: interpreter and compiled code differ in some bits"
+    );
+}
+
+#[test]
+fn poly4_compiles_and_matches() {
+    check("poly4");
+}
+
+#[test]
+fn dubins_compiles_and_matches() {
+    check("dubins");
+}
+
+#[test]
+fn arm2_compiles_and_matches() {
+    check("arm2");
+}

@@ -1,0 +1,179 @@
+//! Snapshots of the generated C and Rust for every example, determinism,
+//! and the interpreter against the CAS evaluator.
+
+mod common;
+
+use common::{EXAMPLES, example};
+use rasp_codegen::{Lang, LoweredLaw, emit_c, emit_rust, sources, write_sources};
+
+fn settings() -> insta::Settings {
+    let mut s = insta::Settings::clone_current();
+    s.set_snapshot_path("../../../snapshots/codegen");
+    s.set_prepend_module_to_snapshot(false);
+    s
+}
+
+#[test]
+fn snapshots_of_generated_sources() {
+    for (name, _) in EXAMPLES {
+        let ex = example(name);
+        let law = ex.law();
+        let (h, c) = emit_c(&law).expect("emits C");
+        let rs = emit_rust(&law).expect("emits Rust");
+        settings().bind(|| {
+            insta::assert_snapshot!(format!("{name}_controller.h"), h);
+            insta::assert_snapshot!(format!("{name}_controller.c"), c);
+            insta::assert_snapshot!(format!("{name}_controller.rs"), rs);
+        });
+    }
+}
+
+#[test]
+fn emitting_twice_gives_identical_bytes() {
+    for (name, _) in EXAMPLES {
+        // Two separate pipelines, so hash-map order inside the CAS cannot
+        // leak into the output either.
+        let (ex1, ex2) = (example(name), example(name));
+        let (l1, l2) = (ex1.law(), ex2.law());
+        assert_eq!(emit_c(&l1).expect("C"), emit_c(&l2).expect("C"), "{name}");
+        assert_eq!(
+            emit_rust(&l1).expect("Rust"),
+            emit_rust(&l2).expect("Rust"),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn written_files_match_the_emitted_text() {
+    let ex = example("poly4");
+    let law = ex.law();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let lowered = LoweredLaw::new(&law).expect("lowers");
+    for lang in [Lang::C, Lang::Rust] {
+        let paths = write_sources(&law, lang, dir.path()).expect("writes");
+        let want = sources(&lowered, lang);
+        assert_eq!(paths.len(), want.len());
+        for (path, (name, text)) in paths.iter().zip(&want) {
+            assert_eq!(
+                path.file_name().and_then(|n| n.to_str()),
+                Some(name.as_str())
+            );
+            assert_eq!(&std::fs::read_to_string(path).expect("readable"), text);
+        }
+    }
+    let mut names: Vec<String> = std::fs::read_dir(dir.path())
+        .expect("listable")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "poly4_controller.c",
+            "poly4_controller.h",
+            "poly4_controller.rs"
+        ],
+        "no temporary files are left behind"
+    );
+}
+
+#[test]
+fn malformed_laws_are_typed_errors() {
+    use rasp_codegen::{CodegenError, Config, ControlLaw};
+    use rasp_poly::Poly;
+    let ex = example("dubins");
+    let good = ex.law();
+    let input_symbol = ex.analysis.inputs[0];
+    type Edit = Box<dyn Fn(&mut ControlLaw)>;
+    let cases: Vec<(Edit, CodegenError)> = vec![
+        (
+            Box::new(|l| {
+                l.alpha.pop();
+            }),
+            CodegenError::Shape {
+                what: "alpha".into(),
+                got: 1,
+                want: 2,
+            },
+        ),
+        (
+            Box::new(|l| l.a[1].truncate(1)),
+            CodegenError::Shape {
+                what: "row 2 of the decoupling matrix".into(),
+                got: 1,
+                want: 2,
+            },
+        ),
+        (
+            Box::new(|l| l.chains = vec![2, 0]),
+            CodegenError::ZeroDegree(2),
+        ),
+        (
+            Box::new(|l| l.certificate = Poly::zero(3)),
+            CodegenError::PolyVariables {
+                what: "the certificate".into(),
+                got: 3,
+                want: 4,
+            },
+        ),
+        (
+            Box::new(move |l| l.a[0][0] = input_symbol),
+            CodegenError::UnboundSymbol("omega".into()),
+        ),
+        (
+            Box::new(|l| l.eta[0] = rasp_cas::Id(u32::MAX)),
+            CodegenError::UnknownNode(u32::MAX),
+        ),
+        (Box::new(|l| l.inputs.clear()), CodegenError::Empty("input")),
+    ];
+    for (edit, want) in cases {
+        let mut law = good.clone();
+        edit(&mut law);
+        assert_eq!(LoweredLaw::new(&law).err(), Some(want.clone()));
+        assert_eq!(emit_c(&law).err(), Some(want.clone()));
+        assert_eq!(emit_rust(&law).err(), Some(want));
+    }
+    for tol in [f64::NAN, -1e-3, 1.0] {
+        let cfg = Config {
+            pivot_tolerance: tol,
+            ..Config::default()
+        };
+        assert!(
+            matches!(
+                LoweredLaw::with_config(&good, cfg),
+                Err(CodegenError::PivotTolerance(_))
+            ),
+            "{tol}"
+        );
+    }
+}
+
+#[test]
+fn interpreter_treats_wrong_lengths_as_non_finite() {
+    use rasp_codegen::Status;
+    let ex = example("poly4");
+    let law = LoweredLaw::new(&ex.law()).expect("lowers");
+    let mut u = [1.0, 1.0];
+    assert_eq!(law.control(&[0.1, 0.2, 0.3], &mut u), Status::NonFinite);
+    assert_eq!(u, [0.0, 0.0]);
+    let mut u3 = [1.0; 3];
+    assert_eq!(
+        law.control(&[0.1, 0.2, 0.3, 0.4], &mut u3),
+        Status::NonFinite
+    );
+    assert!(law.certificate(&[0.1]).is_nan());
+    let mut eta = [0.0; 4];
+    law.eta(&[0.1; 5], &mut eta);
+    assert!(eta.iter().all(|v| v.is_nan()));
+    let mut out = [0.0; 1];
+    assert!(
+        law.eta_program()
+            .eval(&[0.0; 4], &mut out, &mut Vec::new())
+            .is_err()
+    );
+    // A regular state works, and the status is Ok.
+    let mut u = [0.0; 2];
+    assert_eq!(law.control(&[0.1, 0.2, 0.3, 0.4], &mut u), Status::Ok);
+    assert!(u.iter().all(|v| v.is_finite() && *v != 0.0));
+}
