@@ -386,17 +386,8 @@ fn gains(lw: &mut Lowerer<'_>, ast: &Ast, subject: &str, must_be_positive: bool)
             ok = false;
             continue;
         };
-        if levels.is_empty() {
-            lw.error(
-                Diagnostic::new(
-                    chain.span,
-                    format!("{subject}: a chain needs at least one value"),
-                )
-                .with_primary("empty chain"),
-            );
-            ok = false;
-            continue;
-        }
+        // An empty list is right for a chain of relative degree one, which has no
+        // levels; the synthesis checks every list against the relative degrees.
         let values: Vec<Option<BigRational>> = levels.iter().map(|l| check(lw, l)).collect();
         match values.into_iter().collect::<Option<Vec<_>>>() {
             Some(v) => out.push(v),
