@@ -1,12 +1,198 @@
-//! What `rasp synth` produces beyond the reports: controller sources,
-//! simulation summary and plots (filled in as those stages land).
+//! What `rasp synth` produces beyond the reports: controller sources, the
+//! closed-loop simulation summary, and plots.
 
 use crate::cli::SynthArgs;
+use crate::closed_loop::{Loop, control_law};
 use crate::output::Staged;
 use crate::synth::Run;
+use num_traits::ToPrimitive;
+use rasp_backstep::{Design, backstep};
+use rasp_codegen::{Lang, LoweredLaw, sources};
+use rasp_poly::Q;
+use rasp_sim::{ClosedLoop, PlotOptions, SimConfig, SliceCertificate, plot_certificate, plot_output_plane, plot_slices, simulate};
+use serde_json::json;
+
+/// Seed of the default simulation.
+pub const DEFAULT_SEED: u64 = 1;
+/// Samples of the simulation `rasp synth` runs (the model's `samples`, else this).
+pub const SYNTH_SAMPLES: usize = 100;
+
+fn io(e: impl std::fmt::Display) -> std::io::Error {
+    std::io::Error::other(e.to_string())
+}
+
+/// Lowers the law of a run, if it has one.
+pub fn lowered(run: &Run) -> std::io::Result<Option<LoweredLaw>> {
+    let Some(law) = control_law(&run.synthesis, &run.loaded.model.name, &run.loaded.path) else { return Ok(None) };
+    LoweredLaw::new(&law).map(Some).map_err(io)
+}
+
+/// Writes the C and Rust sources of the law into `staged`.
+pub fn write_sources(law: &LoweredLaw, staged: &Staged, langs: &[Lang]) -> std::io::Result<Vec<String>> {
+    let mut names = Vec::new();
+    for &lang in langs {
+        for (name, text) in sources(law, lang) {
+            staged.write(&name, text)?;
+            names.push(name);
+        }
+    }
+    Ok(names)
+}
+
+/// Simulation settings from the model (box, horizon, samples) with `samples` as fallback.
+pub fn sim_config(run: &Run, samples: Option<usize>, seed: u64, default_samples: usize) -> Option<SimConfig> {
+    let sim = &run.loaded.model.synthesis.simulation;
+    let bounds: Vec<(f64, f64)> = sim.initial_box.as_ref()?.iter().map(|(l, h)| (l.to_f64().unwrap_or(0.0), h.to_f64().unwrap_or(0.0))).collect();
+    let mut cfg = SimConfig::new(bounds);
+    cfg.samples = samples.or(sim.samples.map(|s| s as usize)).unwrap_or(default_samples);
+    cfg.seed = seed;
+    if let Some(h) = &sim.horizon {
+        cfg.horizon = h.to_f64().unwrap_or(cfg.horizon);
+    }
+    // Rejection sampling into C_Psi can accept very few box points (C_Psi is
+    // thin in the velocity directions); the acceptance rate is reported.
+    cfg.max_attempts = cfg.samples.saturating_mul(20_000).clamp(100_000, 20_000_000);
+    cfg.progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    Some(cfg)
+}
+
+/// Simulates and plots into `staged`; returns the summary as JSON.
+pub fn simulate_and_plot(run: &mut Run, law: LoweredLaw, cfg: &SimConfig, staged: &Staged) -> std::io::Result<serde_json::Value> {
+    let closed = Loop::new(&mut run.synthesis, law).map_err(io)?;
+    let result = simulate(&closed, cfg).map_err(io)?;
+    let mut summary = serde_json::to_value(&result.summary).map_err(io)?;
+    let m = closed.ny();
+    let region = &run.synthesis.region;
+    let opts = PlotOptions {
+        system_name: Some(run.loaded.model.name.clone()),
+        window: (m == 2).then(|| [(region.lo[0], region.hi[0]), (region.lo[1], region.hi[1])]),
+        ..PlotOptions::default()
+    };
+    let dir = staged.dir();
+    let mut plots = Vec::new();
+    let mut problems = Vec::new();
+    // A plot that cannot be drawn (no accepted sample, say) is reported, not
+    // fatal: the controller and its certificate do not depend on it.
+    let mut keep = |r: Result<Vec<std::path::PathBuf>, String>| match r {
+        Ok(p) => plots.extend(p),
+        Err(e) => problems.push(e),
+    };
+    if m == 2 {
+        keep(plot_output_plane(&closed, &result, &opts, dir).map_err(|e| e.to_string()));
+        keep(slices(run, &closed, &opts, dir).map_err(|e| e.to_string()));
+    }
+    keep(plot_certificate(&result, &opts, dir).map_err(|e| e.to_string()));
+    summary["plots"] = json!(plots.iter().filter_map(|p| p.file_name().and_then(|n| n.to_str()).map(String::from)).collect::<Vec<_>>());
+    if !problems.is_empty() {
+        summary["plot_problems"] = json!(problems);
+    }
+    Ok(summary)
+}
+
+/// `C_Psi` on the slice where every non-output coordinate is zero, for several `mu`.
+fn slices(run: &Run, closed: &Loop, opts: &PlotOptions, dir: &std::path::Path) -> std::io::Result<Vec<std::path::PathBuf>> {
+    let s = &run.synthesis;
+    let (Some(design), Some(map)) = (s.design.as_ref(), SliceMap::new(run, closed)) else { return Ok(Vec::new()) };
+    let mut certs = Vec::new();
+    for factor in ["1/4", "1", "4", "16"] {
+        let f = rasp_poly::q_parse(factor).expect("factor");
+        let d = Design { mu: design.mu.iter().map(|l| l.iter().map(|m| m * &f).collect()).collect(), ..design.clone() };
+        let Ok(b) = backstep(&d) else { continue };
+        let mu0 = d.mu.iter().flatten().next().cloned().unwrap_or_else(|| Q::from_integer(1.into()));
+        certs.push((mu0.to_f64().unwrap_or(f64::NAN), b.certificate));
+    }
+    let law = closed.law();
+    let fns: Vec<Box<dyn Fn(&[f64]) -> f64 + Sync>> = certs
+        .iter()
+        .map(|(_, c)| {
+            let c = c.clone();
+            Box::new(move |x: &[f64]| {
+                let mut eta = vec![0.0; law.neta()];
+                law.eta(x, &mut eta);
+                c.eval_f64(&eta)
+            }) as Box<dyn Fn(&[f64]) -> f64 + Sync>
+        })
+        .collect();
+    let list: Vec<SliceCertificate> = certs.iter().zip(&fns).map(|((mu, _), f)| SliceCertificate { mu: *mu, certificate: f.as_ref() }).collect();
+    let slice = |y: &[f64], x: &mut [f64]| map.state_at(closed, y, x);
+    plot_slices(closed, &slice, &list, opts, dir).map_err(io)
+}
+
+/// Maps a point of the output plane to the state with the same outputs and
+/// every other coordinate zero (by Newton on the output map, started from
+/// the sampling box's centre, when the outputs are not states themselves).
+struct SliceMap {
+    coords: Vec<usize>,
+    start: Vec<f64>,
+}
+
+impl SliceMap {
+    fn new(run: &Run, closed: &Loop) -> Option<SliceMap> {
+        let a = &run.synthesis.analysis;
+        let cas = &run.synthesis.cas;
+        let coords: Vec<usize> = (0..a.states.len()).filter(|&k| a.h.iter().any(|&h| cas.depends_on(h, &[a.states[k]]))).collect();
+        if coords.len() != closed.ny() {
+            return None;
+        }
+        let bx = run.loaded.model.synthesis.simulation.initial_box.as_ref()?;
+        let start = coords.iter().map(|&k| 0.5 * (bx[k].0.to_f64().unwrap_or(0.0) + bx[k].1.to_f64().unwrap_or(0.0))).collect();
+        Some(SliceMap { coords, start })
+    }
+
+    fn state_at(&self, closed: &Loop, y: &[f64], x: &mut [f64]) {
+        x.iter_mut().for_each(|v| *v = 0.0);
+        let m = self.coords.len();
+        let mut q = self.start.clone();
+        let mut out = vec![0.0; m];
+        let eval = |q: &[f64], x: &mut [f64], out: &mut [f64]| {
+            for (k, &c) in self.coords.iter().enumerate() {
+                x[c] = q[k];
+            }
+            closed.outputs(x, out);
+        };
+        for _ in 0..30 {
+            eval(&q, x, &mut out);
+            let r: Vec<f64> = out.iter().zip(y).map(|(o, t)| o - t).collect();
+            if r.iter().map(|v| v * v).sum::<f64>().sqrt() < 1e-12 {
+                return;
+            }
+            let mut jac = nalgebra::DMatrix::zeros(m, m);
+            for j in 0..m {
+                let mut qp = q.clone();
+                let h = 1e-7 * (1.0 + q[j].abs());
+                qp[j] += h;
+                let mut op = vec![0.0; m];
+                eval(&qp, x, &mut op);
+                for i in 0..m {
+                    jac[(i, j)] = (op[i] - out[i]) / h;
+                }
+            }
+            let Some(step) = jac.lu().solve(&nalgebra::DVector::from_vec(r)) else { break };
+            for j in 0..m {
+                q[j] -= step[j];
+            }
+        }
+        eval(&q, x, &mut out);
+        if out.iter().zip(y).any(|(o, t)| (o - t).abs() > 1e-8) {
+            // Unreachable output: mark the point as outside every set.
+            x.iter_mut().for_each(|v| *v = f64::NAN);
+        }
+    }
+}
 
 /// Writes generated sources and simulation results into the staging directory,
 /// adding their summaries to the report.
-pub fn write_artifacts(_run: &mut Run, _staged: &Staged, _args: &SynthArgs) -> std::io::Result<()> {
+pub fn write_artifacts(run: &mut Run, staged: &Staged, args: &SynthArgs) -> std::io::Result<()> {
+    let Some(law) = lowered(run)? else { return Ok(()) };
+    let files = write_sources(&law, staged, &[Lang::C, Lang::Rust])?;
+    run.report["generated"] = json!(files);
+    run.report["ssa_instructions"] = json!(law.control_program().op_count());
+    if args.no_simulate {
+        return Ok(());
+    }
+    if let Some(cfg) = sim_config(run, args.samples, DEFAULT_SEED, SYNTH_SAMPLES) {
+        let summary = simulate_and_plot(run, law, &cfg, staged)?;
+        run.report["simulation"] = summary;
+    }
     Ok(())
 }

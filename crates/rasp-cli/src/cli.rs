@@ -42,6 +42,12 @@ pub struct SynthArgs {
     /// Use the paper's backstepping gains kappa = lambda/2 instead of the measured default.
     #[arg(long)]
     pub paper_kappa: bool,
+    /// Trajectories of the closed-loop check (default: the model's `samples`, else 200).
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Skip the closed-loop simulation and its plots.
+    #[arg(long)]
+    pub no_simulate: bool,
 }
 
 /// Arguments of `rasp check`.

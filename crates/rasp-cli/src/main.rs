@@ -3,6 +3,7 @@
 mod artifacts;
 mod check;
 mod cli;
+mod closed_loop;
 mod load;
 mod output;
 mod synth;

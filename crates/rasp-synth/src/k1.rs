@@ -71,7 +71,7 @@ impl Default for K1Options {
         K1Options {
             form: K1Form::Margin,
             lambda: None,
-            coeff_bound: Q::from_integer(10.into()),
+            coeff_bound: Q::from_integer(1.into()),
             paper_eps: Q::new(1.into(), 1000.into()),
             sdp_form: SdpForm::default(),
         }

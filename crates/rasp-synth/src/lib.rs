@@ -7,5 +7,6 @@ pub mod obstruction;
 pub mod pipeline;
 pub mod report;
 pub mod scaling;
+pub mod search;
 
 pub use pipeline::{Controller, StageTimes, SynthConfig, SynthError, Synthesis, synthesize};

@@ -1,0 +1,160 @@
+//! The synthesised controller as a closed loop for the simulator: the same
+//! lowered control law the generated code computes, the dynamics and output
+//! map lowered the same way, and the sets as polynomials.
+
+use rasp_cas::{Cas, Id};
+use rasp_codegen::{Certification, ControlLaw, LoweredLaw, Program, Status, lower};
+use rasp_poly::Poly;
+use rasp_sim::{ClosedLoop, ControlStatus};
+use rasp_synth::Synthesis;
+use std::cell::RefCell;
+
+thread_local! {
+    static SCRATCH: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
+}
+
+fn run(p: &Program, inputs: &[f64], out: &mut [f64]) {
+    SCRATCH.with(|s| {
+        if p.eval(inputs, out, &mut s.borrow_mut()).is_err() {
+            out.iter_mut().for_each(|v| *v = f64::NAN);
+        }
+    });
+}
+
+/// The control law of a synthesis, ready for code generation.
+pub fn control_law<'a>(s: &'a Synthesis, name: &str, source: &str) -> Option<ControlLaw<'a>> {
+    let (b, model_states) = (s.backstep.as_ref()?, &s.analysis.states);
+    let certified = if s.certified {
+        Certification::Certified { note: "exact rational SOS certificate; certificate identity checked exactly".into() }
+    } else {
+        Certification::NotCertified { reason: s.reason.clone().unwrap_or_default() }
+    };
+    Some(ControlLaw {
+        cas: &s.cas,
+        name: name.to_string(),
+        source: source.to_string(),
+        certified,
+        states: model_states.iter().map(|&id| (s.cas.symbol_name(id).unwrap_or("x").to_string(), id)).collect(),
+        inputs: s.analysis.inputs.iter().map(|&id| s.cas.symbol_name(id).unwrap_or("u").to_string()).collect(),
+        outputs: s.analysis.output_names.clone(),
+        eta: s.analysis.eta.iter().flatten().copied().collect(),
+        chains: s.analysis.gamma.iter().map(|&g| g as usize).collect(),
+        v: b.v.clone(),
+        a: s.analysis.a.clone(),
+        alpha: s.analysis.alpha.clone(),
+        certificate: b.certificate.clone(),
+    })
+}
+
+/// A synthesised closed loop.
+pub struct Loop {
+    law: LoweredLaw,
+    xdot: Program,
+    outputs: Program,
+    rate: Program,
+    psi: Poly,
+    phi: Poly,
+    k1: Vec<Poly>,
+    lambda: f64,
+    nx: usize,
+    nu: usize,
+    names: Vec<String>,
+}
+
+impl Loop {
+    /// Lowers everything the simulator needs from a synthesis (which must
+    /// have a controller); `cas` gains the closed-loop expressions.
+    pub fn new(s: &mut Synthesis, law: LoweredLaw) -> Result<Loop, String> {
+        let controller = s.controller.clone().ok_or("no controller")?;
+        let design = s.design.clone().ok_or("no design")?;
+        let a = &s.analysis;
+        let cas: &mut Cas = &mut s.cas;
+        let (states, inputs) = (a.states.clone(), a.inputs.clone());
+        let xdot: Vec<Id> = (0..states.len())
+            .map(|i| {
+                let mut terms = vec![a.f[i]];
+                for (j, &u) in inputs.iter().enumerate() {
+                    terms.push(cas.mul(a.g[j][i], u));
+                }
+                cas.sum(&terms)
+            })
+            .collect();
+        let grad = cas.gradient(controller.certificate, &states);
+        let rate_syms: Vec<Id> = (0..states.len()).map(|i| cas.symbol(&format!("__rasp_xdot{i}"))).collect();
+        let prods: Vec<Id> = grad.iter().zip(&rate_syms).map(|(&g, &d)| cas.mul(g, d)).collect();
+        let rate = cas.sum(&prods);
+        let all: Vec<Id> = states.iter().chain(&inputs).copied().collect();
+        let with_rates: Vec<Id> = states.iter().chain(&rate_syms).copied().collect();
+        let err = |e: rasp_codegen::CodegenError| e.to_string();
+        Ok(Loop {
+            xdot: lower(cas, &xdot, &all).map_err(err)?,
+            outputs: lower(cas, &a.h, &states).map_err(err)?,
+            rate: lower(cas, &[rate], &with_rates).map_err(err)?,
+            law,
+            psi: a.psi.clone(),
+            phi: a.phi.clone(),
+            k1: s.k1.as_ref().map(|k| k.k1.clone()).unwrap_or_default(),
+            lambda: num_traits::ToPrimitive::to_f64(&design.lambda).unwrap_or(0.0),
+            nx: states.len(),
+            nu: inputs.len(),
+            names: a.output_names.clone(),
+        })
+    }
+
+    /// The lowered control law.
+    pub fn law(&self) -> &LoweredLaw {
+        &self.law
+    }
+}
+
+impl ClosedLoop for Loop {
+    fn nx(&self) -> usize {
+        self.nx
+    }
+    fn nu(&self) -> usize {
+        self.nu
+    }
+    fn ny(&self) -> usize {
+        self.names.len()
+    }
+    fn control(&self, x: &[f64], u: &mut [f64]) -> ControlStatus {
+        match self.law.control(x, u) {
+            Status::Ok => ControlStatus::Ok,
+            Status::Singular => ControlStatus::Singular,
+            Status::NonFinite => ControlStatus::NonFinite,
+        }
+    }
+    fn dynamics(&self, x: &[f64], u: &[f64], xdot: &mut [f64]) {
+        let input: Vec<f64> = x.iter().chain(u).copied().collect();
+        run(&self.xdot, &input, xdot);
+    }
+    fn outputs(&self, x: &[f64], y: &mut [f64]) {
+        run(&self.outputs, x, y);
+    }
+    fn psi(&self, y: &[f64]) -> f64 {
+        self.psi.eval_f64(y)
+    }
+    fn phi(&self, y: &[f64]) -> f64 {
+        self.phi.eval_f64(y)
+    }
+    fn certificate(&self, x: &[f64]) -> f64 {
+        self.law.certificate(x)
+    }
+    fn certificate_rate(&self, x: &[f64], xdot: &[f64]) -> f64 {
+        let input: Vec<f64> = x.iter().chain(xdot).copied().collect();
+        let mut out = [0.0];
+        run(&self.rate, &input, &mut out);
+        out[0]
+    }
+    fn lambda(&self) -> f64 {
+        self.lambda
+    }
+    fn k1(&self, y: &[f64], v: &mut [f64]) {
+        for (vi, k) in v.iter_mut().zip(&self.k1) {
+            *vi = k.eval_f64(y);
+        }
+    }
+    fn output_name(&self, i: usize) -> String {
+        self.names.get(i).cloned().unwrap_or_else(|| format!("y{}", i + 1))
+    }
+}
