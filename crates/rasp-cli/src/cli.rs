@@ -20,6 +20,10 @@ pub enum Command {
     Check(CheckArgs),
     /// Synthesise a certified reach-avoid controller into a directory.
     Synth(SynthArgs),
+    /// Synthesise and write the controller as standalone C or Rust source.
+    Emit(EmitArgs),
+    /// Synthesise and simulate the closed loop from sampled initial states.
+    Simulate(SimulateArgs),
 }
 
 /// Arguments of `rasp synth`.
@@ -58,4 +62,51 @@ pub struct CheckArgs {
     /// Print one JSON object on stdout instead of the summary.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Target language of `rasp emit`.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum EmitLang {
+    /// C99: `NAME_controller.h` and `NAME_controller.c`.
+    C,
+    /// Rust: `NAME_controller.rs`.
+    Rust,
+}
+
+/// Arguments of `rasp emit`.
+#[derive(Debug, Args)]
+pub struct EmitArgs {
+    /// The model file (`.rasp`).
+    pub file: PathBuf,
+    /// Language of the generated source.
+    #[arg(long, value_enum)]
+    pub lang: EmitLang,
+    /// Output directory; replaced only when the run succeeds.
+    #[arg(short, long)]
+    pub out: PathBuf,
+    /// When nothing certifies, still emit a controller from the paper's form, marked NOT certified.
+    #[arg(long)]
+    pub allow_uncertified: bool,
+}
+
+/// Arguments of `rasp simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// The model file (`.rasp`).
+    pub file: PathBuf,
+    /// Number of sampled initial states (default: the model's `samples`, else 1000).
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Seed of the sampler.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Directory for the plots (none written without it).
+    #[arg(short, long)]
+    pub out: Option<PathBuf>,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Simulate the paper's (uncertified) controller when nothing certifies.
+    #[arg(long)]
+    pub allow_uncertified: bool,
 }

@@ -4,6 +4,7 @@ mod artifacts;
 mod check;
 mod cli;
 mod closed_loop;
+mod emit;
 mod load;
 mod output;
 mod synth;
@@ -18,5 +19,7 @@ fn main() -> ExitCode {
     match cli.command {
         cli::Command::Check(args) => check::run(&args),
         cli::Command::Synth(args) => synth::run(&args),
+        cli::Command::Emit(args) => emit::run(&args),
+        cli::Command::Simulate(args) => emit::simulate(&args),
     }
 }
