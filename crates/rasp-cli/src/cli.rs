@@ -24,6 +24,8 @@ pub enum Command {
     Emit(EmitArgs),
     /// Synthesise and simulate the closed loop from sampled initial states.
     Simulate(SimulateArgs),
+    /// Time each synthesis stage on models (a benchmark, printed as a markdown table).
+    Bench(BenchArgs),
 }
 
 /// Arguments of `rasp synth`.
@@ -109,4 +111,21 @@ pub struct SimulateArgs {
     /// Simulate the paper's (uncertified) controller when nothing certifies.
     #[arg(long)]
     pub allow_uncertified: bool,
+}
+
+/// Arguments of `rasp bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Model files (default: every certified shipped example).
+    pub files: Vec<PathBuf>,
+    /// Runs per file; the table shows medians.
+    #[arg(long, default_value_t = 5)]
+    pub runs: usize,
+    /// Instead of timing, compare backstepping gains kappa by simulation
+    /// (time to target and peak |u|), the measurement behind the default.
+    #[arg(long)]
+    pub kappa_sweep: bool,
+    /// Trajectories per kappa in the sweep.
+    #[arg(long, default_value_t = 200)]
+    pub samples: usize,
 }

@@ -1,6 +1,7 @@
 //! The `rasp` command line.
 
 mod artifacts;
+mod bench;
 mod check;
 mod cli;
 mod closed_loop;
@@ -21,5 +22,6 @@ fn main() -> ExitCode {
         cli::Command::Synth(args) => synth::run(&args),
         cli::Command::Emit(args) => emit::run(&args),
         cli::Command::Simulate(args) => emit::simulate(&args),
+        cli::Command::Bench(args) => bench::run(&args),
     }
 }
