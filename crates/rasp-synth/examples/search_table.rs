@@ -52,7 +52,11 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let progress = args.iter().any(|a| a == "--progress");
     let no_psi = args.iter().any(|a| a == "--no-psi");
-    let mut files: Vec<String> = args.iter().filter(|a| !a.starts_with("--")).cloned().collect();
+    let mut files: Vec<String> = args
+        .iter()
+        .filter(|a| a.ends_with(".rasp"))
+        .cloned()
+        .collect();
     if files.is_empty() {
         let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples");
         files = ["dubins", "arm2", "poly4"]
@@ -61,16 +65,46 @@ fn main() {
             .collect();
     }
     let mut guides = Vec::new();
-    println!("| example | degree | iterations | time per iteration | total time | coverage | certified | seed |");
+    println!(
+        "| example | degree | iterations | time per iteration | total time | coverage | certified | seed |"
+    );
     println!("|---|---|---|---|---|---|---|---|");
     for path in &files {
         let (name, p, mut opts) = problem(path);
         opts.progress = progress;
+        let flag = |name: &str| {
+            args.iter()
+                .position(|a| a == name)
+                .and_then(|i| args.get(i + 1))
+                .and_then(|v| v.parse::<f64>().ok())
+        };
+        if let Some(d) = flag("--degree") {
+            opts.degree = d as u32;
+        }
+        if let Some(n) = flag("--iterations") {
+            opts.iterations = n as u32;
+        }
+        if let Some(c) = flag("--cap") {
+            opts.cap = c;
+        }
+        if let Some(f) = flag("--frontier") {
+            opts.frontier = f;
+        }
+        if let Some(n) = flag("--patience") {
+            opts.patience = n as u32;
+        }
+        if let Some(k) = flag("--keep") {
+            opts.keep = k;
+        }
         opts.use_psi_if_it_guides = !no_psi;
         let r = search_guide(&p, &opts).expect("the search runs");
         let n = r.iterations.len();
         let per = if n > 0 {
-            r.iterations.iter().map(|i| i.time.as_secs_f64()).sum::<f64>() / n as f64
+            r.iterations
+                .iter()
+                .map(|i| i.time.as_secs_f64())
+                .sum::<f64>()
+                / n as f64
         } else {
             0.0
         };

@@ -64,12 +64,19 @@ pub struct GuideSearchOptions {
     pub lambda: f64,
     /// Containment margin `eps` in units of the normalised scaled `psi`.
     pub eps: f64,
+    /// Upper bound on the margins the multipliers step maximises (a larger
+    /// one buys nothing and forces the next guide to keep a large margin).
+    pub margin_cap: f64,
     /// Bound on the coefficients of the scaled `k1` in the multipliers step.
     pub k_bound: f64,
     /// Share of the multipliers step's margins the next guide must keep.
     pub keep: f64,
-    /// Reward cap, as a share of the current guide's largest sample value.
+    /// Reward cap, as a share of the guide's value at the centre of the start ball.
     pub cap: f64,
+    /// The guide step rewards the samples where the guide is positive and
+    /// this share of all samples more, the least negative ones (the edge of
+    /// the current set).
+    pub frontier: f64,
     /// Sample points of the safe set in the guide step's objective.
     pub objective_samples: usize,
     /// Monte Carlo samples of the per-iteration coverage.
@@ -95,14 +102,16 @@ impl Default for GuideSearchOptions {
             iterations: DEFAULT_ITERATIONS,
             lambda: 0.01,
             eps: 1e-3,
+            margin_cap: 1e-3,
             k_bound: 10.0,
-            keep: 0.5,
-            cap: 0.05,
+            keep: 0.9,
+            cap: 0.5,
+            frontier: 1.0,
             objective_samples: 400,
             coverage_samples: 20_000,
             seed: COVERAGE_SEED,
             min_growth: 0.002,
-            patience: 2,
+            patience: 4,
             use_psi_if_it_guides: true,
             sdp_form: SdpForm::default(),
             progress: false,
@@ -196,10 +205,12 @@ pub fn search_guide(
     let sets = scaled_sets(problem);
 
     if opts.use_psi_if_it_guides
-        && !find_obstructions(&problem.psi, &problem.phi, &problem.domain, &problem.region)
-            .blocks()
+        && !find_obstructions(&problem.psi, &problem.phi, &problem.domain, &problem.region).blocks()
     {
-        let k1 = solve_k1(&k1_problem(problem, &problem.psi), &k1_options(problem, opts))?;
+        let k1 = solve_k1(
+            &k1_problem(problem, &problem.psi),
+            &k1_options(problem, opts),
+        )?;
         if matches!(k1.verdict, K1Verdict::Certified(_)) {
             return Ok(GuideSearchResult {
                 guide: problem.psi.clone(),
@@ -229,10 +240,15 @@ pub fn search_guide(
         lambda: opts.lambda,
         eps: opts.eps,
         k_bound: opts.k_bound,
+        margin_cap: opts.margin_cap,
         form: opts.sdp_form,
     };
-    let Some((ball, centre)) = start::start_ball(&sets, opts.eps) else {
-        return Ok(failed(problem, t_start, "no point of the target lies in the safe set"));
+    let Some((ball, centre)) = start::start_ball(&sets, opts.eps, (deg.guide / 2).max(1)) else {
+        return Ok(failed(
+            problem,
+            t_start,
+            "no point of the target lies in the safe set",
+        ));
     };
     let samples = start::safe_samples(&sets, opts.objective_samples, opts.seed);
     let (lo, hi) = unit_box(m);
@@ -248,6 +264,9 @@ pub fn search_guide(
         .unwrap_or(0.0)
     };
 
+    // Each guide is divided by its largest coefficient (conditioning); the
+    // guide step keeps the value at the centre, so that its objective
+    // cannot improve by shrinking the guide towards zero.
     let mut g = normalise(&ball).0;
     // Candidates, best coverage first at the end: (coverage, round, guide).
     let mut kept: Vec<(f64, u32, Poly)> = vec![(cover(&g), 0, g.clone())];
@@ -258,17 +277,20 @@ pub fn search_guide(
         let Some(mult) = steps::multipliers(&g, &sets, &deg, &st)? else {
             break;
         };
-        let largest = samples
-            .iter()
-            .map(|z| g.eval_f64(z))
-            .fold(f64::NEG_INFINITY, f64::max);
-        let anchor_value = 0.1 * g.eval_f64(&centre);
+        // Only samples near the current set's edge: far ones, where the guide
+        // is very negative, would otherwise dominate the objective.
+        let mut ranked: Vec<(f64, &Vec<f64>)> =
+            samples.iter().map(|z| (g.eval_f64(z), z)).collect();
+        ranked.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let positive = ranked.iter().filter(|r| r.0 > 0.0).count();
+        let take = (positive + (opts.frontier * samples.len() as f64) as usize).min(samples.len());
+        let frontier: Vec<Vec<f64>> = ranked[..take].iter().map(|r| r.1.clone()).collect();
         let step = GuideStep {
             mult: &mult,
             keep: opts.keep,
-            samples: &samples,
-            cap: opts.cap * largest.max(1e-9),
-            anchor: (&centre, anchor_value),
+            samples: &frontier,
+            cap: opts.cap * g.eval_f64(&centre),
+            anchor: (&centre, g.eval_f64(&centre)),
             coeff_bound: 100.0,
         };
         let Some((next, objective)) = steps::guide_step(&sets, &deg, &st, &step)? else {

@@ -28,11 +28,12 @@ pub(crate) fn safe_samples(sets: &Scaled, count: usize, seed: u64) -> Vec<Vec<f6
     out
 }
 
-/// The starting ball `r^2 - |z - c|^2`: `c` is the point of the target with
+/// The starting ball `r^(2j) - |z - c|^(2j)` (degree `2j`, so that its
+/// leading form is negative definite like a grown guide's): `c` is the point of the target with
 /// the largest `psi` on a grid, `r` half its distance to the nearest grid
 /// point outside `C ∩ Xr` (or the domain). `None` if no grid point is in
 /// the target and the safe set.
-pub(crate) fn start_ball(sets: &Scaled, eps: f64) -> Option<(Poly, Vec<f64>)> {
+pub(crate) fn start_ball(sets: &Scaled, eps: f64, j: u32) -> Option<(Poly, Vec<f64>)> {
     let m = sets.psi.nvars();
     let per: usize = match m {
         1 => 4000,
@@ -68,20 +69,29 @@ pub(crate) fn start_ball(sets: &Scaled, eps: f64) -> Option<(Poly, Vec<f64>)> {
     let (_, c) = best?;
     let d2 = outside
         .iter()
-        .map(|z| z.iter().zip(&c).map(|(a, b)| (a - b) * (a - b)).sum::<f64>())
+        .map(|z| {
+            z.iter()
+                .zip(&c)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+        })
         .fold(f64::INFINITY, f64::min);
     // The box's edge counts as outside too: the ball must stay in it.
-    let edge = c.iter().map(|v| 1.0 - v.abs()).fold(f64::INFINITY, f64::min);
+    let edge = c
+        .iter()
+        .map(|v| 1.0 - v.abs())
+        .fold(f64::INFINITY, f64::min);
     let r = 0.5 * d2.sqrt().min(edge);
     let r2 = q_from_f64_rounded(r * r, 1_000_000_000)?;
     let cq: Vec<Q> = c
         .iter()
         .map(|v| q_from_f64_rounded(*v, 1_000_000_000))
         .collect::<Option<_>>()?;
-    let mut ball = Poly::constant(m, r2);
+    let mut dist2 = Poly::zero(m);
     for (i, ci) in cq.iter().enumerate() {
         let d = Poly::var(m, i) - Poly::constant(m, ci.clone());
-        ball = ball - d.pow(2);
+        dist2 += d.pow(2);
     }
+    let ball = Poly::constant(m, num_traits::pow(r2, j as usize)) - dist2.pow(j);
     Some((ball, c))
 }

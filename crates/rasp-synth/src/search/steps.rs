@@ -26,7 +26,9 @@ pub(crate) struct Degrees {
 
 impl Degrees {
     pub fn new(guide: u32, k1: u32, multiplier: Option<u32>, psi_degree: u32) -> Degrees {
-        let sigma = (guide + k1).saturating_sub(1).max(multiplier.map_or(0, |d| d + guide));
+        let sigma = (guide + k1)
+            .saturating_sub(1)
+            .max(multiplier.map_or(0, |d| d + guide));
         Degrees {
             guide,
             k1,
@@ -55,6 +57,7 @@ pub(crate) struct StepSettings {
     pub lambda: f64,
     pub eps: f64,
     pub k_bound: f64,
+    pub margin_cap: f64,
     pub form: SdpForm,
 }
 
@@ -92,16 +95,21 @@ fn add_strict_sos(prog: &mut SosProgram, name: &str, p: LinPoly, t: f64) -> Resu
     Ok(())
 }
 
-/// Requires `p` SOS with its Gram matrix `>= t I` for a new scalar `t <= 1`,
+/// Requires `p` SOS with its Gram matrix `>= t I` for a new scalar `t <= cap`,
 /// and maximises `t`: only this constraint's margin, not the multipliers',
 /// whose own margins would inflate them for nothing.
-fn add_margin_sos(prog: &mut SosProgram, name: &str, p: LinPoly) -> Result<Var, SosError> {
+fn add_margin_sos(
+    prog: &mut SosProgram,
+    name: &str,
+    p: LinPoly,
+    cap: f64,
+) -> Result<Var, SosError> {
     let m = prog.nvars();
     let basis = rasp_sos::newton::newton_basis(m, &p.support());
     let t = prog.new_scalar(&format!("{name}.margin"));
     let p = p - LinPoly::term(t, identity_form(m, &basis));
     prog.add_sos_with_basis(name, p, &basis)?;
-    prog.add_ge(LinExpr::constant(Q::one()), t)?;
+    prog.add_ge(LinExpr::constant(q(cap)), t)?;
     prog.maximize(t)?;
     Ok(t)
 }
@@ -110,13 +118,9 @@ fn identity_form(m: usize, basis: &[Vec<u32>]) -> Poly {
     let mut shift = Poly::zero(m);
     for b in basis {
         let sq: Vec<u32> = b.iter().map(|e| 2 * e).collect();
-        shift = shift + Poly::monomial(Q::one(), &sq);
+        shift += Poly::monomial(Q::one(), &sq);
     }
     shift
-}
-
-pub(crate) fn debug() -> bool {
-    std::env::var_os("RASP_SEARCH_DEBUG").is_some()
 }
 
 /// The guidance polynomial `grad g . k - lambda g - s0 g - s1 phi - sum s_r d_r`
@@ -175,12 +179,9 @@ pub(crate) fn multipliers(
     let s0 = prog.new_sos_deg("s0", Degrees::mult_of_guide(deg.sigma, deg.guide));
     sigma -= s0.poly.mul_poly(g);
     sigma += guidance_rest(&mut prog, sets, deg);
-    let t = add_margin_sos(&mut prog, "sigma", sigma)?;
+    let t = add_margin_sos(&mut prog, "sigma", sigma, st.margin_cap)?;
     let sol = solve(&prog, &plain)?;
     let tg = sol.value(t);
-    if debug() {
-        eprintln!("  guidance: {:?} t = {tg:.3e}", sol.status);
-    }
     if !(sol.status.is_solved() && tg > 0.0) {
         return Ok(None);
     }
@@ -190,12 +191,9 @@ pub(crate) fn multipliers(
     let mut prog = SosProgram::new(m);
     let s_c: SosVar = prog.new_sos_deg("s_c", Degrees::mult_of_guide(deg.containment, deg.guide));
     let cont = containment_rest(&mut prog, sets, deg, st.eps) - s_c.poly.mul_poly(g);
-    let t = add_margin_sos(&mut prog, "containment", cont)?;
+    let t = add_margin_sos(&mut prog, "containment", cont, st.margin_cap)?;
     let sol = solve(&prog, &plain)?;
     let tc = sol.value(t);
-    if debug() {
-        eprintln!("  containment: {:?} t = {tc:.3e}", sol.status);
-    }
     if !(sol.status.is_solved() && tc > 0.0) {
         return Ok(None);
     }
@@ -217,7 +215,7 @@ pub(crate) struct GuideStep<'a> {
     pub samples: &'a [Vec<f64>],
     /// Each sample's reward is `min(g(z), cap)`.
     pub cap: f64,
-    /// A target point where `g` must stay positive, and the least value there.
+    /// The centre of the starting ball, and the value `g` keeps there.
     pub anchor: (&'a [f64], f64),
     /// Bound on the guide's coefficients.
     pub coeff_bound: f64,
@@ -245,12 +243,7 @@ pub(crate) fn guide_step(
     let rate = &gs.mult.s0 + &Poly::constant(m, q(st.lambda));
     sigma -= g.poly.mul_poly(&rate);
     sigma += guidance_rest(&mut prog, sets, deg);
-    add_strict_sos(
-        &mut prog,
-        "sigma",
-        sigma,
-        gs.keep * gs.mult.guidance_margin,
-    )?;
+    add_strict_sos(&mut prog, "sigma", sigma, gs.keep * gs.mult.guidance_margin)?;
     let cont = containment_rest(&mut prog, sets, deg, st.eps) - g.poly.mul_poly(&gs.mult.s_c);
     add_strict_sos(
         &mut prog,
@@ -267,18 +260,18 @@ pub(crate) fn guide_step(
                 .zip(z)
                 .map(|(&p, &zi)| zi.powi(p as i32))
                 .product();
-            e = e + LinExpr::term(q(x), *v);
+            e += LinExpr::term(q(x), *v);
         }
         e
     };
-    prog.add_ge(value_at(gs.anchor.0), LinExpr::constant(q(gs.anchor.1)))?;
+    prog.add_eq(value_at(gs.anchor.0), LinExpr::constant(q(gs.anchor.1)))?;
     let mut objective = LinExpr::constant(Q::zero());
     let weight = q(1.0 / gs.samples.len().max(1) as f64);
     for (i, z) in gs.samples.iter().enumerate() {
         let t = prog.new_scalar(&format!("reward{i}"));
         prog.add_ge(value_at(z), t)?;
         prog.add_ge(LinExpr::constant(q(gs.cap)), t)?;
-        objective = objective + LinExpr::term(weight.clone(), t);
+        objective += LinExpr::term(weight.clone(), t);
     }
     prog.maximize(objective)?;
     let sol = solve(
@@ -288,10 +281,6 @@ pub(crate) fn guide_step(
             ..SolveOptions::default()
         },
     )?;
-    if debug() {
-        let pos = gs.samples.iter().filter(|z| poly_of(&sol, &g.poly, m).eval_f64(z) > 0.0).count();
-        eprintln!("  guide step: {:?} objective {:?}, {pos}/{} samples positive", sol.status, sol.objective, gs.samples.len());
-    }
     if !sol.status.is_solved() {
         return Ok(None);
     }
