@@ -6,8 +6,16 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn rasp(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_rasp")).args(args).current_dir(root()).output().expect("rasp runs");
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+    let out = Command::new(env!("CARGO_BIN_EXE_rasp"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("rasp runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 fn root() -> PathBuf {
@@ -23,7 +31,14 @@ fn synth(example: &str, extra: &[&str]) -> (i32, tempfile::TempDir, String) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let file = format!("examples/{example}.rasp");
-    let mut args = vec!["synth", file.as_str(), "-o", out.to_str().unwrap(), "--samples", "20"];
+    let mut args = vec![
+        "synth",
+        file.as_str(),
+        "-o",
+        out.to_str().unwrap(),
+        "--samples",
+        "20",
+    ];
     args.extend_from_slice(extra);
     let (code, stdout, stderr) = rasp(&args);
     (code, dir, format!("{stdout}{stderr}"))
@@ -34,27 +49,55 @@ fn certified_examples_write_a_complete_directory() {
     for example in ["poly4", "arm2-guided", "mixed13", "pointmass3"] {
         let (code, dir, text) = synth(example, &[]);
         assert_eq!(code, 0, "{example}: {text}");
-        assert!(text.contains("CERTIFIED: exact rational certificate"), "{text}");
+        assert!(
+            text.contains("CERTIFIED: exact rational certificate"),
+            "{text}"
+        );
         let out = dir.path().join("out");
         let report = read_json(&out.join("report.json"));
         assert_eq!(report["certified"], true, "{example}");
         assert_eq!(report["sos"]["status"], "certified");
-        assert!(report["identity_check"].as_str().unwrap().starts_with("passed"));
-        for stage in ["parse", "cas", "sos_setup", "sos_solve", "certification", "backstepping"] {
+        assert!(
+            report["identity_check"]
+                .as_str()
+                .unwrap()
+                .starts_with("passed")
+        );
+        for stage in [
+            "parse",
+            "cas",
+            "sos_setup",
+            "sos_solve",
+            "certification",
+            "backstepping",
+        ] {
             assert!(report["times_ms"][stage].is_number(), "{example}: {stage}");
         }
         let sim = &report["simulation"];
         assert_eq!(sim["left_safe_set"], 0, "{example}: {sim}");
         assert_eq!(sim["certificate_violations"], 0, "{example}: {sim}");
         let k1 = read_json(&out.join("k1.json"));
-        assert_eq!(k1["k1"].as_array().unwrap().len(), k1["outputs"].as_array().unwrap().len());
-        assert!(k1["lambda"].as_str().unwrap().chars().all(|c| c.is_ascii_digit() || c == '/'));
+        assert_eq!(
+            k1["k1"].as_array().unwrap().len(),
+            k1["outputs"].as_array().unwrap().len()
+        );
+        assert!(
+            k1["lambda"]
+                .as_str()
+                .unwrap()
+                .chars()
+                .all(|c| c.is_ascii_digit() || c == '/')
+        );
         let cert = read_json(&out.join("certificate.json"));
         let sos: rasp_sos::Certificate = serde_json::from_value(cert["k1_sos"].clone()).unwrap();
-        rasp_sos::verify(&sos).unwrap_or_else(|e| panic!("{example}: stored certificate does not verify: {e}"));
+        rasp_sos::verify(&sos)
+            .unwrap_or_else(|e| panic!("{example}: stored certificate does not verify: {e}"));
         let name = report["model"].as_str().unwrap();
         for ext in ["h", "c", "rs"] {
-            assert!(out.join(format!("{name}_controller.{ext}")).exists(), "{example}: {ext}");
+            assert!(
+                out.join(format!("{name}_controller.{ext}")).exists(),
+                "{example}: {ext}"
+            );
         }
     }
 }
@@ -79,14 +122,20 @@ fn paper_racetrack_and_arm_end_with_the_obstruction() {
         assert!(text.contains(point), "{example}: {text}");
         let report = read_json(&dir.path().join("out/report.json"));
         assert_eq!(report["certified"], false);
-        assert!(report.get("sos").is_none(), "no SDP runs before the obstruction is reported");
+        assert!(
+            report.get("sos").is_none(),
+            "no SDP runs before the obstruction is reported"
+        );
         assert!(!dir.path().join("out/k1.json").exists());
         // The paper's controller can still be produced, marked everywhere.
         let (code, dir, _) = synth(example, &["--allow-uncertified", "--no-simulate"]);
         assert_eq!(code, 3);
         let out = dir.path().join("out");
         assert_eq!(read_json(&out.join("k1.json"))["certified"], false);
-        assert_eq!(read_json(&out.join("report.json"))["sos"]["status"], "numerical_only");
+        assert_eq!(
+            read_json(&out.join("report.json"))["sos"]["status"],
+            "numerical_only"
+        );
         let c = std::fs::read_to_string(out.join(format!("{example}_controller.h"))).unwrap();
         assert!(c.contains("NOT certified"), "{example}");
     }
@@ -98,9 +147,19 @@ fn generated_sources_of_the_shipped_examples() {
         for lang in ["c", "rust"] {
             let dir = tempfile::tempdir().unwrap();
             let file = format!("examples/{example}.rasp");
-            let (code, _, err) = rasp(&["emit", &file, "--lang", lang, "-o", dir.path().to_str().unwrap()]);
+            let (code, _, err) = rasp(&[
+                "emit",
+                &file,
+                "--lang",
+                lang,
+                "-o",
+                dir.path().to_str().unwrap(),
+            ]);
             assert_eq!(code, 0, "{err}");
-            let mut names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+            let mut names: Vec<_> = std::fs::read_dir(dir.path())
+                .unwrap()
+                .map(|e| e.unwrap().file_name().into_string().unwrap())
+                .collect();
             names.sort();
             for name in names {
                 let text = std::fs::read_to_string(dir.path().join(&name)).unwrap();
@@ -114,10 +173,27 @@ fn generated_sources_of_the_shipped_examples() {
 
 #[test]
 fn simulate_prints_the_summary_as_json() {
-    let (code, stdout, err) = rasp(&["simulate", "examples/mixed13.rasp", "--samples", "30", "--seed", "7", "--json"]);
+    let (code, stdout, err) = rasp(&[
+        "simulate",
+        "examples/mixed13.rasp",
+        "--samples",
+        "30",
+        "--seed",
+        "7",
+        "--json",
+    ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
-    for key in ["samples", "reached", "left_safe_set", "singular", "timed_out", "min_psi_margin", "max_abs_u", "acceptance_rate"] {
+    for key in [
+        "samples",
+        "reached",
+        "left_safe_set",
+        "singular",
+        "timed_out",
+        "min_psi_margin",
+        "max_abs_u",
+        "acceptance_rate",
+    ] {
         assert!(v.get(key).is_some(), "{key}");
     }
     assert_eq!(v["samples"], 30);
@@ -135,5 +211,8 @@ fn bad_input_is_reported_and_writes_nothing() {
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("not affine"), "{err}");
     assert!(!out.exists(), "nothing half-written");
-    assert!(std::fs::read_dir(dir.path()).unwrap().count() == 1, "no staging directory left behind");
+    assert!(
+        std::fs::read_dir(dir.path()).unwrap().count() == 1,
+        "no staging directory left behind"
+    );
 }

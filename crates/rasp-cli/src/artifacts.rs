@@ -9,7 +9,10 @@ use num_traits::ToPrimitive;
 use rasp_backstep::{Design, backstep};
 use rasp_codegen::{Lang, LoweredLaw, sources};
 use rasp_poly::Q;
-use rasp_sim::{ClosedLoop, PlotOptions, SimConfig, SliceCertificate, plot_certificate, plot_output_plane, plot_slices, simulate};
+use rasp_sim::{
+    ClosedLoop, PlotOptions, SimConfig, SliceCertificate, plot_certificate, plot_output_plane,
+    plot_slices, simulate,
+};
 use serde_json::json;
 
 /// Seed of the default simulation.
@@ -23,12 +26,18 @@ fn io(e: impl std::fmt::Display) -> std::io::Error {
 
 /// Lowers the law of a run, if it has one.
 pub fn lowered(run: &Run) -> std::io::Result<Option<LoweredLaw>> {
-    let Some(law) = control_law(&run.synthesis, &run.loaded.model.name, &run.loaded.path) else { return Ok(None) };
+    let Some(law) = control_law(&run.synthesis, &run.loaded.model.name, &run.loaded.path) else {
+        return Ok(None);
+    };
     LoweredLaw::new(&law).map(Some).map_err(io)
 }
 
 /// Writes the C and Rust sources of the law into `staged`.
-pub fn write_sources(law: &LoweredLaw, staged: &Staged, langs: &[Lang]) -> std::io::Result<Vec<String>> {
+pub fn write_sources(
+    law: &LoweredLaw,
+    staged: &Staged,
+    langs: &[Lang],
+) -> std::io::Result<Vec<String>> {
     let mut names = Vec::new();
     for &lang in langs {
         for (name, text) in sources(law, lang) {
@@ -40,24 +49,44 @@ pub fn write_sources(law: &LoweredLaw, staged: &Staged, langs: &[Lang]) -> std::
 }
 
 /// Simulation settings from the model (box, horizon, samples) with `samples` as fallback.
-pub fn sim_config(run: &Run, samples: Option<usize>, seed: u64, default_samples: usize) -> Option<SimConfig> {
+pub fn sim_config(
+    run: &Run,
+    samples: Option<usize>,
+    seed: u64,
+    default_samples: usize,
+) -> Option<SimConfig> {
     let sim = &run.loaded.model.synthesis.simulation;
-    let bounds: Vec<(f64, f64)> = sim.initial_box.as_ref()?.iter().map(|(l, h)| (l.to_f64().unwrap_or(0.0), h.to_f64().unwrap_or(0.0))).collect();
+    let bounds: Vec<(f64, f64)> = sim
+        .initial_box
+        .as_ref()?
+        .iter()
+        .map(|(l, h)| (l.to_f64().unwrap_or(0.0), h.to_f64().unwrap_or(0.0)))
+        .collect();
     let mut cfg = SimConfig::new(bounds);
-    cfg.samples = samples.or(sim.samples.map(|s| s as usize)).unwrap_or(default_samples);
+    cfg.samples = samples
+        .or(sim.samples.map(|s| s as usize))
+        .unwrap_or(default_samples);
     cfg.seed = seed;
     if let Some(h) = &sim.horizon {
         cfg.horizon = h.to_f64().unwrap_or(cfg.horizon);
     }
     // Rejection sampling into C_Psi can accept very few box points (C_Psi is
     // thin in the velocity directions); the acceptance rate is reported.
-    cfg.max_attempts = cfg.samples.saturating_mul(20_000).clamp(100_000, 20_000_000);
+    cfg.max_attempts = cfg
+        .samples
+        .saturating_mul(20_000)
+        .clamp(100_000, 20_000_000);
     cfg.progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
     Some(cfg)
 }
 
 /// Simulates and plots into `staged`; returns the summary as JSON.
-pub fn simulate_and_plot(run: &mut Run, law: LoweredLaw, cfg: &SimConfig, staged: &Staged) -> std::io::Result<serde_json::Value> {
+pub fn simulate_and_plot(
+    run: &mut Run,
+    law: LoweredLaw,
+    cfg: &SimConfig,
+    staged: &Staged,
+) -> std::io::Result<serde_json::Value> {
     let closed = Loop::new(&mut run.synthesis, law).map_err(io)?;
     let result = simulate(&closed, cfg).map_err(io)?;
     let mut summary = serde_json::to_value(&result.summary).map_err(io)?;
@@ -82,7 +111,12 @@ pub fn simulate_and_plot(run: &mut Run, law: LoweredLaw, cfg: &SimConfig, staged
         keep(slices(run, &closed, &opts, dir).map_err(|e| e.to_string()));
     }
     keep(plot_certificate(&result, &opts, dir).map_err(|e| e.to_string()));
-    summary["plots"] = json!(plots.iter().filter_map(|p| p.file_name().and_then(|n| n.to_str()).map(String::from)).collect::<Vec<_>>());
+    summary["plots"] = json!(
+        plots
+            .iter()
+            .filter_map(|p| p.file_name().and_then(|n| n.to_str()).map(String::from))
+            .collect::<Vec<_>>()
+    );
     if !problems.is_empty() {
         summary["plot_problems"] = json!(problems);
     }
@@ -90,15 +124,34 @@ pub fn simulate_and_plot(run: &mut Run, law: LoweredLaw, cfg: &SimConfig, staged
 }
 
 /// `C_Psi` on the slice where every non-output coordinate is zero, for several `mu`.
-fn slices(run: &Run, closed: &Loop, opts: &PlotOptions, dir: &std::path::Path) -> std::io::Result<Vec<std::path::PathBuf>> {
+fn slices(
+    run: &Run,
+    closed: &Loop,
+    opts: &PlotOptions,
+    dir: &std::path::Path,
+) -> std::io::Result<Vec<std::path::PathBuf>> {
     let s = &run.synthesis;
-    let (Some(design), Some(map)) = (s.design.as_ref(), SliceMap::new(run, closed)) else { return Ok(Vec::new()) };
+    let (Some(design), Some(map)) = (s.design.as_ref(), SliceMap::new(run, closed)) else {
+        return Ok(Vec::new());
+    };
     let mut certs = Vec::new();
     for factor in ["1/4", "1", "4", "16"] {
         let f = rasp_poly::q_parse(factor).expect("factor");
-        let d = Design { mu: design.mu.iter().map(|l| l.iter().map(|m| m * &f).collect()).collect(), ..design.clone() };
+        let d = Design {
+            mu: design
+                .mu
+                .iter()
+                .map(|l| l.iter().map(|m| m * &f).collect())
+                .collect(),
+            ..design.clone()
+        };
         let Ok(b) = backstep(&d) else { continue };
-        let mu0 = d.mu.iter().flatten().next().cloned().unwrap_or_else(|| Q::from_integer(1.into()));
+        let mu0 =
+            d.mu.iter()
+                .flatten()
+                .next()
+                .cloned()
+                .unwrap_or_else(|| Q::from_integer(1.into()));
         certs.push((mu0.to_f64().unwrap_or(f64::NAN), b.certificate));
     }
     let law = closed.law();
@@ -113,7 +166,14 @@ fn slices(run: &Run, closed: &Loop, opts: &PlotOptions, dir: &std::path::Path) -
             }) as Box<dyn Fn(&[f64]) -> f64 + Sync>
         })
         .collect();
-    let list: Vec<SliceCertificate> = certs.iter().zip(&fns).map(|((mu, _), f)| SliceCertificate { mu: *mu, certificate: f.as_ref() }).collect();
+    let list: Vec<SliceCertificate> = certs
+        .iter()
+        .zip(&fns)
+        .map(|((mu, _), f)| SliceCertificate {
+            mu: *mu,
+            certificate: f.as_ref(),
+        })
+        .collect();
     let slice = |y: &[f64], x: &mut [f64]| map.state_at(closed, y, x);
     plot_slices(closed, &slice, &list, opts, dir).map_err(io)
 }
@@ -130,12 +190,17 @@ impl SliceMap {
     fn new(run: &Run, closed: &Loop) -> Option<SliceMap> {
         let a = &run.synthesis.analysis;
         let cas = &run.synthesis.cas;
-        let coords: Vec<usize> = (0..a.states.len()).filter(|&k| a.h.iter().any(|&h| cas.depends_on(h, &[a.states[k]]))).collect();
+        let coords: Vec<usize> = (0..a.states.len())
+            .filter(|&k| a.h.iter().any(|&h| cas.depends_on(h, &[a.states[k]])))
+            .collect();
         if coords.len() != closed.ny() {
             return None;
         }
         let bx = run.loaded.model.synthesis.simulation.initial_box.as_ref()?;
-        let start = coords.iter().map(|&k| 0.5 * (bx[k].0.to_f64().unwrap_or(0.0) + bx[k].1.to_f64().unwrap_or(0.0))).collect();
+        let start = coords
+            .iter()
+            .map(|&k| 0.5 * (bx[k].0.to_f64().unwrap_or(0.0) + bx[k].1.to_f64().unwrap_or(0.0)))
+            .collect();
         Some(SliceMap { coords, start })
     }
 
@@ -167,7 +232,9 @@ impl SliceMap {
                     jac[(i, j)] = (op[i] - out[i]) / h;
                 }
             }
-            let Some(step) = jac.lu().solve(&nalgebra::DVector::from_vec(r)) else { break };
+            let Some(step) = jac.lu().solve(&nalgebra::DVector::from_vec(r)) else {
+                break;
+            };
             for j in 0..m {
                 q[j] -= step[j];
             }
@@ -183,7 +250,9 @@ impl SliceMap {
 /// Writes generated sources and simulation results into the staging directory,
 /// adding their summaries to the report.
 pub fn write_artifacts(run: &mut Run, staged: &Staged, args: &SynthArgs) -> std::io::Result<()> {
-    let Some(law) = lowered(run)? else { return Ok(()) };
+    let Some(law) = lowered(run)? else {
+        return Ok(());
+    };
     let files = write_sources(&law, staged, &[Lang::C, Lang::Rust])?;
     run.report["generated"] = json!(files);
     run.report["ssa_instructions"] = json!(law.control_program().op_count());

@@ -54,6 +54,10 @@ pub struct SynthArgs {
     /// Skip the closed-loop simulation and its plots.
     #[arg(long)]
     pub no_simulate: bool,
+    /// When psi cannot guide, search for a certified guide automatically
+    /// (settings from the model's `search { degree = .. iterations = .. }`).
+    #[arg(long)]
+    pub search_guide: bool,
 }
 
 /// Arguments of `rasp check`.

@@ -25,17 +25,29 @@ fn run(p: &Program, inputs: &[f64], out: &mut [f64]) {
 pub fn control_law<'a>(s: &'a Synthesis, name: &str, source: &str) -> Option<ControlLaw<'a>> {
     let (b, model_states) = (s.backstep.as_ref()?, &s.analysis.states);
     let certified = if s.certified {
-        Certification::Certified { note: "exact rational SOS certificate; certificate identity checked exactly".into() }
+        Certification::Certified {
+            note: "exact rational SOS certificate; certificate identity checked exactly".into(),
+        }
     } else {
-        Certification::NotCertified { reason: s.reason.clone().unwrap_or_default() }
+        Certification::NotCertified {
+            reason: s.reason.clone().unwrap_or_default(),
+        }
     };
     Some(ControlLaw {
         cas: &s.cas,
         name: name.to_string(),
         source: source.to_string(),
         certified,
-        states: model_states.iter().map(|&id| (s.cas.symbol_name(id).unwrap_or("x").to_string(), id)).collect(),
-        inputs: s.analysis.inputs.iter().map(|&id| s.cas.symbol_name(id).unwrap_or("u").to_string()).collect(),
+        states: model_states
+            .iter()
+            .map(|&id| (s.cas.symbol_name(id).unwrap_or("x").to_string(), id))
+            .collect(),
+        inputs: s
+            .analysis
+            .inputs
+            .iter()
+            .map(|&id| s.cas.symbol_name(id).unwrap_or("u").to_string())
+            .collect(),
         outputs: s.analysis.output_names.clone(),
         eta: s.analysis.eta.iter().flatten().copied().collect(),
         chains: s.analysis.gamma.iter().map(|&g| g as usize).collect(),
@@ -80,8 +92,14 @@ impl Loop {
             })
             .collect();
         let grad = cas.gradient(controller.certificate, &states);
-        let rate_syms: Vec<Id> = (0..states.len()).map(|i| cas.symbol(&format!("__rasp_xdot{i}"))).collect();
-        let prods: Vec<Id> = grad.iter().zip(&rate_syms).map(|(&g, &d)| cas.mul(g, d)).collect();
+        let rate_syms: Vec<Id> = (0..states.len())
+            .map(|i| cas.symbol(&format!("__rasp_xdot{i}")))
+            .collect();
+        let prods: Vec<Id> = grad
+            .iter()
+            .zip(&rate_syms)
+            .map(|(&g, &d)| cas.mul(g, d))
+            .collect();
         let rate = cas.sum(&prods);
         let all: Vec<Id> = states.iter().chain(&inputs).copied().collect();
         let with_rates: Vec<Id> = states.iter().chain(&rate_syms).copied().collect();
@@ -155,6 +173,9 @@ impl ClosedLoop for Loop {
         }
     }
     fn output_name(&self, i: usize) -> String {
-        self.names.get(i).cloned().unwrap_or_else(|| format!("y{}", i + 1))
+        self.names
+            .get(i)
+            .cloned()
+            .unwrap_or_else(|| format!("y{}", i + 1))
     }
 }

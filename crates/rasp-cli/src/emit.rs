@@ -18,6 +18,7 @@ fn synth_args(file: &std::path::Path, allow_uncertified: bool) -> SynthArgs {
         paper_kappa: false,
         samples: None,
         no_simulate: true,
+        search_guide: false,
     }
 }
 
@@ -32,7 +33,9 @@ pub fn run(args: &EmitArgs) -> ExitCode {
         EmitLang::Rust => Lang::Rust,
     };
     let result = (|| -> std::io::Result<Option<Vec<String>>> {
-        let Some(law) = lowered(&run)? else { return Ok(None) };
+        let Some(law) = lowered(&run)? else {
+            return Ok(None);
+        };
         let staged = Staged::new(&args.out)?;
         let files = write_sources(&law, &staged, &[lang])?;
         staged.commit()?;
@@ -40,13 +43,30 @@ pub fn run(args: &EmitArgs) -> ExitCode {
     })();
     match result {
         Ok(Some(files)) => {
-            let mark = if run.synthesis.certified { "certified" } else { "NOT CERTIFIED" };
-            println!("wrote {} ({mark}) to {}", files.join(", "), args.out.display());
-            ExitCode::from(if run.synthesis.certified { EXIT_OK } else { EXIT_UNCERTIFIED })
+            let mark = if run.synthesis.certified {
+                "certified"
+            } else {
+                "NOT CERTIFIED"
+            };
+            println!(
+                "wrote {} ({mark}) to {}",
+                files.join(", "),
+                args.out.display()
+            );
+            ExitCode::from(if run.synthesis.certified {
+                EXIT_OK
+            } else {
+                EXIT_UNCERTIFIED
+            })
         }
         Ok(None) => {
-            eprintln!("NOT CERTIFIED: {}", run.synthesis.reason.as_deref().unwrap_or("no controller"));
-            eprintln!("nothing written (use --allow-uncertified for the paper's controller, marked as not certified)");
+            eprintln!(
+                "NOT CERTIFIED: {}",
+                run.synthesis.reason.as_deref().unwrap_or("no controller")
+            );
+            eprintln!(
+                "nothing written (use --allow-uncertified for the paper's controller, marked as not certified)"
+            );
             ExitCode::from(EXIT_UNCERTIFIED)
         }
         Err(e) => {
@@ -63,16 +83,25 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
         Err(code) => return ExitCode::from(code),
     };
     let result = (|| -> std::io::Result<Option<serde_json::Value>> {
-        let Some(law) = lowered(&run)? else { return Ok(None) };
+        let Some(law) = lowered(&run)? else {
+            return Ok(None);
+        };
         let Some(cfg) = sim_config(&run, args.samples, args.seed, 1000) else {
-            return Err(std::io::Error::other("the model has no `simulate { box ... }` to sample initial states from"));
+            return Err(std::io::Error::other(
+                "the model has no `simulate { box ... }` to sample initial states from",
+            ));
         };
         // Plots go to a staging directory that is only kept with -o.
-        let target = args.out.clone().unwrap_or_else(|| std::env::temp_dir().join(format!("rasp-simulate-{}", std::process::id())));
+        let target = args.out.clone().unwrap_or_else(|| {
+            std::env::temp_dir().join(format!("rasp-simulate-{}", std::process::id()))
+        });
         let staged = Staged::new(&target)?;
         let summary = simulate_and_plot(&mut run, law, &cfg, &staged)?;
         if args.out.is_some() {
-            staged.write("simulation.json", serde_json::to_string_pretty(&summary).unwrap_or_default())?;
+            staged.write(
+                "simulation.json",
+                serde_json::to_string_pretty(&summary).unwrap_or_default(),
+            )?;
             staged.commit()?;
         }
         Ok(Some(summary))
@@ -80,11 +109,30 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
     match result {
         Ok(Some(summary)) => {
             if args.json {
-                println!("{}", serde_json::to_string_pretty(&summary).unwrap_or_default());
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&summary).unwrap_or_default()
+                );
             } else {
                 let get = |k: &str| summary.get(k).map(|v| v.to_string()).unwrap_or_default();
-                println!("{}: {} trajectories (seed {}, acceptance rate {})", run.loaded.path, get("samples"), get("seed"), get("acceptance_rate"));
-                for k in ["reached", "left_safe_set", "singular", "timed_out", "non_finite", "certificate_violations", "min_psi_margin", "max_abs_u", "mean_time_to_target"] {
+                println!(
+                    "{}: {} trajectories (seed {}, acceptance rate {})",
+                    run.loaded.path,
+                    get("samples"),
+                    get("seed"),
+                    get("acceptance_rate")
+                );
+                for k in [
+                    "reached",
+                    "left_safe_set",
+                    "singular",
+                    "timed_out",
+                    "non_finite",
+                    "certificate_violations",
+                    "min_psi_margin",
+                    "max_abs_u",
+                    "mean_time_to_target",
+                ] {
                     println!("  {k:<24} {}", get(k));
                 }
                 if let Some(dir) = &args.out {
@@ -92,10 +140,17 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
                 }
             }
             let clean = summary["left_safe_set"] == 0 && summary["certificate_violations"] == 0;
-            ExitCode::from(if run.synthesis.certified && clean { EXIT_OK } else { EXIT_UNCERTIFIED })
+            ExitCode::from(if run.synthesis.certified && clean {
+                EXIT_OK
+            } else {
+                EXIT_UNCERTIFIED
+            })
         }
         Ok(None) => {
-            eprintln!("NOT CERTIFIED: {}", run.synthesis.reason.as_deref().unwrap_or("no controller"));
+            eprintln!(
+                "NOT CERTIFIED: {}",
+                run.synthesis.reason.as_deref().unwrap_or("no controller")
+            );
             ExitCode::from(EXIT_UNCERTIFIED)
         }
         Err(e) => {

@@ -33,6 +33,8 @@ pub fn config(args: &SynthArgs) -> SynthConfig {
         },
         allow_uncertified: args.allow_uncertified,
         paper_kappa: args.paper_kappa,
+        search_guide: args.search_guide,
+        progress: args.search_guide && crate::load::stderr_color(),
         ..SynthConfig::default()
     }
 }

@@ -48,7 +48,8 @@ fn poly4_has_the_corrected_safe_set() {
     assert_eq!(m.display(&m.safe.expr), "1 - y1^2 - y2^2");
     assert_eq!(m.outputs[0].1, Expr::State(0));
     assert_eq!(m.outputs[1].1, Expr::State(2));
-    assert_eq!(m.synthesis.lambda, Some(q(1, 1000)));
+    // lambda is left to the synthesis (the best rate under k1's normalisation).
+    assert_eq!(m.synthesis.lambda, None);
     assert_eq!(m.synthesis.k1_degree, Some(3));
 }
 

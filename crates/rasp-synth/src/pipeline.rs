@@ -9,6 +9,7 @@ use crate::guide::{GuideCheck, check_guide, coverage};
 use crate::k1::{K1Form, K1Options, K1Problem, K1Result, K1Verdict, solve_k1};
 use crate::obstruction::{Obstructions, OutputBox, find_obstructions};
 use crate::scaling::Scaling;
+use crate::search::{GuideSearchOptions, GuideSearchProblem, GuideSearchResult, search_guide};
 use num_traits::ToPrimitive;
 use rasp_backstep::{BackstepError, Backstepping, Chains, Design, backstep};
 use rasp_cas::{Analysis, Cas, CasError, Id};
@@ -40,6 +41,10 @@ pub struct SynthConfig {
     pub paper_kappa: bool,
     /// SDP form handed to Clarabel.
     pub sdp_form: SdpForm,
+    /// Search for a guide automatically when `psi` cannot guide.
+    pub search_guide: bool,
+    /// Print the guide search's progress on stderr.
+    pub progress: bool,
 }
 
 impl Default for SynthConfig {
@@ -49,6 +54,8 @@ impl Default for SynthConfig {
             allow_uncertified: false,
             paper_kappa: false,
             sdp_form: SdpForm::default(),
+            search_guide: false,
+            progress: false,
         }
     }
 }
@@ -120,6 +127,8 @@ pub struct Synthesis {
     pub coverage: Option<f64>,
     /// The obstruction search on the guiding function.
     pub obstructions: Obstructions,
+    /// The automatic guide search, when it ran.
+    pub search: Option<GuideSearchResult>,
     /// The box in the outputs used for scaling and searches.
     pub region: OutputBox,
     /// The exact change of variables of the SOS programs.
@@ -221,7 +230,7 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
     let (region, lo, hi) = region_of(model, m);
     let scaling = Scaling::from_box(&lo, &hi);
 
-    let (guiding, guiding_name) = match (&analysis.guide, &model.guide) {
+    let (mut guiding, mut guiding_name) = match (&analysis.guide, &model.guide) {
         (Some(g), Some(gd)) => (g.clone(), gd.name.clone()),
         _ => (analysis.psi.clone(), model.safe.name.clone()),
     };
@@ -253,10 +262,63 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
     }
 
     let t = Instant::now();
-    let obstructions = find_obstructions(&guiding, &analysis.phi, &analysis.domain, &region);
+    let mut obstructions = find_obstructions(&guiding, &analysis.phi, &analysis.domain, &region);
     times.obstruction = t.elapsed();
     if obstructions.blocks() && reason.is_none() {
         reason = Some(describe_obstruction(&obstructions, &guiding_name));
+    }
+
+    // The automatic guide search, when asked for and psi cannot guide.
+    let mut search = None;
+    if cfg.search_guide && analysis.guide.is_none() && reason.is_some() {
+        let t = Instant::now();
+        let settings = model.synthesis.search.clone().unwrap_or_default();
+        let defaults = GuideSearchOptions::default();
+        let opts = GuideSearchOptions {
+            degree: settings.degree.unwrap_or(defaults.degree),
+            iterations: settings.iterations.unwrap_or(defaults.iterations),
+            progress: cfg.progress,
+            ..defaults
+        };
+        let problem = GuideSearchProblem {
+            psi: analysis.psi.clone(),
+            phi: analysis.phi.clone(),
+            domain: analysis.domain.clone(),
+            region: region.clone(),
+            scaling: scaling.clone(),
+            k1_degree: model.synthesis.k1_degree.unwrap_or(DEFAULT_K1_DEGREE),
+            multiplier_degree: model.synthesis.multiplier_degree,
+            lambda: model.synthesis.lambda.clone(),
+        };
+        let found = search_guide(&problem, &opts)?;
+        times.guide = t.elapsed();
+        if found.certified && !found.psi_guides {
+            // The normal pipeline runs again on the found guide: its
+            // containment and k1 are certified afresh below.
+            let check = check_guide(
+                &analysis.psi,
+                &found.guide,
+                &analysis.phi,
+                &analysis.domain,
+                &scaling,
+                (&region.lo, &region.hi),
+            )?;
+            reason = check.failure();
+            cover = Some(found.coverage);
+            guiding = found.guide.clone();
+            guiding_name = "psi_g".into();
+            guide = Some(check);
+            obstructions = find_obstructions(&guiding, &analysis.phi, &analysis.domain, &region);
+            if obstructions.blocks() && reason.is_none() {
+                reason = Some(describe_obstruction(&obstructions, &guiding_name));
+            }
+        } else if let Some(r) = &mut reason {
+            r.push_str(&format!(
+                "; the guide search found no certified guide ({})",
+                found.failure.as_deref().unwrap_or("no iterate certified")
+            ));
+        }
+        search = Some(found);
     }
 
     let gamma = analysis.gamma.clone();
@@ -369,6 +431,7 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
         guide,
         coverage: cover,
         obstructions,
+        search,
         region,
         scaling,
         k1,

@@ -120,6 +120,18 @@ pub fn report_json(s: &Synthesis, model_name: &str, source: &str, parse: Duratio
     if s.guide.is_some() {
         v["guide"] = Value::String(poly_text(&s.guiding, &a.output_names));
     }
+    if let Some(found) = &s.search {
+        v["guide_search"] = json!({
+            "certified": found.certified,
+            "psi_guides": found.psi_guides,
+            "coverage": found.coverage,
+            "coverage_seed": found.coverage_seed,
+            "iterations": found.iterations,
+            "chosen": found.chosen,
+            "failure": found.failure,
+            "time_ms": ms(found.time),
+        });
+    }
     if let Some(g) = &s.guide {
         v["guide_containment"] = json!({
             "certified": g.containment.is_some(),
