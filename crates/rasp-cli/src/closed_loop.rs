@@ -66,6 +66,8 @@ pub struct Loop {
     rate: Program,
     psi: Poly,
     phi: Poly,
+    guide: Option<Poly>,
+    marks: Vec<Vec<f64>>,
     k1: Vec<Poly>,
     lambda: f64,
     nx: usize,
@@ -111,6 +113,13 @@ impl Loop {
             law,
             psi: a.psi.clone(),
             phi: a.phi.clone(),
+            guide: s.guide.is_some().then(|| s.guiding.clone()),
+            marks: s
+                .psi_obstructions
+                .critical_points
+                .iter()
+                .map(|p| p.y.clone())
+                .collect(),
             k1: s.k1.as_ref().map(|k| k.k1.clone()).unwrap_or_default(),
             lambda: num_traits::ToPrimitive::to_f64(&design.lambda).unwrap_or(0.0),
             nx: states.len(),
@@ -171,6 +180,12 @@ impl ClosedLoop for Loop {
         for (vi, k) in v.iter_mut().zip(&self.k1) {
             *vi = k.eval_f64(y);
         }
+    }
+    fn guide(&self, y: &[f64]) -> Option<f64> {
+        self.guide.as_ref().map(|g| g.eval_f64(y))
+    }
+    fn obstruction_points(&self) -> Vec<Vec<f64>> {
+        self.marks.clone()
     }
     fn output_name(&self, i: usize) -> String {
         self.names

@@ -40,6 +40,15 @@ pub trait ClosedLoop: Sync {
     /// The single-integrator field `k1(y)` into `v`, drawn in the output-plane plot.
     fn k1(&self, y: &[f64], v: &mut [f64]);
     /// The display name of output `i`, used on plot axes.
+    /// The guide `psi_g(y)` used in place of `psi`, if any (drawn in the output plane).
+    fn guide(&self, _y: &[f64]) -> Option<f64> {
+        None
+    }
+    /// Points of the output plane to mark as obstructions (critical points of `psi`).
+    fn obstruction_points(&self) -> Vec<Vec<f64>> {
+        Vec::new()
+    }
+    /// Name of output `i`, for axis labels.
     fn output_name(&self, i: usize) -> String {
         format!("y{}", i + 1)
     }

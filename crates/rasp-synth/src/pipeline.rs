@@ -129,6 +129,9 @@ pub struct Synthesis {
     pub obstructions: Obstructions,
     /// The automatic guide search, when it ran.
     pub search: Option<GuideSearchResult>,
+    /// The obstructions of the safe set's own `psi`, which a guide works around
+    /// (the same as `obstructions` when `psi` itself guides).
+    pub psi_obstructions: Obstructions,
     /// The box in the outputs used for scaling and searches.
     pub region: OutputBox,
     /// The exact change of variables of the SOS programs.
@@ -415,6 +418,12 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
         design = Some(d);
         bs = Some(b);
     }
+    // With a guide, say what it works around: the obstructions of psi itself.
+    let psi_obstructions = if guide.is_some() {
+        find_obstructions(&analysis.psi, &analysis.phi, &analysis.domain, &region)
+    } else {
+        obstructions.clone()
+    };
     let certified = reason.is_none()
         && k1
             .as_ref()
@@ -432,6 +441,7 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
         coverage: cover,
         obstructions,
         search,
+        psi_obstructions,
         region,
         scaling,
         k1,

@@ -107,6 +107,7 @@ pub fn report_json(s: &Synthesis, model_name: &str, source: &str, parse: Duratio
         "warnings": a.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>(),
         "guiding_function": s.guiding_name,
         "obstructions": s.obstructions,
+        "psi_obstructions": s.psi_obstructions,
         "coverage": s.coverage,
         "times_ms": {
             "parse": ms(parse), "cas": ms(t.cas), "obstruction": ms(t.obstruction), "guide": ms(t.guide),

@@ -149,6 +149,40 @@ fn output_plane_svg(
             .label("φ = 0 (target boundary)")
             .legend(|(x, y)| legend_line((x, y), TARGET_LINE.stroke_width(px(2.0))));
 
+        if loop_
+            .guide(&[0.5 * (wx.0 + wx.1), 0.5 * (wy.0 + wy.1)])
+            .is_some()
+        {
+            let guide = Grid::sample(window, grid, |a, b| {
+                loop_.guide(&[a, b]).unwrap_or(f64::NAN)
+            });
+            let style = GUIDE_LINE.stroke_width(px(2.0));
+            chart
+                .draw_series(
+                    guide
+                        .zero_level()
+                        .into_iter()
+                        .map(|l| PathElement::new(l, style)),
+                )
+                .map_err(draw_err)?
+                .label("ψ_g = 0 (certified guide set inside)")
+                .legend(move |(x, y)| legend_line((x, y), style));
+        }
+        let marks = loop_.obstruction_points();
+        if !marks.is_empty() {
+            let style = OBSTRUCTION.stroke_width(px(2.5));
+            chart
+                .draw_series(
+                    marks
+                        .iter()
+                        .filter(|p| p.len() >= 2)
+                        .map(|p| Cross::new((p[0], p[1]), px(7.0), style)),
+                )
+                .map_err(draw_err)?
+                .label("critical point of ψ outside the target")
+                .legend(move |(x, y)| Cross::new((x + pxi(9.0), y), px(5.0), style));
+        }
+
         let arrows = k1_arrows(loop_, window, opts.arrows.max(2), scale);
         chart
             .draw_series(
@@ -232,7 +266,7 @@ fn output_plane_svg(
 
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(legend_corner(loop_, window))
             .margin(px(10.0))
             .legend_area_size(px(26.0))
             .background_style(WHITE.mix(0.9))
@@ -290,4 +324,43 @@ fn k1_arrows(
         out.push(head);
     }
     out
+}
+
+/// The corner whose legend-sized patch covers the least of the safe set and
+/// no obstruction marker, so the legend hides as little as possible.
+fn legend_corner(loop_: &dyn ClosedLoop, window: [(f64, f64); 2]) -> SeriesLabelPosition {
+    let [(x0, x1), (y0, y1)] = window;
+    let (w, h) = (0.42 * (x1 - x0), 0.3 * (y1 - y0));
+    let marks = loop_.obstruction_points();
+    let corners = [
+        (SeriesLabelPosition::UpperRight, (x1 - w, x1), (y1 - h, y1)),
+        (SeriesLabelPosition::UpperLeft, (x0, x0 + w), (y1 - h, y1)),
+        (SeriesLabelPosition::LowerRight, (x1 - w, x1), (y0, y0 + h)),
+        (SeriesLabelPosition::LowerLeft, (x0, x0 + w), (y0, y0 + h)),
+    ];
+    let cost = |(xa, xb): (f64, f64), (ya, yb): (f64, f64)| {
+        let n = 24;
+        let mut safe = 0usize;
+        for i in 0..n {
+            for j in 0..n {
+                let a = xa + (i as f64 + 0.5) / n as f64 * (xb - xa);
+                let b = ya + (j as f64 + 0.5) / n as f64 * (yb - ya);
+                if loop_.psi(&[a, b]) > 0.0 || loop_.phi(&[a, b]) < 0.0 {
+                    safe += 1;
+                }
+            }
+        }
+        let covered = marks
+            .iter()
+            .any(|p| p.len() >= 2 && p[0] >= xa && p[0] <= xb && p[1] >= ya && p[1] <= yb);
+        safe + if covered { n * n } else { 0 }
+    };
+    let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
+    for (pos, xr, yr) in corners {
+        let c = cost(xr, yr);
+        if c < best.0 {
+            best = (c, pos);
+        }
+    }
+    best.1
 }

@@ -23,6 +23,10 @@ pub(crate) const TARGET_FILL: RGBColor = RGBColor(214, 239, 208);
 pub(crate) const TARGET_LINE: RGBColor = RGBColor(27, 120, 55);
 /// Background grid lines.
 pub(crate) const GRID_LINE: RGBColor = RGBColor(200, 200, 200);
+/// Boundary of a guide's set `psi_g = 0`.
+pub(crate) const GUIDE_LINE: RGBColor = RGBColor(148, 103, 189);
+/// Obstruction markers (critical points of `psi`).
+pub(crate) const OBSTRUCTION: RGBColor = RGBColor(140, 20, 20);
 
 pub(crate) fn draw_err(e: impl std::fmt::Display) -> PlotError {
     PlotError::Draw(e.to_string())
