@@ -137,9 +137,16 @@ pub fn build_report(path: &str, source: &str, result: &Result<Model, Diagnostics
                 cas: None,
             }
         }
-        Err(diagnostics) => CheckReport {
+        Err(diagnostics) => CheckReport::invalid(path, stem, error_reports(diagnostics, source)),
+    }
+}
+
+impl CheckReport {
+    /// The report of a file that is not a valid model: only its errors.
+    fn invalid(path: &str, model: String, errors: Vec<ErrorReport>) -> CheckReport {
+        CheckReport {
             path: path.to_string(),
-            model: stem,
+            model,
             valid: false,
             states: Vec::new(),
             inputs: Vec::new(),
@@ -151,9 +158,9 @@ pub fn build_report(path: &str, source: &str, result: &Result<Model, Diagnostics
             target: None,
             guide: None,
             domain: Vec::new(),
-            errors: error_reports(diagnostics, source),
+            errors,
             cas: None,
-        },
+        }
     }
 }
 
@@ -308,25 +315,15 @@ fn not_utf8(args: &CheckArgs, path: &str, e: &std::string::FromUtf8Error) -> Exi
     let (line, column) = line_col(&prefix, prefix.len());
     let message = format!("the file is not UTF-8 text (invalid byte at offset {valid_up_to})");
     if args.json {
-        let report = CheckReport {
-            path: path.to_string(),
-            model: std::path::Path::new(path)
-                .file_stem()
-                .and_then(|s| s.to_str())
-                .unwrap_or("model")
-                .to_string(),
-            valid: false,
-            states: Vec::new(),
-            inputs: Vec::new(),
-            outputs: Vec::new(),
-            output_exprs: Vec::new(),
-            params: Vec::new(),
-            lets: 0,
-            safe: None,
-            target: None,
-            guide: None,
-            domain: Vec::new(),
-            errors: vec![ErrorReport {
+        let stem = std::path::Path::new(path)
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("model")
+            .to_string();
+        let report = CheckReport::invalid(
+            path,
+            stem,
+            vec![ErrorReport {
                 line,
                 column,
                 end_line: line,
@@ -334,8 +331,7 @@ fn not_utf8(args: &CheckArgs, path: &str, e: &std::string::FromUtf8Error) -> Exi
                 message,
                 help: None,
             }],
-            cas: None,
-        };
+        );
         if let Ok(text) = serde_json::to_string_pretty(&report) {
             println!("{text}");
         }

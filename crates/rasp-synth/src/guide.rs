@@ -6,7 +6,7 @@
 //! (`d_r >= 0` the model's domain facts), so `psi >= eps` wherever
 //! `psi_g >= 0` within the domain.
 
-use crate::k1::round_rate_below;
+use crate::k1::{even_at_most, round_rate_below};
 use crate::scaling::{Scaling, normalise};
 use num_traits::{ToPrimitive, Zero};
 use rand::{Rng, SeedableRng};
@@ -53,11 +53,6 @@ impl GuideCheck {
         }
         None
     }
-}
-
-fn even_at_most(d: i64) -> u32 {
-    let d = d.max(0) as u32;
-    d - d % 2
 }
 
 /// Certifies `{psi_g >= 0} ∩ domain ⊂ {psi >= eps}` and that `{psi_g > 0}`

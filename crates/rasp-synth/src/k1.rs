@@ -156,7 +156,8 @@ enum Rate {
     Variable,
 }
 
-fn even_at_most(d: i64) -> u32 {
+/// The largest even number at most `d` (and at least 0): a multiplier degree.
+pub(crate) fn even_at_most(d: i64) -> u32 {
     let d = d.max(0) as u32;
     d - d % 2
 }
