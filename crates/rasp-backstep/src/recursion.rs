@@ -110,12 +110,11 @@ pub fn backstep_with(
         .zip(&k1)
         .fold(psi.scale(&-&design.lambda), |acc, (g, k)| acc + g * k);
     let half_lambda = &design.lambda / &two;
-    for i in 0..m {
-        for (l, e) in errors[i].iter().enumerate() {
-            let mu = &design.mu[i][l];
+    for ((chain, mus), kappas) in errors.iter().zip(&design.mu).zip(&design.kappa) {
+        for ((e, mu), kappa) in chain.iter().zip(mus).zip(kappas) {
             let sq = e * e;
             certificate -= sq.scale(&(Q::from_integer(1.into()) / (&two * mu)));
-            expected += sq.scale(&((&half_lambda - &design.kappa[i][l]) / mu));
+            expected += sq.scale(&((&half_lambda - kappa) / mu));
         }
     }
     let known: Vec<Option<Poly>> = v.iter().cloned().map(Some).collect();
@@ -155,7 +154,7 @@ fn derivative(
 ) -> Poly {
     let n = chains.nvars();
     let mut out = Poly::zero(n);
-    for j in 0..chains.len() {
+    for (j, vj) in v.iter().enumerate() {
         if scope == DerivativeScope::OwnChain && j != own {
             continue;
         }
@@ -168,7 +167,7 @@ fn derivative(
             let rate = if s < gamma {
                 Poly::var(n, chains.var(j, s + 1))
             } else {
-                match &v[j] {
+                match vj {
                     Some(vj) => vj.clone(),
                     // Building by increasing degree means this is only reached
                     // by the own-chain scope, whose errors the check reports.

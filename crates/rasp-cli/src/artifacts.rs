@@ -123,6 +123,9 @@ pub fn simulate_and_plot(
     Ok(summary)
 }
 
+/// A certificate on states, shareable across the plotting threads.
+type CertificateFn<'a> = dyn Fn(&[f64]) -> f64 + Sync + 'a;
+
 /// `C_Psi` on the slice where every non-output coordinate is zero, for several `mu`.
 fn slices(
     run: &Run,
@@ -155,7 +158,7 @@ fn slices(
         certs.push((mu0.to_f64().unwrap_or(f64::NAN), b.certificate));
     }
     let law = closed.law();
-    let fns: Vec<Box<dyn Fn(&[f64]) -> f64 + Sync>> = certs
+    let fns: Vec<Box<CertificateFn<'_>>> = certs
         .iter()
         .map(|(_, c)| {
             let c = c.clone();
@@ -163,7 +166,7 @@ fn slices(
                 let mut eta = vec![0.0; law.neta()];
                 law.eta(x, &mut eta);
                 c.eval_f64(&eta)
-            }) as Box<dyn Fn(&[f64]) -> f64 + Sync>
+            }) as Box<CertificateFn<'_>>
         })
         .collect();
     let list: Vec<SliceCertificate> = certs
