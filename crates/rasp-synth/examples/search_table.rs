@@ -2,7 +2,9 @@
 //! (example, degree, iterations, time per iteration, total time, coverage,
 //! seed), then each found guide. Arguments: model files (default: dubins,
 //! arm2, poly4); `--progress` prints every round; `--no-psi` searches even
-//! when `psi` guides.
+//! when `psi` guides; `--ball` grows the ball family instead of the level
+//! family; `--degree N`, `--iterations N` and the other numeric flags set
+//! the search options of the same names.
 
 use num_traits::ToPrimitive;
 use rasp_synth::obstruction::OutputBox;
@@ -96,6 +98,24 @@ fn main() {
         if let Some(k) = flag("--keep") {
             opts.keep = k;
         }
+        if let Some(c) = flag("--level-cap") {
+            opts.level_cap = c;
+        }
+        if let Some(f) = flag("--psi-floor") {
+            opts.psi_floor = f;
+        }
+        if let Some(n) = flag("--samples") {
+            opts.objective_samples = n as usize;
+        }
+        if let Some(l) = flag("--lambda") {
+            opts.lambda = l;
+        }
+        if let Some(e) = flag("--margin-cap") {
+            opts.margin_cap = e;
+        }
+        if args.iter().any(|a| a == "--ball") {
+            opts.family = rasp_synth::search::GuideFamily::Ball;
+        }
         opts.use_psi_if_it_guides = !no_psi;
         let r = search_guide(&p, &opts).expect("the search runs");
         let n = r.iterations.len();
@@ -115,7 +135,7 @@ fn main() {
         };
         println!(
             "| {label} | {} | {n} | {:.3} s | {:.2} s | {:.4} | {} | {} |",
-            opts.degree,
+            r.guide.degree().unwrap_or(0),
             per,
             r.time.as_secs_f64(),
             r.coverage,
@@ -124,11 +144,14 @@ fn main() {
         );
         let names: Vec<String> = (1..=p.psi.nvars()).map(|i| format!("y{i}")).collect();
         let names: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+        // The level family's guide is psi minus a cut term: print that term.
+        let cut = p.psi.clone() - r.guide.clone();
         guides.push(format!(
-            "{name}: chosen round {}, start {:?}, guide psi_g = {}{}",
+            "{name}: chosen round {}, start {:?}, guide psi_g = {}\n  (= psi - ({})){}",
             r.chosen,
             r.start,
             r.guide.display(&names),
+            cut.display(&names),
             r.failure.map(|f| format!(" ({f})")).unwrap_or_default()
         ));
     }

@@ -1,18 +1,28 @@
-//! Automatic guide sets: grow a polynomial `psi_g` from a small ball in the
-//! target until `{psi_g > 0}` covers as much of the safe set as the
-//! guidance condition allows (method spec, section 3, "the guide set").
+//! Automatic guide sets: find a polynomial `psi_g` whose set `{psi_g > 0}`
+//! lies in the safe set, meets the target, admits the guidance condition,
+//! and covers as much of the safe set as possible (method spec, section 3,
+//! "the guide set").
 //!
-//! The joint problem is bilinear (`s_c psi_g`, `grad psi_g . k1`,
-//! `s0 psi_g`), so it alternates two SDPs in scaled coordinates: with the
-//! guide fixed, the multipliers `k1, s0` (guidance) and `s_c` (containment)
-//! with the largest margins; with those fixed, a new guide that keeps a share
-//! of both margins and maximises `sum_i min(psi_g(z_i), cap)` over sample
-//! points `z_i` of the safe set. Containment is its own normalisation: with
-//! `s_c` fixed, `psi_g <= (psi - eps) / s_c`, so the guide cannot blow up.
+//! The joint problem is bilinear (`grad psi_g . k1`, `s0 psi_g`, `s_c
+//! psi_g`), so it alternates SDPs in scaled coordinates. Two families:
+//!
+//! - [`GuideFamily::Level`] (the default): `psi_g = psi - eps - h` with `h`
+//!   SOS (or nonnegative on the domain), so containment holds with `s_c = 1`.
+//!   It starts from a level `h = c` just above the obstructions' values of
+//!   `psi`, so `{psi > c}` already avoids every critical point, then
+//!   alternates the best-margin `k1, s0` for the current guide with a new
+//!   `h` that keeps that guidance certificate and is as low as it can be,
+//!   relative to `psi`, on sample points of the safe set. Where `h` must
+//!   stay high is the cut (across the racetrack next to its saddle).
+//! - [`GuideFamily::Ball`]: a free polynomial grown from a small ball in the
+//!   target, alternating `(k1, s0, s_c)` with the guide (slow: its set can
+//!   only grow where the previous `k1` already points at the target).
+//!
 //! Every iterate stays strictly feasible, so each is certifiable; the best
-//! one is rounded to small rationals and re-checked exactly with the very
+//! one is rounded to short rationals and re-checked exactly with the very
 //! functions the pipeline runs ([`check_guide`], [`solve_k1`]).
 
+mod level;
 mod start;
 mod steps;
 
@@ -21,7 +31,7 @@ use crate::k1::{K1Options, K1Problem, K1Result, K1Verdict, solve_k1};
 use crate::obstruction::{OutputBox, find_obstructions};
 use crate::pipeline::{COVERAGE_SAMPLES, COVERAGE_SEED};
 use crate::scaling::{Scaling, normalise};
-use num_traits::ToPrimitive;
+use num_traits::{One, ToPrimitive};
 use rasp_poly::{Poly, Q, q_from_f64_rounded};
 use rasp_sos::{SdpForm, SosError};
 use std::time::{Duration, Instant};
@@ -62,7 +72,8 @@ pub struct GuideSearchOptions {
     pub iterations: u32,
     /// Rate used inside the search (scaled coordinates; the final check picks its own).
     pub lambda: f64,
-    /// Containment margin `eps` in units of the normalised scaled `psi`.
+    /// Containment margin `eps` in units of the normalised scaled `psi` (level
+    /// family: of `psi`'s largest value in the target).
     pub eps: f64,
     /// Upper bound on the margins the multipliers step maximises (a larger
     /// one buys nothing and forces the next guide to keep a large margin).
@@ -93,6 +104,26 @@ pub struct GuideSearchOptions {
     pub sdp_form: SdpForm,
     /// Print one line per round to stderr.
     pub progress: bool,
+    /// Which family of guides to grow.
+    pub family: GuideFamily,
+    /// Level family: each sample's reward `min(g/psi, level_cap)`.
+    pub level_cap: f64,
+    /// Level family: the cut step weighs each sample by `1 / max(psi, psi_floor * top)`,
+    /// `top` the largest `psi` in the target.
+    pub psi_floor: f64,
+    /// Level family: Gram margin of `h` (strictly SOS, so certifiable), in
+    /// units of `psi`'s largest value in the target.
+    pub h_margin: f64,
+}
+
+/// The family of guides the search grows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GuideFamily {
+    /// `psi - eps - h` with `h >= 0`, started from a level of `psi` just
+    /// above the obstructions' values (falls back to the ball when no level works).
+    Level,
+    /// A free polynomial of the given degree grown from a small ball in the target.
+    Ball,
 }
 
 impl Default for GuideSearchOptions {
@@ -115,6 +146,10 @@ impl Default for GuideSearchOptions {
             use_psi_if_it_guides: true,
             sdp_form: SdpForm::default(),
             progress: false,
+            family: GuideFamily::Level,
+            level_cap: 0.0,
+            h_margin: 1e-4,
+            psi_floor: 0.1,
         }
     }
 }
@@ -171,13 +206,17 @@ pub struct GuideSearchResult {
 /// The sets in scaled coordinates, each divided by its largest coefficient.
 pub(crate) struct Scaled {
     pub psi: Poly,
+    /// `psi`'s largest scaled coefficient: `psi` here is the scaled one over it.
+    pub psi_factor: Q,
     pub phi: Poly,
     pub domain: Vec<Poly>,
 }
 
 fn scaled_sets(p: &GuideSearchProblem) -> Scaled {
+    let (psi, psi_factor) = normalise(&p.scaling.to_scaled(&p.psi));
     Scaled {
-        psi: normalise(&p.scaling.to_scaled(&p.psi)).0,
+        psi,
+        psi_factor,
         phi: normalise(&p.scaling.to_scaled(&p.phi)).0,
         domain: p
             .domain
@@ -264,17 +303,194 @@ pub fn search_guide(
         .unwrap_or(0.0)
     };
 
-    // Each guide is divided by its largest coefficient (conditioning); the
-    // guide step keeps the value at the centre, so that its objective
-    // cannot improve by shrinking the guide towards zero.
-    let mut g = normalise(&ball).0;
-    // Candidates, best coverage first at the end: (coverage, round, guide).
-    let mut kept: Vec<(f64, u32, Poly)> = vec![(cover(&g), 0, g.clone())];
+    let level = if opts.family == GuideFamily::Level {
+        grow_level(problem, &sets, opts, &centre, &cover)?
+    } else {
+        None
+    };
+    let (kept, iterations) = match level {
+        Some(found) => found,
+        None => grow_ball(&sets, &deg, &st, opts, &ball, &centre, &samples, &cover)?,
+    };
+    certify_best(problem, opts, kept, iterations, &centre, t_start)
+}
+
+/// A guide kept for the final exact check, in scaled coordinates.
+enum Shape {
+    /// A free polynomial (ball family).
+    Free(Poly),
+    /// `psi - eps - h` (level family): `eps + h` in the scaled coordinates
+    /// and units of `psi` (the guide is `psi` minus it).
+    Level(Poly),
+}
+
+/// Candidates: (coverage, round, guide).
+type Kept = Vec<(f64, u32, Shape)>;
+
+/// The level family (see [`level`]): `None` when no starting level admits
+/// the guidance condition.
+fn grow_level(
+    problem: &GuideSearchProblem,
+    sets: &Scaled,
+    opts: &GuideSearchOptions,
+    centre: &[f64],
+    cover: &dyn Fn(&Poly) -> f64,
+) -> Result<Option<(Kept, Vec<SearchIteration>)>, SosError> {
+    let psi_degree = sets.psi.degree().unwrap_or(0);
+    let h_degree = opts.degree.max(psi_degree).max(2).next_multiple_of(2);
+    let deg = Degrees::new(
+        h_degree,
+        problem.k1_degree,
+        problem.multiplier_degree,
+        psi_degree,
+    );
+    let st = StepSettings {
+        lambda: opts.lambda,
+        eps: opts.eps,
+        k_bound: opts.k_bound,
+        margin_cap: opts.margin_cap,
+        form: opts.sdp_form,
+    };
+    let m = sets.psi.nvars();
+    let factor = to_f64(&sets.psi_factor);
+    let obstruction =
+        find_obstructions(&problem.psi, &problem.phi, &problem.domain, &problem.region)
+            .critical_points
+            .iter()
+            .map(|c| c.psi / factor)
+            .fold(0.0f64, f64::max);
+    let top = sets.psi.eval_f64(centre);
+    if top <= obstruction {
+        return Ok(None);
+    }
+    // psi in units of its largest value in the target: normalised by its
+    // largest coefficient, psi may be small all over the safe set, and the
+    // margins (eps, the Gram margins) would then be out of proportion.
+    let top_q = steps::q(top);
+    let unit = Scaled {
+        psi: sets.psi.scale(&(Q::one() / &top_q)),
+        psi_factor: &sets.psi_factor * &top_q,
+        phi: sets.phi.clone(),
+        domain: sets.domain.clone(),
+    };
+    let sets = &unit;
+    let obstruction = obstruction / top;
+    let eps = opts.eps;
+    let lift = |h: &Poly| (h.clone() + Poly::constant(m, steps::q(eps))).scale(&sets.psi_factor);
+    let samples: Vec<(Vec<f64>, f64)> =
+        start::safe_samples(sets, opts.objective_samples, opts.seed)
+            .into_iter()
+            .map(|z| {
+                let p = sets.psi.eval_f64(&z);
+                (z, p)
+            })
+            .filter(|(_, p)| *p > 2.0 * eps)
+            // The cut step divides by psi: a floor keeps its weights tame.
+            .map(|(z, p)| (z, p.max(opts.psi_floor)))
+            .collect();
+    // The lowest level above the obstructions whose set the guidance
+    // condition accepts: lower levels cover more from the start.
+    let mut start = None;
+    for f in [0.01, 0.03, 0.1, 0.25, 0.5] {
+        let c = obstruction + f * (1.0 - obstruction);
+        let h = Poly::constant(m, steps::q(c - eps));
+        let g = level::guide_of(sets, eps, &h);
+        if let Some(gd) = steps::guidance(&g, sets, &deg, &st)? {
+            start = Some((h, g, gd));
+            break;
+        }
+    }
+    let Some((mut h, mut g, mut gd)) = start else {
+        return Ok(None);
+    };
+    let mut kept: Kept = vec![(cover(&g), 0, Shape::Level(lift(&h)))];
     let mut iterations = Vec::new();
     let mut stalled = 0;
     for round in 1..=opts.iterations {
         let t0 = Instant::now();
-        let Some(mult) = steps::multipliers(&g, &sets, &deg, &st)? else {
+        if round > 1 {
+            match steps::guidance(&g, sets, &deg, &st)? {
+                Some(next) => gd = next,
+                None => break,
+            }
+        }
+        let step = level::CutStep {
+            guidance: &gd,
+            keep: opts.keep,
+            h_margin: opts.h_margin,
+            samples: &samples,
+            cap: opts.level_cap,
+            coeff_bound: 100.0,
+        };
+        let Some((next, objective)) = level::cut_step(sets, &deg, &st, &step)? else {
+            break;
+        };
+        h = next;
+        g = level::guide_of(sets, eps, &h);
+        let c = cover(&g);
+        let record = SearchIteration {
+            iteration: round,
+            coverage: c,
+            lambda: opts.lambda,
+            guidance_margin: gd.margin,
+            containment_margin: opts.h_margin,
+            objective,
+            time: t0.elapsed(),
+        };
+        progress(opts, &record);
+        iterations.push(record);
+        let best = kept.iter().map(|k| k.0).fold(f64::NEG_INFINITY, f64::max);
+        if c > best + opts.min_growth {
+            stalled = 0;
+        } else {
+            stalled += 1;
+        }
+        kept.push((c, round, Shape::Level(lift(&h))));
+        if stalled >= opts.patience {
+            break;
+        }
+    }
+    Ok(Some((kept, iterations)))
+}
+
+fn progress(opts: &GuideSearchOptions, record: &SearchIteration) {
+    if opts.progress {
+        eprintln!(
+            "search {:>3}: coverage {:.4}  margins {:.2e} / {:.2e}  objective {:.4e}  {:.0} ms",
+            record.iteration,
+            record.coverage,
+            record.guidance_margin,
+            record.containment_margin,
+            record.objective,
+            record.time.as_secs_f64() * 1e3
+        );
+    }
+}
+
+/// The ball family: a free guide grown from the starting ball.
+#[allow(clippy::too_many_arguments)]
+fn grow_ball(
+    sets: &Scaled,
+    deg: &Degrees,
+    st: &StepSettings,
+    opts: &GuideSearchOptions,
+    ball: &Poly,
+    centre: &[f64],
+    samples: &[Vec<f64>],
+    cover: &dyn Fn(&Poly) -> f64,
+) -> Result<(Kept, Vec<SearchIteration>), SosError> {
+    let (deg, st) = (*deg, *st);
+    let centre = centre.to_vec();
+    // Each guide is divided by its largest coefficient (conditioning); the
+    // guide step keeps the value at the centre, so that its objective
+    // cannot improve by shrinking the guide towards zero.
+    let mut g = normalise(ball).0;
+    let mut kept: Kept = vec![(cover(&g), 0, Shape::Free(g.clone()))];
+    let mut iterations = Vec::new();
+    let mut stalled = 0;
+    for round in 1..=opts.iterations {
+        let t0 = Instant::now();
+        let Some(mult) = steps::multipliers(&g, sets, &deg, &st)? else {
             break;
         };
         // Only samples near the current set's edge: far ones, where the guide
@@ -293,7 +509,7 @@ pub fn search_guide(
             anchor: (&centre, g.eval_f64(&centre)),
             coeff_bound: 100.0,
         };
-        let Some((next, objective)) = steps::guide_step(&sets, &deg, &st, &step)? else {
+        let Some((next, objective)) = steps::guide_step(sets, &deg, &st, &step)? else {
             break;
         };
         g = normalise(&next).0;
@@ -307,16 +523,7 @@ pub fn search_guide(
             objective,
             time: t0.elapsed(),
         };
-        if opts.progress {
-            eprintln!(
-                "search {round:>3}: coverage {:.4}  margins {:.2e} / {:.2e}  objective {:.4e}  {:.0} ms",
-                record.coverage,
-                record.guidance_margin,
-                record.containment_margin,
-                record.objective,
-                record.time.as_secs_f64() * 1e3
-            );
-        }
+        progress(opts, &record);
         iterations.push(record);
         let best = kept.iter().map(|k| k.0).fold(f64::NEG_INFINITY, f64::max);
         if c > best + opts.min_growth {
@@ -324,17 +531,33 @@ pub fn search_guide(
         } else {
             stalled += 1;
         }
-        kept.push((c, round, g.clone()));
+        kept.push((c, round, Shape::Free(g.clone())));
         if stalled >= opts.patience {
             break;
         }
     }
 
+    Ok((kept, iterations))
+}
+
+/// Tries the candidates best first and returns the first that certifies exactly.
+fn certify_best(
+    problem: &GuideSearchProblem,
+    opts: &GuideSearchOptions,
+    mut kept: Kept,
+    iterations: Vec<SearchIteration>,
+    centre: &[f64],
+    t_start: Instant,
+) -> Result<GuideSearchResult, SosError> {
     // The last round's guide was never re-solved for its own multipliers:
     // try candidates best first, and keep the first that certifies exactly.
     kept.sort_by(|a, b| b.0.total_cmp(&a.0).then(b.1.cmp(&a.1)));
-    for (_, round, gz) in &kept {
-        for guide in rounded_candidates(gz, &problem.scaling) {
+    for (_, round, shape) in &kept {
+        let candidates = match shape {
+            Shape::Free(gz) => rounded_candidates(gz, &problem.scaling),
+            Shape::Level(lz) => rounded_levels(problem, lz),
+        };
+        for guide in candidates {
             let check = check_guide(
                 &problem.psi,
                 &guide,
@@ -344,10 +567,16 @@ pub fn search_guide(
                 (&problem.region.lo, &problem.region.hi),
             )?;
             if !check.ok() {
+                if opts.progress {
+                    eprintln!("round {round}: containment fails: {:?}", check.failure());
+                }
                 continue;
             }
             let k1 = solve_k1(&k1_problem(problem, &guide), &k1_options(problem, opts))?;
             if !matches!(k1.verdict, K1Verdict::Certified(_)) {
+                if opts.progress {
+                    eprintln!("round {round}: step one does not certify: {:?}", k1.verdict);
+                }
                 continue;
             }
             let cov = coverage(
@@ -367,7 +596,7 @@ pub fn search_guide(
                 check: Some(check),
                 k1: Some(k1),
                 certified: true,
-                start: problem.scaling_point(&centre),
+                start: problem.scaling_point(centre),
                 iterations,
                 chosen: *round,
                 failure: None,
@@ -376,7 +605,7 @@ pub fn search_guide(
         }
     }
     let mut out = failed(problem, t_start, "no iterate certified after rounding");
-    out.start = problem.scaling_point(&centre);
+    out.start = problem.scaling_point(centre);
     out.iterations = iterations;
     Ok(out)
 }
@@ -454,4 +683,54 @@ fn rounded_candidates(gz: &Poly, scaling: &Scaling) -> Vec<Poly> {
         }
     }
     out
+}
+
+/// `psi - H` in output coordinates, `H` the output-coordinate form of
+/// `eps + h` rounded to few digits relative to its largest coefficient
+/// (coarsest first), so that the guide reads as `psi` minus a short cut term.
+fn rounded_levels(problem: &GuideSearchProblem, lz: &Poly) -> Vec<Poly> {
+    let m = lz.nvars();
+    let hy = problem.scaling.from_scaled(lz);
+    let top = to_f64(&hy.max_abs_coeff()).max(1e-300);
+    let mut out = Vec::new();
+    for digits in [2i32, 3, 4, 5, 6] {
+        // A power of ten, so that the rounded coefficients are short decimals.
+        let e = digits - top.log10().ceil() as i32;
+        let unit = 10f64.powi(e);
+        let scale = decimal(e);
+        let terms: Option<Vec<(Vec<u32>, Q)>> = hy
+            .terms()
+            .map(|(e, c)| q_from_f64_rounded(to_f64(c) * unit, 1).map(|q| (e.to_vec(), q)))
+            .collect();
+        if let Some(t) = terms {
+            let h = Poly::from_terms(m, t).scale(&scale);
+            out.push(problem.psi.clone() - h);
+        }
+    }
+    // Rounded in scaled coordinates, where the terms are of one size: longer
+    // numbers in the output coordinates, but a far smaller rounding error.
+    let ztop = to_f64(&lz.max_abs_coeff()).max(1e-300);
+    for digits in [4i32, 6, 8] {
+        let e = digits - ztop.log10().ceil() as i32;
+        let scale = decimal(e);
+        let terms: Option<Vec<(Vec<u32>, Q)>> = lz
+            .terms()
+            .map(|(p, c)| q_from_f64_rounded(to_f64(c) * 10f64.powi(e), 1).map(|q| (p.to_vec(), q)))
+            .collect();
+        if let Some(t) = terms {
+            let h = Poly::from_terms(m, t).scale(&scale);
+            out.push(problem.psi.clone() - problem.scaling.from_scaled(&h));
+        }
+    }
+    out
+}
+
+/// `10^-e`, exactly.
+fn decimal(e: i32) -> Q {
+    let ten = Q::from_integer(10.into());
+    if e >= 0 {
+        Q::one() / num_traits::pow(ten, e as usize)
+    } else {
+        num_traits::pow(ten, (-e) as usize)
+    }
 }

@@ -6,7 +6,7 @@
 use num_traits::ToPrimitive;
 use rasp_synth::obstruction::OutputBox;
 use rasp_synth::scaling::Scaling;
-use rasp_synth::search::{GuideSearchOptions, GuideSearchProblem, search_guide};
+use rasp_synth::search::{GuideFamily, GuideSearchOptions, GuideSearchProblem, search_guide};
 use rasp_synth::{SynthConfig, synthesize};
 
 fn load(name: &str) -> (rasp_dsl::Model, GuideSearchProblem) {
@@ -36,13 +36,33 @@ fn load(name: &str) -> (rasp_dsl::Model, GuideSearchProblem) {
     (model, problem)
 }
 
-/// Runs the search and checks certification, coverage and the iteration log.
+/// Runs the search (level family) and checks certification, coverage and the iteration log.
 fn check(name: &str, degree: u32, iterations: u32, min_coverage: f64, psi_guides: bool) {
+    check_with(
+        name,
+        degree,
+        iterations,
+        min_coverage,
+        psi_guides,
+        GuideFamily::Level,
+    );
+}
+
+/// Runs the search with the given family and checks certification, coverage and the iteration log.
+fn check_with(
+    name: &str,
+    degree: u32,
+    iterations: u32,
+    min_coverage: f64,
+    psi_guides: bool,
+    family: GuideFamily,
+) {
     let (_, problem) = load(name);
     let opts = GuideSearchOptions {
         degree,
         iterations,
         patience: iterations,
+        family,
         ..GuideSearchOptions::default()
     };
     let r = search_guide(&problem, &opts).unwrap();
@@ -70,14 +90,21 @@ fn check(name: &str, degree: u32, iterations: u32, min_coverage: f64, psi_guides
 
 #[test]
 fn racetrack_guide_is_certified() {
-    // Measured 0.1055 with 10 rounds (0.37 with the model file's 40).
-    check("dubins", 6, 10, 0.10, false);
+    // Measured 0.9376 with 3 rounds (0.9608 with the model file's 40: the
+    // search stops after 6, when the coverage stops growing).
+    check("dubins", 6, 3, 0.93, false);
 }
 
 #[test]
 fn arm_guide_is_certified() {
-    // Measured 0.0452 with 10 rounds.
-    check("arm2", 4, 10, 0.04, false);
+    // Measured 0.9858 with 3 rounds (0.9940 after 7).
+    check("arm2", 4, 3, 0.98, false);
+}
+
+#[test]
+fn ball_family_still_certifies() {
+    // The slower family grown from a ball: measured 0.0400 with 4 rounds.
+    check_with("dubins", 4, 4, 0.035, false, GuideFamily::Ball);
 }
 
 #[test]
@@ -90,5 +117,5 @@ fn shipped_dubins_guide_certifies_through_the_pipeline() {
     let (model, _) = load("dubins-guided");
     let s = synthesize(&model, &SynthConfig::default()).unwrap();
     assert!(s.certified, "{:?}", s.reason);
-    assert!(s.coverage.unwrap() > 0.36, "{:?}", s.coverage);
+    assert!(s.coverage.unwrap() > 0.95, "{:?}", s.coverage);
 }

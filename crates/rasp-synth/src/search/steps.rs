@@ -37,7 +37,7 @@ impl Degrees {
         }
     }
 
-    fn mult(total: u32, g: &Poly) -> u32 {
+    pub(crate) fn mult(total: u32, g: &Poly) -> u32 {
         even_at_most(total as i64 - g.degree().unwrap_or(0) as i64)
     }
 
@@ -61,15 +61,18 @@ pub(crate) struct StepSettings {
     pub form: SdpForm,
 }
 
-fn q(x: f64) -> Q {
+pub(crate) fn q(x: f64) -> Q {
     q_from_f64_rounded(x, 1_000_000_000_000).unwrap_or_else(Q::zero)
 }
 
-fn poly_of(sol: &rasp_sos::Solution, p: &LinPoly, m: usize) -> Poly {
+pub(crate) fn poly_of(sol: &rasp_sos::Solution, p: &LinPoly, m: usize) -> Poly {
     Poly::from_terms(m, sol.poly_value(p).into_iter().map(|(e, v)| (e, q(v))))
 }
 
-fn solve(prog: &SosProgram, opts: &SolveOptions) -> Result<rasp_sos::Solution, SosError> {
+pub(crate) fn solve(
+    prog: &SosProgram,
+    opts: &SolveOptions,
+) -> Result<rasp_sos::Solution, SosError> {
     crate::k1::solve_robust(prog, opts)
 }
 
@@ -87,7 +90,12 @@ pub(crate) struct Multipliers {
 
 /// `p - t * sum_b b^2` over the Newton basis of `p`: SOS over that basis
 /// exactly when `p`'s Gram matrix can be chosen `>= t I`.
-fn add_strict_sos(prog: &mut SosProgram, name: &str, p: LinPoly, t: f64) -> Result<(), SosError> {
+pub(crate) fn add_strict_sos(
+    prog: &mut SosProgram,
+    name: &str,
+    p: LinPoly,
+    t: f64,
+) -> Result<(), SosError> {
     let m = prog.nvars();
     let basis = rasp_sos::newton::newton_basis(m, &p.support());
     let p = p - &identity_form(m, &basis).scale(&q(t));
@@ -125,7 +133,7 @@ fn identity_form(m: usize, basis: &[Vec<u32>]) -> Poly {
 
 /// The guidance polynomial `grad g . k - lambda g - s0 g - s1 phi - sum s_r d_r`
 /// with its free multipliers `s1`, `s_r` added to `prog`.
-fn guidance_rest(prog: &mut SosProgram, sets: &Scaled, deg: &Degrees) -> LinPoly {
+pub(crate) fn guidance_rest(prog: &mut SosProgram, sets: &Scaled, deg: &Degrees) -> LinPoly {
     let mut rest = LinPoly::zero(prog.nvars());
     let s1 = prog.new_sos_deg("s1", Degrees::mult(deg.sigma, &sets.phi));
     rest -= s1.poly.mul_poly(&sets.phi);
@@ -150,20 +158,22 @@ fn containment_rest(prog: &mut SosProgram, sets: &Scaled, deg: &Degrees, eps: f6
     rest
 }
 
-/// With `g` fixed: the best-margin `k`, `s0` and, separately, `s_c`. `None`
-/// when either program has no strictly feasible point.
-pub(crate) fn multipliers(
+/// The guidance multipliers found with the guide fixed: `k`, `s0`, and the margin.
+pub(crate) struct Guidance {
+    pub k: Vec<Poly>,
+    pub s0: Poly,
+    pub margin: f64,
+}
+
+/// With `g` fixed: the `k`, `s0` with the largest guidance margin (capped).
+/// `None` when the program has no strictly feasible point.
+pub(crate) fn guidance(
     g: &Poly,
     sets: &Scaled,
     deg: &Degrees,
     st: &StepSettings,
-) -> Result<Option<Multipliers>, SosError> {
+) -> Result<Option<Guidance>, SosError> {
     let m = g.nvars();
-    let plain = SolveOptions {
-        form: st.form,
-        ..SolveOptions::default()
-    };
-
     let mut prog = SosProgram::new(m);
     let grad = g.gradient();
     let mut sigma = LinPoly::known(g.scale(&q(-st.lambda)));
@@ -180,13 +190,40 @@ pub(crate) fn multipliers(
     sigma -= s0.poly.mul_poly(g);
     sigma += guidance_rest(&mut prog, sets, deg);
     let t = add_margin_sos(&mut prog, "sigma", sigma, st.margin_cap)?;
-    let sol = solve(&prog, &plain)?;
+    let sol = solve(
+        &prog,
+        &SolveOptions {
+            form: st.form,
+            ..SolveOptions::default()
+        },
+    )?;
     let tg = sol.value(t);
     if !(sol.status.is_solved() && tg > 0.0) {
         return Ok(None);
     }
-    let k: Vec<Poly> = ks.iter().map(|k| poly_of(&sol, &k.poly, m)).collect();
-    let s0 = poly_of(&sol, &s0.poly, m);
+    Ok(Some(Guidance {
+        k: ks.iter().map(|k| poly_of(&sol, &k.poly, m)).collect(),
+        s0: poly_of(&sol, &s0.poly, m),
+        margin: tg,
+    }))
+}
+
+/// With `g` fixed: the best-margin `k`, `s0` and, separately, `s_c`. `None`
+/// when either program has no strictly feasible point.
+pub(crate) fn multipliers(
+    g: &Poly,
+    sets: &Scaled,
+    deg: &Degrees,
+    st: &StepSettings,
+) -> Result<Option<Multipliers>, SosError> {
+    let m = g.nvars();
+    let plain = SolveOptions {
+        form: st.form,
+        ..SolveOptions::default()
+    };
+    let Some(Guidance { k, s0, margin: tg }) = guidance(g, sets, deg, st)? else {
+        return Ok(None);
+    };
 
     let mut prog = SosProgram::new(m);
     let s_c: SosVar = prog.new_sos_deg("s_c", Degrees::mult_of_guide(deg.containment, deg.guide));
