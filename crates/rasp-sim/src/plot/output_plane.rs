@@ -168,21 +168,6 @@ fn output_plane_svg(
                 .label("ψ_g = 0 (certified guide set inside)")
                 .legend(move |(x, y)| legend_line((x, y), style));
         }
-        let marks = loop_.obstruction_points();
-        if !marks.is_empty() {
-            let style = OBSTRUCTION.stroke_width(px(2.5));
-            chart
-                .draw_series(
-                    marks
-                        .iter()
-                        .filter(|p| p.len() >= 2)
-                        .map(|p| Cross::new((p[0], p[1]), px(7.0), style)),
-                )
-                .map_err(draw_err)?
-                .label("critical point of ψ outside the target")
-                .legend(move |(x, y)| Cross::new((x + pxi(9.0), y), px(5.0), style));
-        }
-
         let arrows = k1_arrows(loop_, window, opts.arrows.max(2), scale);
         chart
             .draw_series(
@@ -262,6 +247,22 @@ fn output_plane_svg(
                 .legend(|(x, y)| {
                     Cross::new((x + pxi(9.0), y), px(4.0), FAILURE.stroke_width(px(2.0)))
                 });
+        }
+
+        // Drawn last so that trajectories do not hide the obstruction.
+        let marks = loop_.obstruction_points();
+        if !marks.is_empty() {
+            let style = OBSTRUCTION.stroke_width(px(2.5));
+            chart
+                .draw_series(
+                    marks
+                        .iter()
+                        .filter(|p| p.len() >= 2)
+                        .map(|p| Cross::new((p[0], p[1]), px(7.0), style)),
+                )
+                .map_err(draw_err)?
+                .label("critical point of ψ outside the target")
+                .legend(move |(x, y)| Cross::new((x + pxi(9.0), y), px(5.0), style));
         }
 
         chart
