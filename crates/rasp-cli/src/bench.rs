@@ -2,11 +2,17 @@
 //! sweep that chose the default backstepping gain. Figures are medians over
 //! repeated runs in one process; nothing here is asserted.
 
-use crate::artifacts::{lowered, sim_config};
+use crate::artifacts::{DEFAULT_SEED, lowered, sim_config};
 use crate::cli::BenchArgs;
 use crate::closed_loop::Loop;
 use crate::load::{EXIT_OK, load};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rasp_cas::Id;
+use rasp_codegen::LoweredLaw;
+use rasp_codegen::timing::{time_generated, time_interpreter};
 use rasp_dsl::Gains;
+use rasp_synth::Synthesis;
 use rasp_synth::{SynthConfig, synthesize};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -42,6 +48,9 @@ pub fn run(args: &BenchArgs) -> ExitCode {
     };
     if args.kappa_sweep {
         return kappa_sweep(&files, args.samples);
+    }
+    if args.codegen {
+        return codegen(&files);
     }
     println!(
         "| model | parse | CAS | obstruction | guide | SOS set-up | SOS solve | certification | backstepping | controller | total | certified |"
@@ -154,6 +163,154 @@ fn kappa_sweep(files: &[PathBuf], samples: usize) -> ExitCode {
         }
     }
     ExitCode::from(EXIT_OK)
+}
+
+/// States the generated controllers are timed at.
+const CODEGEN_STATES: usize = 512;
+/// Of those, the states the (much slower) CAS evaluator is timed at.
+const CAS_STATES: usize = 128;
+
+/// For each model: synthesise, lower the law, and time it as generated C,
+/// generated Rust, interpreter and CAS `eval_f64` at states from the model's
+/// `simulate { box }`.
+fn codegen(files: &[PathBuf]) -> ExitCode {
+    let tmp = match tempfile::tempdir() {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("rasp: cannot create a temporary directory: {e}");
+            return ExitCode::from(crate::load::EXIT_INTERNAL);
+        }
+    };
+    println!(
+        "| model | SSA instructions | C -O2 ns/eval | Rust -O ns/eval | interpreter ns/eval | CAS eval_f64 ns/eval | max rel. diff CAS vs interpreter | status ok |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+    for file in files {
+        let Ok(loaded) = load(file) else {
+            return ExitCode::from(crate::load::EXIT_INVALID);
+        };
+        let name = loaded.model.name.clone();
+        let Ok(synthesis) = synthesize(&loaded.model, &SynthConfig::default()) else {
+            eprintln!("{}: synthesis failed", file.display());
+            continue;
+        };
+        let run = crate::synth::Run {
+            loaded,
+            report: serde_json::Value::Null,
+            synthesis,
+        };
+        let law = match lowered(&run) {
+            Ok(Some(law)) => law,
+            Ok(None) => {
+                eprintln!("{name}: the synthesis produced no controller");
+                continue;
+            }
+            Err(e) => {
+                eprintln!("{name}: {e}");
+                continue;
+            }
+        };
+        let Some(states) = box_states(&run, CODEGEN_STATES) else {
+            eprintln!("{name}: the model has no `simulate {{ box }}` to sample states from");
+            continue;
+        };
+        let dir = tmp.path().join(&name);
+        let na = |e: String| {
+            eprintln!("{name}: {e}");
+            "-".to_string()
+        };
+        let (c_ns, rs_ns) = match time_generated(&law, &states, &dir) {
+            Ok((c, r)) => (format!("{c:.1}"), format!("{r:.1}")),
+            Err(e) => {
+                let s = na(e.to_string());
+                (s.clone(), s)
+            }
+        };
+        let it_ns = time_interpreter(&law, &states)
+            .map(|t| format!("{t:.1}"))
+            .unwrap_or_else(|e| na(e.to_string()));
+        let (cas_ns, diff) = match time_cas(
+            &run.synthesis,
+            &law,
+            &states[..CAS_STATES.min(states.len())],
+        ) {
+            Some((t, d)) => (format!("{t:.0}"), format!("{d:.1e}")),
+            None => ("-".into(), "-".into()),
+        };
+        // A state the law rejects (singular A(x)) exits early, so the share of
+        // ok states says what the timings measure.
+        let mut u = vec![0.0; law.nu()];
+        let ok = states
+            .iter()
+            .filter(|x| law.control(x, &mut u) == rasp_codegen::Status::Ok)
+            .count();
+        println!(
+            "| {name} | {} | {c_ns} | {rs_ns} | {it_ns} | {cas_ns} | {diff} | {ok}/{} |",
+            law.control_program().op_count(),
+            states.len()
+        );
+    }
+    println!(
+        "\nbest of several trials over {CODEGEN_STATES} seeded states from each model's box \
+         ({CAS_STATES} for the CAS evaluator); C with -std=c99 -Wall -Wextra -Wpedantic -Werror -O2"
+    );
+    ExitCode::from(EXIT_OK)
+}
+
+/// `n` states drawn uniformly (seeded) from the model's `simulate { box }`.
+fn box_states(run: &crate::synth::Run, n: usize) -> Option<Vec<Vec<f64>>> {
+    let bounds = sim_config(run, None, DEFAULT_SEED, n)?.bounds;
+    let mut rng = ChaCha8Rng::seed_from_u64(DEFAULT_SEED);
+    Some(
+        (0..n)
+            .map(|_| {
+                bounds
+                    .iter()
+                    .map(|&(lo, hi)| // gen_range panics on an empty or overflowing range.
+                        if lo < hi && (hi - lo).is_finite() {
+                            rng.gen_range(lo..=hi)
+                        } else {
+                            lo
+                        })
+                    .collect()
+            })
+            .collect(),
+    )
+}
+
+/// ns per evaluation of the controller's `u(x)` CAS expressions through
+/// `Cas::eval_f64` (best of three passes), and the largest relative
+/// difference from the lowered law where both are finite.
+fn time_cas(s: &Synthesis, law: &LoweredLaw, states: &[Vec<f64>]) -> Option<(f64, f64)> {
+    let u_ids: &[Id] = &s.controller.as_ref()?.u;
+    let symbols = &s.analysis.states;
+    let point =
+        |x: &[f64]| -> Vec<(Id, f64)> { symbols.iter().copied().zip(x.iter().copied()).collect() };
+    let mut best = f64::INFINITY;
+    let mut sink = 0.0;
+    for _ in 0..3 {
+        let t = Instant::now();
+        for x in states {
+            let u = s.cas.eval_f64(u_ids, &point(std::hint::black_box(x)));
+            sink += u.first().copied().unwrap_or(0.0);
+        }
+        best = best.min(t.elapsed().as_nanos() as f64 / states.len().max(1) as f64);
+    }
+    std::hint::black_box(sink);
+    let mut diff: f64 = 0.0;
+    let mut u = vec![0.0; law.nu()];
+    for x in states {
+        let cas_u = s.cas.eval_f64(u_ids, &point(x));
+        if law.control(x, &mut u) != rasp_codegen::Status::Ok {
+            continue;
+        }
+        for (a, b) in cas_u.iter().zip(&u) {
+            if a.is_finite() {
+                diff = diff.max((a - b).abs() / a.abs().max(1.0));
+            }
+        }
+    }
+    Some((best, diff))
 }
 
 fn clone_loaded(l: &crate::load::Loaded) -> crate::load::Loaded {

@@ -132,4 +132,10 @@ pub struct BenchArgs {
     /// Trajectories per kappa in the sweep.
     #[arg(long, default_value_t = 200)]
     pub samples: usize,
+    /// Instead of stage times, time the generated controllers: ns per
+    /// control-law evaluation of the emitted C (-O2) and Rust (-O), the
+    /// interpreter and the CAS's f64 evaluator, at states from the model's box
+    /// (needs `cc` and `rustc` on the PATH).
+    #[arg(long, conflicts_with = "kappa_sweep")]
+    pub codegen: bool,
 }

@@ -26,6 +26,7 @@ mod render;
 mod round;
 mod rust;
 mod solve;
+pub mod timing;
 mod write;
 
 pub use error::CodegenError;
