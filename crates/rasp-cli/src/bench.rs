@@ -19,9 +19,11 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 /// The shipped examples that certify.
-pub const CERTIFIED_EXAMPLES: [&str; 4] = [
+pub const CERTIFIED_EXAMPLES: [&str; 6] = [
     "examples/poly4.rasp",
     "examples/arm2-guided.rasp",
+    "examples/arm2-searched.rasp",
+    "examples/dubins-guided.rasp",
     "examples/mixed13.rasp",
     "examples/pointmass3.rasp",
 ];

@@ -4,7 +4,7 @@
 
 use rasp_cas::{Cas, Id};
 use rasp_codegen::{Certification, ControlLaw, LoweredLaw, Program, Status, lower};
-use rasp_poly::Poly;
+use rasp_poly::{F64Poly, Poly};
 use rasp_sim::{ClosedLoop, ControlStatus};
 use rasp_synth::Synthesis;
 use std::cell::RefCell;
@@ -64,11 +64,11 @@ pub struct Loop {
     xdot: Program,
     outputs: Program,
     rate: Program,
-    psi: Poly,
-    phi: Poly,
-    guide: Option<Poly>,
+    psi: F64Poly,
+    phi: F64Poly,
+    guide: Option<F64Poly>,
     marks: Vec<Vec<f64>>,
-    k1: Vec<Poly>,
+    k1: Vec<F64Poly>,
     lambda: f64,
     nx: usize,
     nu: usize,
@@ -111,16 +111,20 @@ impl Loop {
             outputs: lower(cas, &a.h, &states).map_err(err)?,
             rate: lower(cas, &[rate], &with_rates).map_err(err)?,
             law,
-            psi: a.psi.clone(),
-            phi: a.phi.clone(),
-            guide: s.guide.is_some().then(|| s.guiding.clone()),
+            psi: a.psi.to_f64_poly(),
+            phi: a.phi.to_f64_poly(),
+            guide: s.guide.is_some().then(|| s.guiding.to_f64_poly()),
             marks: s
                 .psi_obstructions
                 .critical_points
                 .iter()
                 .map(|p| p.y.clone())
                 .collect(),
-            k1: s.k1.as_ref().map(|k| k.k1.clone()).unwrap_or_default(),
+            k1: s
+                .k1
+                .as_ref()
+                .map(|k| k.k1.iter().map(Poly::to_f64_poly).collect())
+                .unwrap_or_default(),
             lambda: num_traits::ToPrimitive::to_f64(&design.lambda).unwrap_or(0.0),
             nx: states.len(),
             nu: inputs.len(),
@@ -159,10 +163,10 @@ impl ClosedLoop for Loop {
         run(&self.outputs, x, y);
     }
     fn psi(&self, y: &[f64]) -> f64 {
-        self.psi.eval_f64(y)
+        self.psi.eval(y)
     }
     fn phi(&self, y: &[f64]) -> f64 {
-        self.phi.eval_f64(y)
+        self.phi.eval(y)
     }
     fn certificate(&self, x: &[f64]) -> f64 {
         self.law.certificate(x)
@@ -178,11 +182,11 @@ impl ClosedLoop for Loop {
     }
     fn k1(&self, y: &[f64], v: &mut [f64]) {
         for (vi, k) in v.iter_mut().zip(&self.k1) {
-            *vi = k.eval_f64(y);
+            *vi = k.eval(y);
         }
     }
     fn guide(&self, y: &[f64]) -> Option<f64> {
-        self.guide.as_ref().map(|g| g.eval_f64(y))
+        self.guide.as_ref().map(|g| g.eval(y))
     }
     fn obstruction_points(&self) -> Vec<Vec<f64>> {
         self.marks.clone()

@@ -8,12 +8,14 @@
 //! on.
 
 mod display;
+mod float;
 mod monomials;
 mod ops;
 mod rational;
 mod serial;
 
 pub use display::PolyDisplay;
+pub use float::F64Poly;
 pub use monomials::{graded_cmp, monomials};
 pub use num_rational::BigRational as Q;
 pub use rational::{q_from_f64_rounded, q_int, q_parse, q_to_string};

@@ -55,6 +55,15 @@ proptest! {
     }
 
     #[test]
+    fn float_evaluation_agrees_with_exact(a in arb_poly(3), x in arb_point(3)) {
+        let xf: Vec<f64> = x.iter().map(|q| num_traits::ToPrimitive::to_f64(q).unwrap()).collect();
+        let exact = num_traits::ToPrimitive::to_f64(&a.eval(&x)).unwrap();
+        let fast = a.to_f64_poly().eval(&xf);
+        prop_assert!((fast - exact).abs() <= 1e-9 * (1.0 + exact.abs()), "{} vs {}", fast, exact);
+        prop_assert_eq!(fast, a.eval_f64(&xf));
+    }
+
+    #[test]
     fn json_round_trip(a in arb_poly(3)) {
         let text = serde_json::to_string(&a).unwrap();
         let back: Poly = serde_json::from_str(&text).unwrap();

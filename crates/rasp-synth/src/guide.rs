@@ -146,6 +146,7 @@ pub fn check_guide(
 /// A rational point of the region with `guide > 0` and `phi < 0`, checked exactly.
 fn target_point(guide: &Poly, phi: &Poly, (lo, hi): (&[f64], &[f64])) -> Option<Vec<Q>> {
     let m = guide.nvars();
+    let (guide_f, phi_f) = (guide.to_f64_poly(), phi.to_f64_poly());
     let per = match m {
         1 => 2000,
         2 => 200,
@@ -163,8 +164,8 @@ fn target_point(guide: &Poly, phi: &Poly, (lo, hi): (&[f64], &[f64])) -> Option<
                 lo[i] + (j as f64 + 0.5) / per as f64 * (hi[i] - lo[i])
             })
             .collect();
-        if phi.eval_f64(&y) < 0.0 {
-            let g = guide.eval_f64(&y);
+        if phi_f.eval(&y) < 0.0 {
+            let g = guide_f.eval(&y);
             if best.as_ref().is_none_or(|b| g > b.0) {
                 best = Some((g, y));
             }
@@ -190,6 +191,8 @@ pub fn coverage(
     seed: u64,
 ) -> Option<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (psi, guide) = (psi.to_f64_poly(), guide.to_f64_poly());
+    let domain: Vec<_> = domain.iter().map(Poly::to_f64_poly).collect();
     let (mut safe, mut covered) = (0usize, 0usize);
     for _ in 0..samples {
         let y: Vec<f64> = lo
@@ -197,9 +200,9 @@ pub fn coverage(
             .zip(hi)
             .map(|(l, h)| rng.gen_range(*l..=*h))
             .collect();
-        if psi.eval_f64(&y) > 0.0 && domain.iter().all(|d| d.eval_f64(&y) >= 0.0) {
+        if psi.eval(&y) > 0.0 && domain.iter().all(|d| d.eval(&y) >= 0.0) {
             safe += 1;
-            if guide.eval_f64(&y) > 0.0 {
+            if guide.eval(&y) > 0.0 {
                 covered += 1;
             }
         }

@@ -9,7 +9,8 @@
 //! a diagnostic run before any SDP; the certificate itself is exact.
 
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
-use rasp_poly::{Poly, Q};
+use rasp_poly::{F64Poly, Poly, Q};
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// The kind of a critical point, from the eigenvalues of the Hessian.
@@ -93,24 +94,30 @@ pub struct OutputBox {
 }
 
 struct Calculus {
-    grad: Vec<Poly>,
-    hess: Vec<Vec<Poly>>,
+    grad: Vec<F64Poly>,
+    hess: Vec<Vec<F64Poly>>,
 }
 
 impl Calculus {
     fn new(psi: &Poly) -> Calculus {
         let grad = psi.gradient();
-        let hess = grad.iter().map(|g| g.gradient()).collect();
-        Calculus { grad, hess }
+        let hess = grad
+            .iter()
+            .map(|g| g.gradient().iter().map(Poly::to_f64_poly).collect())
+            .collect();
+        Calculus {
+            grad: grad.iter().map(Poly::to_f64_poly).collect(),
+            hess,
+        }
     }
 
     fn grad_at(&self, y: &[f64]) -> DVector<f64> {
-        DVector::from_iterator(y.len(), self.grad.iter().map(|g| g.eval_f64(y)))
+        DVector::from_iterator(y.len(), self.grad.iter().map(|g| g.eval(y)))
     }
 
     fn hess_at(&self, y: &[f64]) -> DMatrix<f64> {
         let m = y.len();
-        DMatrix::from_fn(m, m, |i, j| self.hess[i][j].eval_f64(y))
+        DMatrix::from_fn(m, m, |i, j| self.hess[i][j].eval(y))
     }
 
     /// Damped Newton on `grad psi = 0`, falling back to a gradient step where
@@ -123,7 +130,9 @@ impl Calculus {
             .zip(&region.hi)
             .map(|(l, h)| h - l)
             .fold(0.0, f64::max);
-        for _ in 0..200 {
+        // Degenerate points converge linearly, so a hundred steps still
+        // reach full precision; divergent starts stop much earlier.
+        for _ in 0..100 {
             let g = self.grad_at(y.as_slice());
             let gn = g.norm();
             if !gn.is_finite() {
@@ -169,6 +178,9 @@ pub fn find_obstructions(
     region: &OutputBox,
 ) -> Obstructions {
     let calc = Calculus::new(psi);
+    let exact_grad = psi.gradient();
+    let (psi_f, phi_f) = (psi.to_f64_poly(), phi.to_f64_poly());
+    let domain_f: Vec<F64Poly> = domain.iter().map(Poly::to_f64_poly).collect();
     let scale = psi.max_abs_coeff();
     let scale = num_traits::ToPrimitive::to_f64(&scale)
         .unwrap_or(1.0)
@@ -180,8 +192,14 @@ pub fn find_obstructions(
         .map(|(l, h)| h - l)
         .fold(0.0, f64::max);
     let mut found: Vec<CriticalPoint> = Vec::new();
-    for start in grid(region) {
-        let Some(y) = calc.newton(&start, region) else {
+    // The starts are independent: refine them in parallel, then merge in
+    // grid order so the result does not depend on the thread count.
+    let refined: Vec<Option<Vec<f64>>> = grid(region)
+        .par_iter()
+        .map(|start| calc.newton(start, region))
+        .collect();
+    for y in refined {
+        let Some(y) = y else {
             continue;
         };
         let inside = y
@@ -200,13 +218,13 @@ pub fn find_obstructions(
         if found.iter().any(|c| dist(&c.y, &y) < 1e-4 * width.max(1.0)) {
             continue;
         }
-        let psi_v = psi.eval_f64(&y);
-        let phi_v = phi.eval_f64(&y);
-        if psi_v <= 1e-9 * scale || phi_v < 0.0 || domain.iter().any(|d| d.eval_f64(&y) < 0.0) {
+        let psi_v = psi_f.eval(&y);
+        let phi_v = phi_f.eval(&y);
+        if psi_v <= 1e-9 * scale || phi_v < 0.0 || domain_f.iter().any(|d| d.eval(&y) < 0.0) {
             continue;
         }
         let kind = classify(&calc.hess_at(&y), scale);
-        let exact = exact_critical_point(&calc, &y);
+        let exact = exact_critical_point(&exact_grad, &y);
         let (y, psi_v, phi_v) = match &exact {
             Some(q) => {
                 let yq: Vec<f64> = q
@@ -230,7 +248,7 @@ pub fn find_obstructions(
     found.sort_by(|a, b| b.psi.total_cmp(&a.psi));
     Obstructions {
         critical_points: found,
-        unbounded: unbounded(psi, domain, region),
+        unbounded: unbounded(&psi_f, &calc.grad, &domain_f, region),
     }
 }
 
@@ -285,18 +303,14 @@ fn grid(region: &OutputBox) -> Vec<Vec<f64>> {
 
 /// Tries small-denominator rationals near `y` and keeps the point if the
 /// gradient vanishes there exactly.
-fn exact_critical_point(calc: &Calculus, y: &[f64]) -> Option<Vec<Q>> {
+fn exact_critical_point(grad: &[Poly], y: &[f64]) -> Option<Vec<Q>> {
     for denom in [1u64, 2, 3, 4, 5, 6, 8, 10, 12, 16, 20, 25, 50, 100, 1000] {
         let q: Option<Vec<Q>> = y
             .iter()
             .map(|v| rasp_poly::q_from_f64_rounded(*v, denom))
             .collect();
         let q = q?;
-        if calc
-            .grad
-            .iter()
-            .all(|g| num_traits::Zero::is_zero(&g.eval(&q)))
-        {
+        if grad.iter().all(|g| num_traits::Zero::is_zero(&g.eval(&q))) {
             return Some(q);
         }
     }
@@ -306,7 +320,12 @@ fn exact_critical_point(calc: &Calculus, y: &[f64]) -> Option<Vec<Q>> {
 /// Looks for points of `C` on spheres of growing radius around the box centre:
 /// the best sampled directions are refined by gradient ascent of `psi` on the
 /// sphere, since a band of `C` can be far thinner than the sampling.
-fn unbounded(psi: &Poly, domain: &[Poly], region: &OutputBox) -> Option<Unbounded> {
+fn unbounded(
+    psi: &F64Poly,
+    grad: &[F64Poly],
+    domain: &[F64Poly],
+    region: &OutputBox,
+) -> Option<Unbounded> {
     let m = region.lo.len();
     let centre: Vec<f64> = region
         .lo
@@ -321,25 +340,22 @@ fn unbounded(psi: &Poly, domain: &[Poly], region: &OutputBox) -> Option<Unbounde
         .map(|(l, h)| 0.5 * (h - l))
         .fold(0.0, f64::max)
         .max(1.0);
-    let grad = psi.gradient();
     let directions = sphere_points(m);
     let mut last = None;
     for factor in [10.0, 100.0, 1000.0] {
         let r = half * factor;
         let at = |u: &[f64]| -> Vec<f64> { centre.iter().zip(u).map(|(c, x)| c + r * x).collect() };
-        let mut scored: Vec<(f64, &Vec<f64>)> = directions
-            .iter()
-            .map(|u| (psi.eval_f64(&at(u)), u))
-            .collect();
+        let mut scored: Vec<(f64, &Vec<f64>)> =
+            directions.iter().map(|u| (psi.eval(&at(u)), u)).collect();
         scored.sort_by(|a, b| b.0.total_cmp(&a.0));
         let mut best: Option<(bool, f64, Vec<f64>)> = None;
         for (_, u0) in scored.iter().take(24) {
-            let u = ascend_on_sphere(psi, &grad, &centre, r, u0);
+            let u = ascend_on_sphere(psi, grad, &centre, r, u0);
             let y = at(&u);
-            let p = psi.eval_f64(&y);
+            let p = psi.eval(&y);
             if p > 0.0 {
                 // Prefer a point within the domain: that is the set that matters.
-                let within = domain.iter().all(|g| g.eval_f64(&y) >= 0.0);
+                let within = domain.iter().all(|g| g.eval(&y) >= 0.0);
                 if best.as_ref().is_none_or(|b| (within, p) > (b.0, b.1)) {
                     best = Some((within, p, y));
                 }
@@ -356,14 +372,20 @@ fn unbounded(psi: &Poly, domain: &[Poly], region: &OutputBox) -> Option<Unbounde
 }
 
 /// Projected gradient ascent of `psi(centre + r u)` over unit vectors `u`.
-fn ascend_on_sphere(psi: &Poly, grad: &[Poly], centre: &[f64], r: f64, u0: &[f64]) -> Vec<f64> {
+fn ascend_on_sphere(
+    psi: &F64Poly,
+    grad: &[F64Poly],
+    centre: &[f64],
+    r: f64,
+    u0: &[f64],
+) -> Vec<f64> {
     let at = |u: &[f64]| -> Vec<f64> { centre.iter().zip(u).map(|(c, x)| c + r * x).collect() };
     let mut u = u0.to_vec();
-    let mut value = psi.eval_f64(&at(&u));
+    let mut value = psi.eval(&at(&u));
     let mut step = 1e-3;
     for _ in 0..200 {
         let y = at(&u);
-        let g: Vec<f64> = grad.iter().map(|p| p.eval_f64(&y)).collect();
+        let g: Vec<f64> = grad.iter().map(|p| p.eval(&y)).collect();
         let radial: f64 = g.iter().zip(&u).map(|(a, b)| a * b).sum();
         let tangent: Vec<f64> = g.iter().zip(&u).map(|(a, b)| a - radial * b).collect();
         let norm = tangent.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -379,7 +401,7 @@ fn ascend_on_sphere(psi: &Poly, grad: &[Poly], centre: &[f64], r: f64, u0: &[f64
                 .collect();
             let cn = cand.iter().map(|x| x * x).sum::<f64>().sqrt();
             let cand: Vec<f64> = cand.into_iter().map(|x| x / cn).collect();
-            let cv = psi.eval_f64(&at(&cand));
+            let cv = psi.eval(&at(&cand));
             if cv > value {
                 u = cand;
                 value = cv;

@@ -420,7 +420,10 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
     }
     // With a guide, say what it works around: the obstructions of psi itself.
     let psi_obstructions = if guide.is_some() {
-        find_obstructions(&analysis.psi, &analysis.phi, &analysis.domain, &region)
+        let t = Instant::now();
+        let o = find_obstructions(&analysis.psi, &analysis.phi, &analysis.domain, &region);
+        times.obstruction += t.elapsed();
+        o
     } else {
         obstructions.clone()
     };
