@@ -46,7 +46,14 @@ fn synth(example: &str, extra: &[&str]) -> (i32, tempfile::TempDir, String) {
 
 #[test]
 fn certified_examples_write_a_complete_directory() {
-    for example in ["poly4", "arm2-guided", "arm2-searched", "dubins-guided", "mixed13", "pointmass3"] {
+    for example in [
+        "poly4",
+        "arm2-guided",
+        "arm2-searched",
+        "dubins-guided",
+        "mixed13",
+        "pointmass3",
+    ] {
         let (code, dir, text) = synth(example, &[]);
         assert_eq!(code, 0, "{example}: {text}");
         assert!(
@@ -143,7 +150,14 @@ fn paper_racetrack_and_arm_end_with_the_obstruction() {
 
 #[test]
 fn generated_sources_of_the_shipped_examples() {
-    for example in ["poly4", "arm2-guided", "arm2-searched", "dubins-guided", "mixed13", "pointmass3"] {
+    for example in [
+        "poly4",
+        "arm2-guided",
+        "arm2-searched",
+        "dubins-guided",
+        "mixed13",
+        "pointmass3",
+    ] {
         for lang in ["c", "rust"] {
             let dir = tempfile::tempdir().unwrap();
             let file = format!("examples/{example}.rasp");
