@@ -60,10 +60,7 @@ pub fn run(args: &EmitArgs) -> ExitCode {
             })
         }
         Ok(None) => {
-            eprintln!(
-                "NOT CERTIFIED: {}",
-                run.synthesis.reason.as_deref().unwrap_or("no controller")
-            );
+            no_controller(&run);
             eprintln!(
                 "nothing written (use --allow-uncertified for the paper's controller, marked as not certified)"
             );
@@ -147,10 +144,7 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
             })
         }
         Ok(None) => {
-            eprintln!(
-                "NOT CERTIFIED: {}",
-                run.synthesis.reason.as_deref().unwrap_or("no controller")
-            );
+            no_controller(&run);
             ExitCode::from(EXIT_UNCERTIFIED)
         }
         Err(e) => {
@@ -158,4 +152,12 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
             ExitCode::from(EXIT_USAGE)
         }
     }
+}
+
+/// Says why there is no controller to emit or simulate.
+fn no_controller(run: &crate::synth::Run) {
+    eprintln!(
+        "NOT CERTIFIED: {}",
+        run.synthesis.reason.as_deref().unwrap_or("no controller")
+    );
 }

@@ -8,10 +8,10 @@
 
 use crate::k1::{even_at_most, round_rate_below};
 use crate::scaling::{Scaling, normalise};
-use num_traits::{ToPrimitive, Zero};
+use num_traits::Zero;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rasp_poly::{Poly, Q, q_from_f64_rounded, q_to_string};
+use rasp_poly::{Poly, Q, q_from_f64_rounded};
 use rasp_sos::{
     Certificate, CertifyOptions, LinExpr, LinPoly, Margin, SolveOptions, SosError, SosProgram,
 };
@@ -208,13 +208,4 @@ pub fn coverage(
         }
     }
     (safe > 0).then(|| covered as f64 / safe as f64)
-}
-
-/// `eps` as text, for reports.
-pub fn eps_text(eps: &Q) -> String {
-    format!(
-        "{} (~{:.3e})",
-        q_to_string(eps),
-        eps.to_f64().unwrap_or(f64::NAN)
-    )
 }

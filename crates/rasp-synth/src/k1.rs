@@ -17,7 +17,7 @@
 
 use crate::scaling::{Scaling, normalise};
 use num_traits::{One, ToPrimitive, Zero};
-use rasp_poly::{Poly, Q, q_from_f64_rounded, q_to_string};
+use rasp_poly::{Poly, Q, q_from_f64_rounded};
 use rasp_sos::{
     Certificate, CertifyOptions, LinExpr, LinPoly, Margin, NumericalOnly, PolyVar, SdpForm,
     SolveOptions, SosError, SosProgram, Status,
@@ -512,11 +512,6 @@ fn describe(e: &NumericalOnly) -> String {
     }
 }
 
-/// `lambda` printed exactly.
-pub fn lambda_text(l: &Q) -> String {
-    q_to_string(l)
-}
-
 /// `lambda` as f64.
 pub fn lambda_f64(l: &Q) -> f64 {
     l.to_f64().unwrap_or(f64::NAN)
@@ -525,6 +520,7 @@ pub fn lambda_f64(l: &Q) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rasp_poly::q_to_string;
 
     #[test]
     fn rate_rounding_picks_one_digit_below_half() {
