@@ -54,6 +54,9 @@ pub fn run(args: &BenchArgs) -> ExitCode {
     if args.codegen {
         return codegen(&files);
     }
+    if args.sim {
+        return sim_speed(&files, args.samples);
+    }
     println!(
         "| model | parse | CAS | obstruction | guide | SOS set-up | SOS solve | certification | backstepping | controller | total | certified |"
     );
@@ -164,6 +167,88 @@ fn kappa_sweep(files: &[PathBuf], samples: usize) -> ExitCode {
             );
         }
     }
+    ExitCode::from(EXIT_OK)
+}
+
+/// For each model: synthesise, then time `samples` closed-loop trajectories
+/// on one thread and on the global pool, from the same seeded initial states.
+/// The sampling (rejection into `C_Psi`) is timed on its own and left out of
+/// the rates, since its cost depends on the acceptance rate, not the loop.
+fn sim_speed(files: &[PathBuf], samples: usize) -> ExitCode {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!(
+        "| model | trajectories | steps per trajectory | sampling s | 1 thread traj/s | {threads} threads traj/s | speed-up |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|---:|");
+    for file in files {
+        let Ok(loaded) = load(file) else {
+            return ExitCode::from(crate::load::EXIT_INVALID);
+        };
+        let name = loaded.model.name.clone();
+        let Ok(synthesis) = synthesize(&loaded.model, &SynthConfig::default()) else {
+            eprintln!("{}: synthesis failed", file.display());
+            continue;
+        };
+        let mut run = crate::synth::Run {
+            loaded,
+            report: serde_json::Value::Null,
+            synthesis,
+        };
+        let (Ok(Some(law)), Some(mut sim)) = (
+            lowered(&run),
+            sim_config(&run, Some(samples), DEFAULT_SEED, samples),
+        ) else {
+            eprintln!("{name}: no controller or no `simulate {{ box }}`");
+            continue;
+        };
+        sim.progress = false;
+        let closed = match Loop::new(&mut run.synthesis, law) {
+            Ok(c) => c,
+            Err(e) => {
+                eprintln!("{name}: {e}");
+                continue;
+            }
+        };
+        let t = Instant::now();
+        let drawn = rasp_sim::sample_initial_states(
+            &closed,
+            &sim.bounds,
+            sim.samples,
+            sim.seed,
+            sim.max_attempts,
+        );
+        let sampling = t.elapsed().as_secs_f64();
+        let n = drawn.states.len();
+        // Best of three, so that a cold cache or a busy core does not decide the ratio.
+        let mut steps = 0.0;
+        let mut rate = |threads: Option<usize>| -> Option<f64> {
+            sim.threads = threads;
+            let mut best = f64::INFINITY;
+            for _ in 0..3 {
+                let t = Instant::now();
+                let r = rasp_sim::simulate_from(&closed, &sim, drawn.clone()).ok()?;
+                best = best.min(t.elapsed().as_secs_f64());
+                let total: usize = r
+                    .trajectories
+                    .iter()
+                    .map(|t| t.steps + t.rejected_steps)
+                    .sum();
+                steps = total as f64 / n.max(1) as f64;
+            }
+            Some(n as f64 / best.max(1e-9))
+        };
+        let (Some(one), Some(all)) = (rate(Some(1)), rate(None)) else {
+            eprintln!("{name}: simulation failed");
+            continue;
+        };
+        println!(
+            "| {name} | {n} | {steps:.0} | {sampling:.2} | {one:.0} | {all:.0} | {:.2} |",
+            all / one
+        );
+    }
+    println!(
+        "\nbest of three runs each, the same seeded initial states in both columns; the rates leave out the sampling"
+    );
     ExitCode::from(EXIT_OK)
 }
 

@@ -138,4 +138,8 @@ pub struct BenchArgs {
     /// (needs `cc` and `rustc` on the PATH).
     #[arg(long, conflicts_with = "kappa_sweep")]
     pub codegen: bool,
+    /// Instead of stage times, time the closed-loop simulation: trajectories
+    /// per second on one thread and on every core, `--samples` trajectories each.
+    #[arg(long, conflicts_with_all = ["kappa_sweep", "codegen"])]
+    pub sim: bool,
 }

@@ -22,7 +22,7 @@ pub use closed_loop::{ClosedLoop, ControlStatus};
 pub use config::SimConfig;
 pub use dopri5::{IntegrateError, IntegratorConfig, Stepper, integrate};
 pub use error::{PlotError, SimError};
-pub use monte_carlo::{SimResult, simulate};
+pub use monte_carlo::{SimResult, simulate, simulate_from};
 pub use plot::{PlotOptions, SliceCertificate, plot_certificate, plot_output_plane, plot_slices};
 pub use sampling::{Samples, admissible, candidate, sample_initial_states};
 pub use summary::Summary;

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::closed_loop::ClosedLoop;
 use crate::config::SimConfig;
 use crate::error::SimError;
-use crate::sampling::sample_initial_states;
+use crate::sampling::{Samples, sample_initial_states};
 use crate::summary::Summary;
 use crate::trajectory::{Trajectory, simulate_one};
 
@@ -35,9 +35,14 @@ fn progress_bar(cfg: &SimConfig, len: usize) -> ProgressBar {
     bar
 }
 
-fn run(loop_: &dyn ClosedLoop, cfg: &SimConfig) -> Result<SimResult, SimError> {
-    let samples =
-        sample_initial_states(loop_, &cfg.bounds, cfg.samples, cfg.seed, cfg.max_attempts);
+fn run(
+    loop_: &dyn ClosedLoop,
+    cfg: &SimConfig,
+    samples: Option<Samples>,
+) -> Result<SimResult, SimError> {
+    let samples = samples.unwrap_or_else(|| {
+        sample_initial_states(loop_, &cfg.bounds, cfg.samples, cfg.seed, cfg.max_attempts)
+    });
     let bar = progress_bar(cfg, samples.states.len());
     let trajectories: Vec<Trajectory> = samples
         .states
@@ -67,12 +72,38 @@ fn run(loop_: &dyn ClosedLoop, cfg: &SimConfig) -> Result<SimResult, SimError> {
 /// simulates the closed loop from each, on `cfg.threads` threads.
 pub fn simulate(loop_: &dyn ClosedLoop, cfg: &SimConfig) -> Result<SimResult, SimError> {
     cfg.validate(loop_.nx())?;
+    on_threads(cfg, || run(loop_, cfg, None))
+}
+
+/// Simulates the closed loop from initial states drawn earlier (by
+/// [`sample_initial_states`] with `cfg`'s settings), so that the trajectories
+/// can be timed apart from the sampling.
+pub fn simulate_from(
+    loop_: &dyn ClosedLoop,
+    cfg: &SimConfig,
+    samples: Samples,
+) -> Result<SimResult, SimError> {
+    cfg.validate(loop_.nx())?;
+    if let Some(bad) = samples.states.iter().find(|x| x.len() != loop_.nx()) {
+        return Err(SimError::InvalidConfig(format!(
+            "an initial state has {} entries but the loop has {} states",
+            bad.len(),
+            loop_.nx()
+        )));
+    }
+    on_threads(cfg, || run(loop_, cfg, Some(samples)))
+}
+
+fn on_threads(
+    cfg: &SimConfig,
+    job: impl FnOnce() -> Result<SimResult, SimError> + Send,
+) -> Result<SimResult, SimError> {
     match cfg.threads {
-        None => run(loop_, cfg),
+        None => job(),
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()
             .map_err(|e| SimError::ThreadPool(e.to_string()))?
-            .install(|| run(loop_, cfg)),
+            .install(job),
     }
 }

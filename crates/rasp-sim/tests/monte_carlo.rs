@@ -5,6 +5,7 @@ mod common;
 use common::DoubleIntegrator;
 use rasp_sim::{
     ClosedLoop, Outcome, SimConfig, SimError, Summary, admissible, sample_initial_states, simulate,
+    simulate_from,
 };
 
 fn cfg(samples: usize, seed: u64) -> SimConfig {
@@ -210,4 +211,21 @@ fn summary_display_is_readable() {
     ] {
         assert!(text.contains(needle), "{needle:?} missing from:\n{text}");
     }
+}
+
+#[test]
+fn states_drawn_beforehand_give_the_same_run() {
+    let loop_ = DoubleIntegrator::certified();
+    let c = cfg(30, 7);
+    let drawn = sample_initial_states(&loop_, &c.bounds, c.samples, c.seed, c.max_attempts);
+    let mut short = drawn.clone();
+    assert_eq!(
+        simulate_from(&loop_, &c, drawn).expect("valid"),
+        simulate(&loop_, &c).expect("valid")
+    );
+    short.states[3].pop();
+    assert!(matches!(
+        simulate_from(&loop_, &c, short),
+        Err(SimError::InvalidConfig(_))
+    ));
 }
