@@ -327,17 +327,35 @@ fn k1_arrows(
     out
 }
 
-/// The corner whose legend-sized patch covers the least of the safe set and
-/// no obstruction marker, so the legend hides as little as possible.
+/// The place (corners first, then edge middles and the centre, which is
+/// where a racetrack's hole is) whose legend-sized patch covers the least of
+/// the safe set and no obstruction marker, so the legend hides as little as
+/// possible.
 fn legend_corner(loop_: &dyn ClosedLoop, window: [(f64, f64); 2]) -> SeriesLabelPosition {
+    use SeriesLabelPosition as P;
     let [(x0, x1), (y0, y1)] = window;
     let (w, h) = (0.42 * (x1 - x0), 0.3 * (y1 - y0));
     let marks = loop_.obstruction_points();
+    let (left, right, mid_x) = (
+        (x0, x0 + w),
+        (x1 - w, x1),
+        (0.5 * (x0 + x1 - w), 0.5 * (x0 + x1 + w)),
+    );
+    let (top, bottom, mid_y) = (
+        (y1 - h, y1),
+        (y0, y0 + h),
+        (0.5 * (y0 + y1 - h), 0.5 * (y0 + y1 + h)),
+    );
     let corners = [
-        (SeriesLabelPosition::UpperRight, (x1 - w, x1), (y1 - h, y1)),
-        (SeriesLabelPosition::UpperLeft, (x0, x0 + w), (y1 - h, y1)),
-        (SeriesLabelPosition::LowerRight, (x1 - w, x1), (y0, y0 + h)),
-        (SeriesLabelPosition::LowerLeft, (x0, x0 + w), (y0, y0 + h)),
+        (P::UpperRight, right, top),
+        (P::UpperLeft, left, top),
+        (P::LowerRight, right, bottom),
+        (P::LowerLeft, left, bottom),
+        (P::UpperMiddle, mid_x, top),
+        (P::LowerMiddle, mid_x, bottom),
+        (P::MiddleRight, right, mid_y),
+        (P::MiddleLeft, left, mid_y),
+        (P::MiddleMiddle, mid_x, mid_y),
     ];
     let cost = |(xa, xb): (f64, f64), (ya, yb): (f64, f64)| {
         let n = 24;
