@@ -114,12 +114,22 @@ pub fn summary(run: &Run, dir: &std::path::Path) -> String {
     }
     if let Some(k1) = &s.k1 {
         let detail = &run.report["sos"];
+        let margin = k1
+            .stats
+            .margin
+            .map(|m| format!(", margin {m:.3e}"))
+            .unwrap_or_default();
+        let bases: Vec<String> = k1
+            .stats
+            .basis_sizes
+            .iter()
+            .map(|(name, n)| format!("{name} {n}"))
+            .collect();
         out.push_str(&format!(
-            "step one: {} (lambda = {}, margin {}, bases {})\n",
+            "step one: {} (lambda = {}{margin}; Gram matrix sides: {})\n",
             detail["status"].as_str().unwrap_or(""),
             rasp_poly::q_to_string(&k1.lambda),
-            detail["margin"],
-            detail["basis_sizes"]
+            bases.join(", ")
         ));
     }
     if let Some(c) = s.coverage.filter(|_| s.guide.is_some()) {

@@ -34,6 +34,32 @@ pub enum Status {
     NumericalError,
 }
 
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let reduced = |r: bool| if r { " (to reduced accuracy)" } else { "" };
+        match *self {
+            Status::Solved => write!(f, "solved"),
+            Status::AlmostSolved => write!(f, "solved to reduced accuracy"),
+            Status::PrimalInfeasible { reduced_accuracy } => {
+                write!(
+                    f,
+                    "infeasible, with a certificate{}",
+                    reduced(reduced_accuracy)
+                )
+            }
+            Status::DualInfeasible { reduced_accuracy } => write!(
+                f,
+                "unbounded (dual infeasible){}",
+                reduced(reduced_accuracy)
+            ),
+            Status::MaxIterations => write!(f, "iteration limit reached"),
+            Status::MaxTime => write!(f, "time limit reached"),
+            Status::InsufficientProgress => write!(f, "the solver stopped making progress"),
+            Status::NumericalError => write!(f, "the solver reported a numerical error"),
+        }
+    }
+}
+
 impl Status {
     /// Solved, to full or reduced accuracy.
     pub fn is_solved(self) -> bool {

@@ -94,6 +94,19 @@ pub enum K1Verdict {
     },
 }
 
+impl K1Verdict {
+    /// One sentence on why step one did not certify; `None` when it did.
+    pub fn failure(&self) -> Option<String> {
+        match self {
+            K1Verdict::Certified(_) => None,
+            K1Verdict::NumericalOnly(why) => Some(format!("k1 is numerical only: {why}")),
+            K1Verdict::Infeasible { status, suggestion } => Some(format!(
+                "the SOS program for k1 is infeasible ({status}): {suggestion}"
+            )),
+        }
+    }
+}
+
 /// Timing, sizes and numbers of step one.
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct K1Stats {
@@ -303,7 +316,7 @@ pub(crate) fn solve_robust(
 
 fn infeasible(status: Status, p: &K1Problem) -> K1Verdict {
     K1Verdict::Infeasible {
-        status: format!("{status:?}"),
+        status: status.to_string(),
         suggestion: format!(
             "raise k1_degree (now {}) or multiplier_degree{}, lower lambda, or check that psi can guide (a critical point of psi outside the target makes every degree infeasible)",
             p.k1_degree,

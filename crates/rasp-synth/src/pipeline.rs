@@ -350,19 +350,7 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
         times.sos_setup = r.stats.setup;
         times.sos_solve = r.stats.solve;
         times.certification = r.stats.certify;
-        match &r.verdict {
-            K1Verdict::Certified(_) => {}
-            K1Verdict::NumericalOnly(why) => {
-                reason = reason.or_else(|| Some(format!("k1 is numerical only: {why}")))
-            }
-            K1Verdict::Infeasible { status, suggestion } => {
-                reason = reason.or_else(|| {
-                    Some(format!(
-                        "the SOS program for k1 is infeasible ({status}): {suggestion}"
-                    ))
-                })
-            }
-        }
+        reason = reason.or_else(|| r.verdict.failure());
         k1 = Some(r);
     }
 

@@ -557,7 +557,9 @@ fn certify_best(
             Shape::Free(gz) => rounded_candidates(gz, &problem.scaling),
             Shape::Level(lz) => rounded_levels(problem, lz),
         };
-        for guide in candidates {
+        let count = candidates.len();
+        for (i, guide) in candidates.into_iter().enumerate() {
+            let tried = format!("round {round}, rounding {} of {count}", i + 1);
             let check = check_guide(
                 &problem.psi,
                 &guide,
@@ -568,14 +570,16 @@ fn certify_best(
             )?;
             if !check.ok() {
                 if opts.progress {
-                    eprintln!("round {round}: containment fails: {:?}", check.failure());
+                    let why = check.failure().unwrap_or_default();
+                    eprintln!("{tried}: {why}");
                 }
                 continue;
             }
             let k1 = solve_k1(&k1_problem(problem, &guide), &k1_options(problem, opts))?;
             if !matches!(k1.verdict, K1Verdict::Certified(_)) {
                 if opts.progress {
-                    eprintln!("round {round}: step one does not certify: {:?}", k1.verdict);
+                    let why = k1.verdict.failure().unwrap_or_default();
+                    eprintln!("{tried}: {why}");
                 }
                 continue;
             }
