@@ -111,36 +111,10 @@ pub struct SystemAnalysis {
 /// Everything `rasp check` reports about a model.
 #[derive(Clone, Debug)]
 pub struct Analysis {
-    /// State symbols.
-    pub states: Vec<Id>,
-    /// Input symbols.
-    pub inputs: Vec<Id>,
+    /// The analysis of the dynamics (relative degree, `A(x)`, verdicts).
+    pub system: SystemAnalysis,
     /// Output symbols (variables of the set polynomials).
     pub outputs: Vec<Id>,
-    /// Output names.
-    pub output_names: Vec<String>,
-    /// Drift `f(x)`.
-    pub f: Vec<Id>,
-    /// Input fields `g[j][i]`.
-    pub g: Vec<Vec<Id>>,
-    /// Output maps `h_i(x)`.
-    pub h: Vec<Id>,
-    /// Vector relative degree.
-    pub gamma: Vec<u32>,
-    /// Chain coordinates.
-    pub eta: Vec<Vec<Id>>,
-    /// Decoupling matrix.
-    pub a: Vec<Vec<Id>>,
-    /// Drift terms.
-    pub alpha: Vec<Id>,
-    /// `det A(x)`.
-    pub det_a: Id,
-    /// `det A(x)` simplified, as text.
-    pub det_a_text: String,
-    /// Warnings.
-    pub warnings: Vec<CasWarning>,
-    /// `n - sum gamma`.
-    pub internal_dynamics_dim: usize,
     /// Safe set polynomial `psi(y)` (nvars = number of outputs).
     pub psi: Poly,
     /// Target polynomial `phi(y)`.
@@ -192,21 +166,8 @@ pub fn analyse(model: &Model, cas: &mut Cas) -> Result<Analysis, Vec<CasError>> 
         }
     };
     Ok(Analysis {
-        states: sys.states,
-        inputs: sys.inputs,
+        system: sys,
         outputs: low.outputs,
-        output_names: sys.output_names,
-        f: sys.f,
-        g: sys.g,
-        h: sys.h,
-        gamma: sys.gamma,
-        eta: sys.eta,
-        a: sys.a,
-        alpha: sys.alpha,
-        det_a: sys.det_a,
-        det_a_text: sys.det_a_text,
-        warnings: sys.warnings,
-        internal_dynamics_dim: sys.internal_dynamics_dim,
         psi,
         phi,
         guide,

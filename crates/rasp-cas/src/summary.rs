@@ -33,6 +33,7 @@ pub struct CheckSummary {
 impl CheckSummary {
     /// Builds the summary (printing needs the arena).
     pub fn new(analysis: &Analysis, cas: &mut Cas) -> CheckSummary {
+        let analysis = &analysis.system;
         let decoupling_matrix = analysis
             .a
             .iter()

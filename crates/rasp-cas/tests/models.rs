@@ -47,7 +47,10 @@ fn check(path: &str, expect: Expect) -> Option<CheckSummary> {
             None
         }
         (Ok(a), Expect::Err(frag)) => {
-            panic!("{path}: expected an error with {frag:?}, got {:?}", a.gamma)
+            panic!(
+                "{path}: expected an error with {frag:?}, got {:?}",
+                a.system.gamma
+            )
         }
         (Err(e), Expect::Ok(..)) => panic!(
             "{path}: {:?}",

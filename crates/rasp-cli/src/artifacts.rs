@@ -191,7 +191,7 @@ struct SliceMap {
 
 impl SliceMap {
     fn new(run: &Run, closed: &Loop) -> Option<SliceMap> {
-        let a = &run.synthesis.analysis;
+        let a = &run.synthesis.analysis.system;
         let cas = &run.synthesis.cas;
         let coords: Vec<usize> = (0..a.states.len())
             .filter(|&k| a.h.iter().any(|&h| cas.depends_on(h, &[a.states[k]])))

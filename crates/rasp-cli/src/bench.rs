@@ -14,7 +14,7 @@ use rasp_codegen::timing::{time_generated, time_interpreter};
 use rasp_dsl::Gains;
 use rasp_synth::Synthesis;
 use rasp_synth::{SynthConfig, synthesize};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
@@ -170,6 +170,24 @@ fn kappa_sweep(files: &[PathBuf], samples: usize) -> ExitCode {
     ExitCode::from(EXIT_OK)
 }
 
+/// Loads and synthesises `file` with the default settings: `Err` ends the
+/// bench (the model is invalid), `Ok(None)` skips the model (the synthesis
+/// failed, said on standard error).
+fn synthesised(file: &Path) -> Result<Option<crate::synth::Run>, ExitCode> {
+    let Ok(loaded) = load(file) else {
+        return Err(ExitCode::from(crate::load::EXIT_INVALID));
+    };
+    let Ok(synthesis) = synthesize(&loaded.model, &SynthConfig::default()) else {
+        eprintln!("{}: synthesis failed", file.display());
+        return Ok(None);
+    };
+    Ok(Some(crate::synth::Run {
+        loaded,
+        report: serde_json::Value::Null,
+        synthesis,
+    }))
+}
+
 /// For each model: synthesise, then time `samples` closed-loop trajectories
 /// on one thread and on the global pool, from the same seeded initial states.
 /// The sampling (rejection into `C_Psi`) is timed on its own and left out of
@@ -181,19 +199,12 @@ fn sim_speed(files: &[PathBuf], samples: usize) -> ExitCode {
     );
     println!("|---|---:|---:|---:|---:|---:|---:|");
     for file in files {
-        let Ok(loaded) = load(file) else {
-            return ExitCode::from(crate::load::EXIT_INVALID);
+        let mut run = match synthesised(file) {
+            Ok(Some(run)) => run,
+            Ok(None) => continue,
+            Err(code) => return code,
         };
-        let name = loaded.model.name.clone();
-        let Ok(synthesis) = synthesize(&loaded.model, &SynthConfig::default()) else {
-            eprintln!("{}: synthesis failed", file.display());
-            continue;
-        };
-        let mut run = crate::synth::Run {
-            loaded,
-            report: serde_json::Value::Null,
-            synthesis,
-        };
+        let name = run.loaded.model.name.clone();
         let (Ok(Some(law)), Some(mut sim)) = (
             lowered(&run),
             sim_config(&run, Some(samples), DEFAULT_SEED, samples),
@@ -273,19 +284,12 @@ fn codegen(files: &[PathBuf]) -> ExitCode {
     );
     println!("|---|---:|---:|---:|---:|---:|---:|---:|");
     for file in files {
-        let Ok(loaded) = load(file) else {
-            return ExitCode::from(crate::load::EXIT_INVALID);
+        let run = match synthesised(file) {
+            Ok(Some(run)) => run,
+            Ok(None) => continue,
+            Err(code) => return code,
         };
-        let name = loaded.model.name.clone();
-        let Ok(synthesis) = synthesize(&loaded.model, &SynthConfig::default()) else {
-            eprintln!("{}: synthesis failed", file.display());
-            continue;
-        };
-        let run = crate::synth::Run {
-            loaded,
-            report: serde_json::Value::Null,
-            synthesis,
-        };
+        let name = run.loaded.model.name.clone();
         let law = match lowered(&run) {
             Ok(Some(law)) => law,
             Ok(None) => {
@@ -370,7 +374,7 @@ fn box_states(run: &crate::synth::Run, n: usize) -> Option<Vec<Vec<f64>>> {
 /// difference from the lowered law where both are finite.
 fn time_cas(s: &Synthesis, law: &LoweredLaw, states: &[Vec<f64>]) -> Option<(f64, f64)> {
     let u_ids: &[Id] = &s.controller.as_ref()?.u;
-    let symbols = &s.analysis.states;
+    let symbols = &s.analysis.system.states;
     let point =
         |x: &[f64]| -> Vec<(Id, f64)> { symbols.iter().copied().zip(x.iter().copied()).collect() };
     let mut best = f64::INFINITY;

@@ -23,7 +23,7 @@ fn run(p: &Program, inputs: &[f64], out: &mut [f64]) {
 
 /// The control law of a synthesis, ready for code generation.
 pub fn control_law<'a>(s: &'a Synthesis, name: &str, source: &str) -> Option<ControlLaw<'a>> {
-    let (b, model_states) = (s.backstep.as_ref()?, &s.analysis.states);
+    let (b, model_states) = (s.backstep.as_ref()?, &s.analysis.system.states);
     let certified = if s.certified {
         Certification::Certified {
             note: "exact rational SOS certificate; certificate identity checked exactly".into(),
@@ -44,16 +44,23 @@ pub fn control_law<'a>(s: &'a Synthesis, name: &str, source: &str) -> Option<Con
             .collect(),
         inputs: s
             .analysis
+            .system
             .inputs
             .iter()
             .map(|&id| s.cas.symbol_name(id).unwrap_or("u").to_string())
             .collect(),
-        outputs: s.analysis.output_names.clone(),
-        eta: s.analysis.eta.iter().flatten().copied().collect(),
-        chains: s.analysis.gamma.iter().map(|&g| g as usize).collect(),
+        outputs: s.analysis.system.output_names.clone(),
+        eta: s.analysis.system.eta.iter().flatten().copied().collect(),
+        chains: s
+            .analysis
+            .system
+            .gamma
+            .iter()
+            .map(|&g| g as usize)
+            .collect(),
         v: b.v.clone(),
-        a: s.analysis.a.clone(),
-        alpha: s.analysis.alpha.clone(),
+        a: s.analysis.system.a.clone(),
+        alpha: s.analysis.system.alpha.clone(),
         certificate: b.certificate.clone(),
     })
 }
@@ -81,7 +88,7 @@ impl Loop {
     pub fn new(s: &mut Synthesis, law: LoweredLaw) -> Result<Loop, String> {
         let controller = s.controller.clone().ok_or("no controller")?;
         let design = s.design.clone().ok_or("no design")?;
-        let a = &s.analysis;
+        let a = &s.analysis.system;
         let cas: &mut Cas = &mut s.cas;
         let (states, inputs) = (a.states.clone(), a.inputs.clone());
         let xdot: Vec<Id> = (0..states.len())
@@ -111,8 +118,8 @@ impl Loop {
             outputs: lower(cas, &a.h, &states).map_err(err)?,
             rate: lower(cas, &[rate], &with_rates).map_err(err)?,
             law,
-            psi: a.psi.to_f64_poly(),
-            phi: a.phi.to_f64_poly(),
+            psi: s.analysis.psi.to_f64_poly(),
+            phi: s.analysis.phi.to_f64_poly(),
             guide: s.guide.is_some().then(|| s.guiding.to_f64_poly()),
             marks: s
                 .psi_obstructions

@@ -102,14 +102,20 @@ fn pretty(v: &Value) -> String {
 pub fn summary(run: &Run, dir: &std::path::Path) -> String {
     let s = &run.synthesis;
     let mut out = String::new();
-    let gamma: Vec<String> = s.analysis.gamma.iter().map(|g| g.to_string()).collect();
+    let gamma: Vec<String> = s
+        .analysis
+        .system
+        .gamma
+        .iter()
+        .map(|g| g.to_string())
+        .collect();
     out.push_str(&format!(
         "{}: relative degree {{{}}}, det A = {}\n",
         run.loaded.path,
         gamma.join(", "),
-        s.analysis.det_a_text
+        s.analysis.system.det_a_text
     ));
-    for w in &s.analysis.warnings {
+    for w in &s.analysis.system.warnings {
         out.push_str(&format!("warning: {w}\n"));
     }
     if let Some(k1) = &s.k1 {

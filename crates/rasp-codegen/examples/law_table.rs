@@ -26,13 +26,13 @@ const STATES: usize = 512;
 /// `v(eta(x)) - alpha(x)` as DAG roots, then the same 2x2 solve.
 fn time_cas(ex: &Example, xs: &[Vec<f64>]) -> f64 {
     let mut cas: Cas = ex.cas.clone();
-    let eta: Vec<Id> = ex.analysis.eta.iter().flatten().copied().collect();
-    let mut roots: Vec<Id> = ex.analysis.a.iter().flatten().copied().collect();
-    for (v, &alpha) in ex.backstepping.v.iter().zip(&ex.analysis.alpha) {
+    let eta: Vec<Id> = ex.analysis.system.eta.iter().flatten().copied().collect();
+    let mut roots: Vec<Id> = ex.analysis.system.a.iter().flatten().copied().collect();
+    for (v, &alpha) in ex.backstepping.v.iter().zip(&ex.analysis.system.alpha) {
         let v = cas.from_poly(v, &eta);
         roots.push(cas.sub(v, alpha));
     }
-    let m = ex.analysis.alpha.len();
+    let m = ex.analysis.system.alpha.len();
     let mut best = f64::INFINITY;
     let mut sink = 0.0;
     for _ in 0..3 {
@@ -40,6 +40,7 @@ fn time_cas(ex: &Example, xs: &[Vec<f64>]) -> f64 {
         for x in xs.iter().take(100) {
             let point: Vec<(Id, f64)> = ex
                 .analysis
+                .system
                 .states
                 .iter()
                 .copied()

@@ -84,7 +84,7 @@ fn malformed_laws_are_typed_errors() {
     use rasp_poly::Poly;
     let ex = example("dubins");
     let good = ex.law();
-    let input_symbol = ex.analysis.inputs[0];
+    let input_symbol = ex.analysis.system.inputs[0];
     type Edit = Box<dyn Fn(&mut ControlLaw)>;
     let cases: Vec<(Edit, CodegenError)> = vec![
         (

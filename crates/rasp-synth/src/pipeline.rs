@@ -324,7 +324,7 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
         search = Some(found);
     }
 
-    let gamma = analysis.gamma.clone();
+    let gamma = analysis.system.gamma.clone();
     let lambda_given = model.synthesis.lambda.clone();
     let problem = K1Problem {
         psi: guiding.clone(),
@@ -447,17 +447,19 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
 
 /// `Psi(x)`, `v(eta(x))` and `u(x)` as expressions in the states.
 fn build_controller(cas: &mut Cas, analysis: &Analysis, b: &Backstepping) -> Controller {
-    let eta: Vec<Id> = analysis.eta.iter().flatten().copied().collect();
+    let eta: Vec<Id> = analysis.system.eta.iter().flatten().copied().collect();
     let certificate = cas.from_poly(&b.certificate, &eta);
     let v: Vec<Id> = b.v.iter().map(|p| cas.from_poly(p, &eta)).collect();
     let rhs: Vec<Id> = v
         .iter()
-        .zip(&analysis.alpha)
+        .zip(&analysis.system.alpha)
         .map(|(&vi, &ai)| cas.sub(vi, ai))
         .collect();
     // A is nonsingular as a matrix of expressions (the analysis checked
     // det A is not identically zero), so the symbolic solve exists.
-    let u = cas.solve(&analysis.a, &rhs).unwrap_or_else(|_| rhs.clone());
+    let u = cas
+        .solve(&analysis.system.a, &rhs)
+        .unwrap_or_else(|_| rhs.clone());
     Controller {
         certificate,
         eta,

@@ -28,7 +28,7 @@ fn poly_text(p: &Poly, names: &[String]) -> String {
 /// `k1.json`: enough, with the model, to rebuild the controller exactly.
 pub fn k1_json(s: &Synthesis) -> Option<Value> {
     let (k1, design) = (s.k1.as_ref()?, s.design.as_ref()?);
-    let outputs = &s.analysis.output_names;
+    let outputs = &s.analysis.system.output_names;
     let mut v = json!({
         "outputs": outputs,
         "certified": s.certified,
@@ -45,7 +45,7 @@ pub fn k1_json(s: &Synthesis) -> Option<Value> {
 
 /// `certificate.json`: the exact SOS certificates and `Psi(x)`.
 pub fn certificate_json(s: &mut Synthesis) -> Value {
-    let outputs = s.analysis.output_names.clone();
+    let outputs = s.analysis.system.output_names.clone();
     let mut v = json!({ "certified": s.certified, "outputs": outputs });
     if let Some(r) = &s.reason {
         v["reason"] = Value::String(r.clone());
@@ -95,7 +95,7 @@ fn k1_scaling(s: &Synthesis) -> (Vec<String>, Vec<String>) {
 
 /// `report.json`: every verdict, number and stage time of the run.
 pub fn report_json(s: &Synthesis, model_name: &str, source: &str, parse: Duration) -> Value {
-    let a = &s.analysis;
+    let a = &s.analysis.system;
     let t = &s.times;
     let mut v = json!({
         "model": model_name,

@@ -275,13 +275,7 @@ pub fn search_guide(
         problem.multiplier_degree,
         psi_degree,
     );
-    let st = StepSettings {
-        lambda: opts.lambda,
-        eps: opts.eps,
-        k_bound: opts.k_bound,
-        margin_cap: opts.margin_cap,
-        form: opts.sdp_form,
-    };
+    let st = step_settings(opts);
     let Some((ball, centre)) = start::start_ball(&sets, opts.eps, (deg.guide / 2).max(1)) else {
         return Ok(failed(
             problem,
@@ -344,13 +338,7 @@ fn grow_level(
         problem.multiplier_degree,
         psi_degree,
     );
-    let st = StepSettings {
-        lambda: opts.lambda,
-        eps: opts.eps,
-        k_bound: opts.k_bound,
-        margin_cap: opts.margin_cap,
-        form: opts.sdp_form,
-    };
+    let st = step_settings(opts);
     let m = sets.psi.nvars();
     let factor = to_f64(&sets.psi_factor);
     let obstruction =
@@ -403,9 +391,7 @@ fn grow_level(
     let Some((mut h, mut g, mut gd)) = start else {
         return Ok(None);
     };
-    let mut kept: Kept = vec![(cover(&g), 0, Shape::Level(lift(&h)))];
-    let mut iterations = Vec::new();
-    let mut stalled = 0;
+    let mut rounds = Rounds::new(cover(&g), Shape::Level(lift(&h)));
     for round in 1..=opts.iterations {
         let t0 = Instant::now();
         if round > 1 {
@@ -437,20 +423,60 @@ fn grow_level(
             objective,
             time: t0.elapsed(),
         };
-        progress(opts, &record);
-        iterations.push(record);
-        let best = kept.iter().map(|k| k.0).fold(f64::NEG_INFINITY, f64::max);
-        if c > best + opts.min_growth {
-            stalled = 0;
-        } else {
-            stalled += 1;
-        }
-        kept.push((c, round, Shape::Level(lift(&h))));
-        if stalled >= opts.patience {
+        if rounds.push(opts, record, Shape::Level(lift(&h))) {
             break;
         }
     }
-    Ok(Some((kept, iterations)))
+    Ok(Some((rounds.kept, rounds.iterations)))
+}
+
+/// The settings both convex steps share.
+fn step_settings(opts: &GuideSearchOptions) -> StepSettings {
+    StepSettings {
+        lambda: opts.lambda,
+        eps: opts.eps,
+        k_bound: opts.k_bound,
+        margin_cap: opts.margin_cap,
+        form: opts.sdp_form,
+    }
+}
+
+/// Every round's numbers and candidate guide, and the count of rounds
+/// without growth that ends the search.
+struct Rounds {
+    kept: Kept,
+    iterations: Vec<SearchIteration>,
+    stalled: u32,
+}
+
+impl Rounds {
+    fn new(coverage: f64, start: Shape) -> Rounds {
+        Rounds {
+            kept: vec![(coverage, 0, start)],
+            iterations: Vec::new(),
+            stalled: 0,
+        }
+    }
+
+    /// Records a round (printed when asked); true once the covered share has
+    /// not grown for `opts.patience` rounds.
+    fn push(&mut self, opts: &GuideSearchOptions, record: SearchIteration, shape: Shape) -> bool {
+        progress(opts, &record);
+        let (c, round) = (record.coverage, record.iteration);
+        self.iterations.push(record);
+        let best = self
+            .kept
+            .iter()
+            .map(|k| k.0)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if c > best + opts.min_growth {
+            self.stalled = 0;
+        } else {
+            self.stalled += 1;
+        }
+        self.kept.push((c, round, shape));
+        self.stalled >= opts.patience
+    }
 }
 
 fn progress(opts: &GuideSearchOptions, record: &SearchIteration) {
@@ -485,9 +511,7 @@ fn grow_ball(
     // guide step keeps the value at the centre, so that its objective
     // cannot improve by shrinking the guide towards zero.
     let mut g = normalise(ball).0;
-    let mut kept: Kept = vec![(cover(&g), 0, Shape::Free(g.clone()))];
-    let mut iterations = Vec::new();
-    let mut stalled = 0;
+    let mut rounds = Rounds::new(cover(&g), Shape::Free(g.clone()));
     for round in 1..=opts.iterations {
         let t0 = Instant::now();
         let Some(mult) = steps::multipliers(&g, sets, &deg, &st)? else {
@@ -523,21 +547,12 @@ fn grow_ball(
             objective,
             time: t0.elapsed(),
         };
-        progress(opts, &record);
-        iterations.push(record);
-        let best = kept.iter().map(|k| k.0).fold(f64::NEG_INFINITY, f64::max);
-        if c > best + opts.min_growth {
-            stalled = 0;
-        } else {
-            stalled += 1;
-        }
-        kept.push((c, round, Shape::Free(g.clone())));
-        if stalled >= opts.patience {
+        if rounds.push(opts, record, Shape::Free(g.clone())) {
             break;
         }
     }
 
-    Ok((kept, iterations))
+    Ok((rounds.kept, rounds.iterations))
 }
 
 /// Tries the candidates best first and returns the first that certifies exactly.

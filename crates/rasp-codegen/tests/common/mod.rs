@@ -101,7 +101,7 @@ pub fn example_with(name: &str, kind: K1) -> Example {
             }
         })
         .collect();
-    let gamma: Vec<usize> = analysis.gamma.iter().map(|&g| g as usize).collect();
+    let gamma: Vec<usize> = analysis.system.gamma.iter().map(|&g| g as usize).collect();
     let lambda = model.synthesis.lambda.clone().unwrap_or_else(|| q(1, 100));
     let design = Design {
         chains: Chains::new(&gamma),
@@ -128,7 +128,7 @@ impl Example {
             .model
             .states
             .iter()
-            .zip(&self.analysis.states)
+            .zip(&self.analysis.system.states)
             .map(|(s, &id)| (s.name.clone(), id))
             .collect();
         ControlLaw {
@@ -140,12 +140,18 @@ impl Example {
             },
             states,
             inputs: self.model.inputs.iter().map(|s| s.name.clone()).collect(),
-            outputs: self.analysis.output_names.clone(),
-            eta: self.analysis.eta.iter().flatten().copied().collect(),
-            chains: self.analysis.gamma.iter().map(|&g| g as usize).collect(),
+            outputs: self.analysis.system.output_names.clone(),
+            eta: self.analysis.system.eta.iter().flatten().copied().collect(),
+            chains: self
+                .analysis
+                .system
+                .gamma
+                .iter()
+                .map(|&g| g as usize)
+                .collect(),
             v: self.backstepping.v.clone(),
-            a: self.analysis.a.clone(),
-            alpha: self.analysis.alpha.clone(),
+            a: self.analysis.system.a.clone(),
+            alpha: self.analysis.system.alpha.clone(),
             certificate: self.backstepping.certificate.clone(),
         }
     }
@@ -171,17 +177,18 @@ impl Example {
     pub fn reference(&self, x: &[f64]) -> Reference {
         let point: Vec<_> = self
             .analysis
+            .system
             .states
             .iter()
             .copied()
             .zip(x.iter().copied())
             .collect();
-        let eta_ids: Vec<_> = self.analysis.eta.iter().flatten().copied().collect();
+        let eta_ids: Vec<_> = self.analysis.system.eta.iter().flatten().copied().collect();
         let eta = self.cas.eval_f64(&eta_ids, &point);
-        let m = self.analysis.alpha.len();
-        let a_ids: Vec<_> = self.analysis.a.iter().flatten().copied().collect();
+        let m = self.analysis.system.alpha.len();
+        let a_ids: Vec<_> = self.analysis.system.a.iter().flatten().copied().collect();
         let a = self.cas.eval_f64(&a_ids, &point);
-        let alpha = self.cas.eval_f64(&self.analysis.alpha, &point);
+        let alpha = self.cas.eval_f64(&self.analysis.system.alpha, &point);
         let v: Vec<f64> = self
             .backstepping
             .v

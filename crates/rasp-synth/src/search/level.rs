@@ -8,10 +8,12 @@
 //! the arm's band around the degenerate point).
 
 use super::Scaled;
-use super::steps::{self, Degrees, StepSettings, add_strict_sos, guidance_rest, poly_of, q};
-use num_traits::Zero;
+use super::steps::{
+    self, Degrees, StepSettings, add_strict_sos, guidance_of_unknown_guide, maximize_capped_mean,
+    poly_of, q, value_at,
+};
 use rasp_poly::Poly;
-use rasp_sos::{LinExpr, LinPoly, SolveOptions, SosError, SosProgram};
+use rasp_sos::{LinExpr, LinPoly, SosError, SosProgram};
 
 /// What the cut step optimises over.
 pub(crate) struct CutStep<'a> {
@@ -33,19 +35,6 @@ pub(crate) struct CutStep<'a> {
 pub(crate) fn guide_of(sets: &Scaled, eps: f64, h: &Poly) -> Poly {
     let m = sets.psi.nvars();
     sets.psi.clone() - Poly::constant(m, q(eps)) - h.clone()
-}
-
-fn value_at(coeffs: &[(Vec<u32>, rasp_sos::Var)], z: &[f64]) -> LinExpr {
-    let mut e = LinExpr::constant(rasp_poly::Q::zero());
-    for (mono, v) in coeffs {
-        let x: f64 = mono
-            .iter()
-            .zip(z)
-            .map(|(&p, &zi)| zi.powi(p as i32))
-            .product();
-        e += LinExpr::term(q(x), *v);
-    }
-    e
 }
 
 /// With `k`, `s0` fixed: the `h` (degree `deg.guide`) that keeps the
@@ -72,35 +61,24 @@ pub(crate) fn cut_step(
     add_strict_sos(&mut prog, "h", h_pos, cs.h_margin)?;
 
     let g = LinPoly::known(sets.psi.clone() - Poly::constant(m, q(st.eps))) - h.poly.clone();
-    let mut sigma = LinPoly::zero(m);
-    for (i, k) in cs.guidance.k.iter().enumerate() {
-        sigma += g.deriv(i).mul_poly(k);
-    }
-    let rate = &cs.guidance.s0 + &Poly::constant(m, q(st.lambda));
-    sigma -= g.mul_poly(&rate);
-    sigma += guidance_rest(&mut prog, sets, deg);
+    let sigma = guidance_of_unknown_guide(
+        &mut prog,
+        &g,
+        (&cs.guidance.k, &cs.guidance.s0),
+        sets,
+        deg,
+        st.lambda,
+    );
     add_strict_sos(&mut prog, "sigma", sigma, cs.keep * cs.guidance.margin)?;
 
-    let mut objective = LinExpr::constant(rasp_poly::Q::zero());
-    let weight = 1.0 / cs.samples.len().max(1) as f64;
-    for (i, (z, p)) in cs.samples.iter().enumerate() {
-        // r <= g(z) / psi(z): every part of the safe set counts alike,
-        // however thin (down to the floor).
-        let t = prog.new_scalar(&format!("reward{i}"));
-        let gz = LinExpr::constant(q((sets.psi.eval_f64(z) - st.eps) / p))
-            - value_at(&h.coeffs, z).scale(&q(1.0 / p));
-        prog.add_ge(gz, t)?;
-        prog.add_ge(LinExpr::constant(q(cs.cap)), t)?;
-        objective += LinExpr::term(q(weight), t);
-    }
-    prog.maximize(objective)?;
-    let sol = steps::solve(
-        &prog,
-        &SolveOptions {
-            form: st.form,
-            ..SolveOptions::default()
-        },
-    )?;
+    // r <= g(z) / psi(z): every part of the safe set counts alike, however
+    // thin (down to the floor).
+    let rewards = cs.samples.iter().map(|(z, p)| {
+        LinExpr::constant(q((sets.psi.eval_f64(z) - st.eps) / p))
+            - value_at(&h.coeffs, z).scale(&q(1.0 / p))
+    });
+    maximize_capped_mean(&mut prog, rewards, cs.cap)?;
+    let sol = steps::solve(&prog, st.form)?;
     if !sol.status.is_solved() {
         return Ok(None);
     }

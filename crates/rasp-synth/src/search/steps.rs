@@ -69,11 +69,67 @@ pub(crate) fn poly_of(sol: &rasp_sos::Solution, p: &LinPoly, m: usize) -> Poly {
     Poly::from_terms(m, sol.poly_value(p).into_iter().map(|(e, v)| (e, q(v))))
 }
 
-pub(crate) fn solve(
-    prog: &SosProgram,
-    opts: &SolveOptions,
-) -> Result<rasp_sos::Solution, SosError> {
-    crate::k1::solve_robust(prog, opts)
+/// Solves in `form`, retrying in the other form on numerical trouble.
+pub(crate) fn solve(prog: &SosProgram, form: SdpForm) -> Result<rasp_sos::Solution, SosError> {
+    crate::k1::solve_robust(
+        prog,
+        &SolveOptions {
+            form,
+            ..SolveOptions::default()
+        },
+    )
+}
+
+/// `p(z)` as a linear expression in the unknown coefficients of `p`.
+pub(crate) fn value_at(coeffs: &[(Vec<u32>, Var)], z: &[f64]) -> LinExpr {
+    let mut e = LinExpr::constant(Q::zero());
+    for (mono, v) in coeffs {
+        let x: f64 = mono
+            .iter()
+            .zip(z)
+            .map(|(&p, &zi)| zi.powi(p as i32))
+            .product();
+        e += LinExpr::term(q(x), *v);
+    }
+    e
+}
+
+/// Sets the objective to the mean of `min(value, cap)` over `values`, one
+/// epigraph scalar each, so that no single sample can dominate the push.
+pub(crate) fn maximize_capped_mean(
+    prog: &mut SosProgram,
+    values: impl ExactSizeIterator<Item = LinExpr>,
+    cap: f64,
+) -> Result<(), SosError> {
+    let weight = q(1.0 / values.len().max(1) as f64);
+    let mut objective = LinExpr::constant(Q::zero());
+    for (i, value) in values.enumerate() {
+        let t = prog.new_scalar(&format!("reward{i}"));
+        prog.add_ge(value, t)?;
+        prog.add_ge(LinExpr::constant(q(cap)), t)?;
+        objective += LinExpr::term(weight.clone(), t);
+    }
+    prog.maximize(objective)
+}
+
+/// The guidance polynomial `grad g . k - (s0 + lambda) g + rest` of a guide
+/// `g` with unknown coefficients, the multipliers `k`, `s0` being fixed.
+pub(crate) fn guidance_of_unknown_guide(
+    prog: &mut SosProgram,
+    g: &LinPoly,
+    (k, s0): (&[Poly], &Poly),
+    sets: &Scaled,
+    deg: &Degrees,
+    lambda: f64,
+) -> LinPoly {
+    let m = sets.psi.nvars();
+    let mut sigma = LinPoly::zero(m);
+    for (i, ki) in k.iter().enumerate() {
+        sigma += g.deriv(i).mul_poly(ki);
+    }
+    let rate = s0 + &Poly::constant(m, q(lambda));
+    sigma -= g.mul_poly(&rate);
+    sigma + guidance_rest(prog, sets, deg)
 }
 
 /// Multipliers found with the guide fixed.
@@ -190,13 +246,7 @@ pub(crate) fn guidance(
     sigma -= s0.poly.mul_poly(g);
     sigma += guidance_rest(&mut prog, sets, deg);
     let t = add_margin_sos(&mut prog, "sigma", sigma, st.margin_cap)?;
-    let sol = solve(
-        &prog,
-        &SolveOptions {
-            form: st.form,
-            ..SolveOptions::default()
-        },
-    )?;
+    let sol = solve(&prog, st.form)?;
     let tg = sol.value(t);
     if !(sol.status.is_solved() && tg > 0.0) {
         return Ok(None);
@@ -217,10 +267,6 @@ pub(crate) fn multipliers(
     st: &StepSettings,
 ) -> Result<Option<Multipliers>, SosError> {
     let m = g.nvars();
-    let plain = SolveOptions {
-        form: st.form,
-        ..SolveOptions::default()
-    };
     let Some(Guidance { k, s0, margin: tg }) = guidance(g, sets, deg, st)? else {
         return Ok(None);
     };
@@ -229,7 +275,7 @@ pub(crate) fn multipliers(
     let s_c: SosVar = prog.new_sos_deg("s_c", Degrees::mult_of_guide(deg.containment, deg.guide));
     let cont = containment_rest(&mut prog, sets, deg, st.eps) - s_c.poly.mul_poly(g);
     let t = add_margin_sos(&mut prog, "containment", cont, st.margin_cap)?;
-    let sol = solve(&prog, &plain)?;
+    let sol = solve(&prog, st.form)?;
     let tc = sol.value(t);
     if !(sol.status.is_solved() && tc > 0.0) {
         return Ok(None);
@@ -273,13 +319,14 @@ pub(crate) fn guide_step(
     for (_, v) in &g.coeffs {
         prog.add_bound(*v, q(gs.coeff_bound))?;
     }
-    let mut sigma = LinPoly::zero(m);
-    for (i, k) in gs.mult.k.iter().enumerate() {
-        sigma += g.poly.deriv(i).mul_poly(k);
-    }
-    let rate = &gs.mult.s0 + &Poly::constant(m, q(st.lambda));
-    sigma -= g.poly.mul_poly(&rate);
-    sigma += guidance_rest(&mut prog, sets, deg);
+    let sigma = guidance_of_unknown_guide(
+        &mut prog,
+        &g.poly,
+        (&gs.mult.k, &gs.mult.s0),
+        sets,
+        deg,
+        st.lambda,
+    );
     add_strict_sos(&mut prog, "sigma", sigma, gs.keep * gs.mult.guidance_margin)?;
     let cont = containment_rest(&mut prog, sets, deg, st.eps) - g.poly.mul_poly(&gs.mult.s_c);
     add_strict_sos(
@@ -289,35 +336,13 @@ pub(crate) fn guide_step(
         gs.keep * gs.mult.containment_margin,
     )?;
 
-    let value_at = |z: &[f64]| -> LinExpr {
-        let mut e = LinExpr::constant(Q::zero());
-        for (mono, v) in &g.coeffs {
-            let x: f64 = mono
-                .iter()
-                .zip(z)
-                .map(|(&p, &zi)| zi.powi(p as i32))
-                .product();
-            e += LinExpr::term(q(x), *v);
-        }
-        e
-    };
-    prog.add_eq(value_at(gs.anchor.0), LinExpr::constant(q(gs.anchor.1)))?;
-    let mut objective = LinExpr::constant(Q::zero());
-    let weight = q(1.0 / gs.samples.len().max(1) as f64);
-    for (i, z) in gs.samples.iter().enumerate() {
-        let t = prog.new_scalar(&format!("reward{i}"));
-        prog.add_ge(value_at(z), t)?;
-        prog.add_ge(LinExpr::constant(q(gs.cap)), t)?;
-        objective += LinExpr::term(weight.clone(), t);
-    }
-    prog.maximize(objective)?;
-    let sol = solve(
-        &prog,
-        &SolveOptions {
-            form: st.form,
-            ..SolveOptions::default()
-        },
+    prog.add_eq(
+        value_at(&g.coeffs, gs.anchor.0),
+        LinExpr::constant(q(gs.anchor.1)),
     )?;
+    let rewards = gs.samples.iter().map(|z| value_at(&g.coeffs, z));
+    maximize_capped_mean(&mut prog, rewards, gs.cap)?;
+    let sol = solve(&prog, st.form)?;
     if !sol.status.is_solved() {
         return Ok(None);
     }
