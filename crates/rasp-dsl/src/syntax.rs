@@ -551,46 +551,45 @@ impl Reader<'_> {
 
     /// `expr`: a sum of terms.
     fn expr(&self, pair: Pair<'_, Rule>) -> Ast {
-        let span = self.span(&pair);
-        let mut inner = pair.into_inner();
-        let Some(first) = inner.next() else {
-            return empty_ast(span);
-        };
-        let first = self.term(first);
-        let mut rest = Vec::new();
-        while let (Some(op), Some(term)) = (inner.next(), inner.next()) {
-            rest.push((op.as_str() == "-", self.term(term)));
-        }
-        if rest.is_empty() {
-            return first;
-        }
-        Ast {
-            kind: AstKind::Sum(Box::new(first), rest),
-            span,
-        }
+        self.chain(
+            pair,
+            Self::term,
+            |op| op == "-",
+            |first, rest| AstKind::Sum(first, rest),
+        )
     }
 
     fn term(&self, pair: Pair<'_, Rule>) -> Ast {
+        let op = |op: &str| if op == "/" { MulOp::Div } else { MulOp::Mul };
+        self.chain(pair, Self::factor, op, |first, rest| {
+            AstKind::Product(first, rest)
+        })
+    }
+
+    /// `operand (op operand)*`, kept flat as the first operand and the
+    /// `(op, operand)` pairs; a single operand stands for itself.
+    fn chain<Op>(
+        &self,
+        pair: Pair<'_, Rule>,
+        operand: fn(&Self, Pair<'_, Rule>) -> Ast,
+        op: impl Fn(&str) -> Op,
+        build: impl FnOnce(Box<Ast>, Vec<(Op, Ast)>) -> AstKind,
+    ) -> Ast {
         let span = self.span(&pair);
         let mut inner = pair.into_inner();
         let Some(first) = inner.next() else {
             return empty_ast(span);
         };
-        let first = self.factor(first);
+        let first = operand(self, first);
         let mut rest = Vec::new();
-        while let (Some(op), Some(factor)) = (inner.next(), inner.next()) {
-            let op = if op.as_str() == "/" {
-                MulOp::Div
-            } else {
-                MulOp::Mul
-            };
-            rest.push((op, self.factor(factor)));
+        while let (Some(o), Some(next)) = (inner.next(), inner.next()) {
+            rest.push((op(o.as_str()), operand(self, next)));
         }
         if rest.is_empty() {
             return first;
         }
         Ast {
-            kind: AstKind::Product(Box::new(first), rest),
+            kind: build(Box::new(first), rest),
             span,
         }
     }
@@ -598,14 +597,7 @@ impl Reader<'_> {
     /// `sign* power`: signs cancel in pairs, so at most one `Neg` remains.
     fn factor(&self, pair: Pair<'_, Rule>) -> Ast {
         let span = self.span(&pair);
-        let mut negated = false;
-        let mut body = None;
-        for p in pair.into_inner() {
-            match p.as_rule() {
-                Rule::sign => negated ^= p.as_str() == "-",
-                _ => body = Some(self.power(p)),
-            }
-        }
+        let (negated, body) = self.signed(pair, Self::power);
         let body = body.unwrap_or_else(|| empty_ast(span));
         if negated {
             Ast {
@@ -615,6 +607,23 @@ impl Reader<'_> {
         } else {
             body
         }
+    }
+
+    /// `sign* body`: whether an odd number of minus signs leads, and the body.
+    fn signed(
+        &self,
+        pair: Pair<'_, Rule>,
+        body: fn(&Self, Pair<'_, Rule>) -> Ast,
+    ) -> (bool, Option<Ast>) {
+        let mut negated = false;
+        let mut value = None;
+        for p in pair.into_inner() {
+            match p.as_rule() {
+                Rule::sign => negated ^= p.as_str() == "-",
+                _ => value = Some(body(self, p)),
+            }
+        }
+        (negated, value)
     }
 
     fn power(&self, pair: Pair<'_, Rule>) -> Ast {
@@ -629,15 +638,7 @@ impl Reader<'_> {
             if p.as_rule() != Rule::exponent {
                 continue;
             }
-            let mut negated = false;
-            let mut value = None;
-            for q in p.into_inner() {
-                match q.as_rule() {
-                    Rule::sign => negated ^= q.as_str() == "-",
-                    _ => value = Some(self.postfix(q)),
-                }
-            }
-            if let Some(value) = value {
+            if let (negated, Some(value)) = self.signed(p, Self::postfix) {
                 exponents.push(Exponent { negated, value });
             }
         }
