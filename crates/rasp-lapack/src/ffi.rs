@@ -294,4 +294,13 @@ impl Trans {
             _ => Err(BadArg(pos)),
         }
     }
+
+    /// Rows of the stored matrix whose op is `rows` x `cols`: what its
+    /// leading dimension must cover.
+    pub(crate) fn stored_rows(self, rows: usize, cols: usize) -> usize {
+        match self {
+            Trans::No => rows,
+            Trans::Yes => cols,
+        }
+    }
 }

@@ -13,7 +13,7 @@ use crate::ffi::{BadArg, Trans, blas_guard, dim, flag, lead, real, span, view, v
 /// A copy rather than a strided view: nalgebra 0.33's gemm for matrices of
 /// dimension <= 5 indexes a view with row stride > 1 (a transposed view) past
 /// its end. The copy costs O(rows cols) against the product's O(m n k).
-pub(crate) fn operand(a: &[f64], rows: usize, cols: usize, ld: usize, op: Trans) -> DMatrix<f64> {
+fn operand(a: &[f64], rows: usize, cols: usize, ld: usize, op: Trans) -> DMatrix<f64> {
     match op {
         Trans::No => DMatrix::from_fn(rows, cols, |i, j| a[i + j * ld]),
         Trans::Yes => DMatrix::from_fn(rows, cols, |i, j| a[j + i * ld]),
@@ -21,7 +21,7 @@ pub(crate) fn operand(a: &[f64], rows: usize, cols: usize, ld: usize, op: Trans)
 }
 
 /// How many elements op(A) of shape `rows` x `cols` spans in storage.
-pub(crate) fn op_span(rows: usize, cols: usize, ld: usize, op: Trans) -> Option<usize> {
+fn op_span(rows: usize, cols: usize, ld: usize, op: Trans) -> Option<usize> {
     match op {
         Trans::No => span(rows, cols, ld),
         Trans::Yes => span(cols, rows, ld),
@@ -30,7 +30,7 @@ pub(crate) fn op_span(rows: usize, cols: usize, ld: usize, op: Trans) -> Option<
 
 /// C := beta C over the `rows` x `cols` block, where beta = 0 overwrites
 /// (BLAS never reads C then, so NaN garbage in C must not survive).
-pub(crate) fn scale(c: &mut [f64], rows: usize, cols: usize, ld: usize, beta: f64) {
+fn scale(c: &mut [f64], rows: usize, cols: usize, ld: usize, beta: f64) {
     for j in 0..cols {
         let col = &mut c[j * ld..j * ld + rows];
         if beta == 0.0 {
@@ -38,6 +38,67 @@ pub(crate) fn scale(c: &mut [f64], rows: usize, cols: usize, ld: usize, beta: f6
         } else {
             col.iter_mut().for_each(|x| *x *= beta);
         }
+    }
+}
+
+/// Borrows op(A) (argument `pos`) and copies it out in one step, so that no
+/// routine copies an operand whose span it has not checked.
+///
+/// # Safety
+/// `a` is null or valid for reading the span op(A) occupies.
+pub(crate) unsafe fn read_operand(
+    a: *const f64,
+    rows: usize,
+    cols: usize,
+    ld: usize,
+    op: Trans,
+    pos: c_int,
+) -> Result<DMatrix<f64>, BadArg> {
+    // SAFETY: the caller's contract, for the span checked here.
+    let a = unsafe { view(a, op_span(rows, cols, ld, op), pos) }?;
+    Ok(operand(a, rows, cols, ld, op))
+}
+
+/// C, its leading dimension and beta, as [`output`] leaves them for an update
+/// that still has work to do.
+pub(crate) struct Output<'a> {
+    pub(crate) c: &'a mut [f64],
+    pub(crate) ld: usize,
+    pub(crate) beta: f64,
+    /// A is not referenced (alpha = 0 or k = 0): C only gets scaled, and the
+    /// operands must not be read, since BLAS lets them be null then.
+    pub(crate) scale_only: bool,
+}
+
+/// Reads BETA, C and LDC, which every BLAS routine here takes in this order
+/// from position `pos`, and takes BLAS's quick return (`None`: C empty, or A
+/// not referenced and beta = 1), where C must stay unread and untouched.
+///
+/// # Safety
+/// The pointers are null or valid for the BLAS meaning of these arguments.
+pub(crate) unsafe fn output<'a>(
+    rows: usize,
+    cols: usize,
+    a_unused: bool,
+    beta: *const f64,
+    c: *mut f64,
+    ldc: *const c_int,
+    pos: c_int,
+) -> Result<Option<Output<'a>>, BadArg> {
+    // SAFETY: the caller's contract; C is borrowed only past the quick return.
+    unsafe {
+        let beta = real(beta, pos)?;
+        let ld = lead(ldc, rows, pos + 2)?;
+        if rows == 0 || cols == 0 || (a_unused && beta == 1.0) {
+            return Ok(None);
+        }
+        let c = view_mut(c, span(rows, cols, ld), pos + 1)?;
+        Ok(Some(Output {
+            c,
+            ld,
+            beta,
+            scale_only: a_unused,
+        }))
     }
 }
 
@@ -75,22 +136,18 @@ pub unsafe extern "C" fn dgemm_(
             let n = dim(n, 4)?;
             let k = dim(k, 5)?;
             let alpha = real(alpha, 6)?;
-            let lda = lead(lda, if ta == Trans::No { m } else { k }, 8)?;
-            let ldb = lead(ldb, if tb == Trans::No { k } else { n }, 10)?;
-            let beta = real(beta, 11)?;
-            let ldc = lead(ldc, m, 13)?;
-            if m == 0 || n == 0 || ((alpha == 0.0 || k == 0) && beta == 1.0) {
+            let lda = lead(lda, ta.stored_rows(m, k), 8)?;
+            let ldb = lead(ldb, tb.stored_rows(k, n), 10)?;
+            let Some(out) = output(m, n, alpha == 0.0 || k == 0, beta, c, ldc, 11)? else {
+                return Ok(());
+            };
+            if out.scale_only {
+                scale(out.c, m, n, out.ld, out.beta);
                 return Ok(());
             }
-            let c = view_mut(c, span(m, n, ldc), 12)?;
-            if alpha == 0.0 || k == 0 {
-                scale(c, m, n, ldc, beta);
-                return Ok(());
-            }
-            let a = view(a, op_span(m, k, lda, ta), 7)?;
-            let b = view(b, op_span(k, n, ldb, tb), 9)?;
-            let (a, b) = (operand(a, m, k, lda, ta), operand(b, k, n, ldb, tb));
-            gemm(alpha, &a, &b, beta, c, ldc);
+            let a = read_operand(a, m, k, lda, ta, 7)?;
+            let b = read_operand(b, k, n, ldb, tb, 9)?;
+            gemm(alpha, &a, &b, out.beta, out.c, out.ld);
         }
         Ok::<(), BadArg>(())
     })

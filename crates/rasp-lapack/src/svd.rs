@@ -83,6 +83,96 @@ fn check_lwork(lwork: c_int, minimum: i64, pos: c_int) -> Result<bool, BadArg> {
     Ok(false)
 }
 
+/// Whether a JOBZ, JOBU or JOBVT flag wants its factor, accepting A only
+/// where `full_is_thin`, because the thin factor is all this crate computes.
+fn wants_factor(job: u8, full_is_thin: bool, pos: c_int) -> Result<bool, BadArg> {
+    match job {
+        b'N' => Ok(false),
+        b'S' => Ok(true),
+        b'A' if full_is_thin => Ok(true),
+        _ => Err(BadArg(pos)),
+    }
+}
+
+/// A, LDA, S, U, LDU, VT, LDVT, WORK and LWORK, which both drivers take in
+/// this order (from position 4 in DGESDD, 5 in DGESVD), so one reader checks
+/// them for both.
+struct Arrays(
+    *mut f64,
+    *const c_int,
+    *mut f64,
+    *mut f64,
+    *const c_int,
+    *mut f64,
+    *const c_int,
+    *mut f64,
+    *const c_int,
+);
+
+/// Borrows a wanted output factor of `rows` x `cols`, so that an unwanted
+/// one is never dereferenced (LAPACK lets it be a dummy).
+///
+/// # Safety
+/// When wanted, `p` is null or valid for the factor's span.
+unsafe fn factor_out<'a>(
+    wanted: bool,
+    p: *mut f64,
+    rows: usize,
+    cols: usize,
+    ld: usize,
+    pos: c_int,
+) -> Result<Option<Out<'a>>, BadArg> {
+    if !wanted {
+        return Ok(None);
+    }
+    // SAFETY: the caller's contract.
+    let data = unsafe { view_mut(p, span(rows, cols, ld), pos) }?;
+    Ok(Some(Out { data, ld }))
+}
+
+/// Everything both drivers do once their job flags are read, so that they
+/// check A to LWORK (A at position `first`) identically; `minimum(min(M, N),
+/// max(M, N))` is the LWORK LAPACK documents for a non-empty A.
+///
+/// # Safety
+/// As for the drivers.
+unsafe fn drive(
+    args: Arrays,
+    first: c_int,
+    (m, n): (usize, usize),
+    want_u: bool,
+    want_vt: bool,
+    minimum: impl FnOnce(i64, i64) -> i64,
+) -> Result<(), c_int> {
+    let Arrays(a, lda, s, u, ldu, vt, ldvt, work, lwork) = args;
+    let [pa, plda, ps, pu, pldu, pvt, pldvt, pwork, plwork] =
+        std::array::from_fn(|i| first + i as c_int);
+    let k = m.min(n);
+    // SAFETY: each access below is of a pointer the caller vouches for.
+    unsafe {
+        let lda = lead(lda, m, plda)?;
+        // Unreferenced outputs still need LD >= 1, as in LAPACK, unless the
+        // matrix is empty (Clarabel passes LD = M or min(M, N)).
+        let ldu = lead(ldu, if want_u { m } else { m.min(1) }, pldu)?;
+        let ldvt = lead(ldvt, if want_vt { k } else { k.min(1) }, pldvt)?;
+        let minimum = if k == 0 {
+            1
+        } else {
+            minimum(k as i64, m.max(n) as i64)
+        };
+        let query = check_lwork(int(lwork, plwork)?, minimum, plwork)?;
+        report_size(work, minimum as f64, pwork)?;
+        if query || k == 0 {
+            return Ok(());
+        }
+        let a = input(view(a, span(m, n, lda), pa)?, m, n, lda, pa)?;
+        let s = view_mut(s, Some(k), ps)?;
+        let u = factor_out(want_u, u, m, k, ldu, pu)?;
+        let vt = factor_out(want_vt, vt, k, n, ldvt, pvt)?;
+        thin_svd(a, s, u, vt)
+    }
+}
+
 /// Singular value decomposition A = U S V^T, LAPACK DGESDD interface.
 ///
 /// JOBZ = N (values only) and S (thin U and V^T) are supported, and A when
@@ -119,46 +209,13 @@ pub unsafe extern "C" fn dgesdd_(
             let job = flag(jobz, 1)?;
             let m = dim(m, 2)?;
             let n = dim(n, 3)?;
-            let vectors = match job {
-                b'N' => false,
-                b'S' => true,
-                b'A' if m == n => true,
-                _ => return Err(BadArg(1).into()),
-            };
-            let k = m.min(n);
-            let lda = lead(lda, m, 5)?;
-            // Unreferenced outputs still need LD >= 1, as in LAPACK, unless the
-            // matrix is empty (Clarabel passes LD = M or min(M, N)).
-            let ldu = lead(ldu, if vectors { m } else { m.min(1) }, 8)?;
-            let ldvt = lead(ldvt, if vectors { k } else { k.min(1) }, 10)?;
-            let (mn, mx) = (k as i64, m.max(n) as i64);
-            let minimum = match (k, job) {
-                (0, _) => 1,
-                (_, b'N') => 3 * mn + mx.max(7 * mn),
-                (_, b'S') => 4 * mn * mn + 7 * mn,
+            let vectors = wants_factor(job, m == n, 1)?;
+            let args = Arrays(a, lda, s, u, ldu, vt, ldvt, work, lwork);
+            drive(args, 4, (m, n), vectors, vectors, |mn, mx| match job {
+                b'N' => 3 * mn + mx.max(7 * mn),
+                b'S' => 4 * mn * mn + 7 * mn,
                 _ => 4 * mn * mn + 6 * mn + mx,
-            };
-            let query = check_lwork(int(lwork, 12)?, minimum, 12)?;
-            report_size(work, minimum as f64, 11)?;
-            if query || k == 0 {
-                return Ok(());
-            }
-            let a = input(view(a, span(m, n, lda), 4)?, m, n, lda, 4)?;
-            let s = view_mut(s, Some(k), 6)?;
-            let (u, vt) = if vectors {
-                let u = Out {
-                    data: view_mut(u, span(m, k, ldu), 7)?,
-                    ld: ldu,
-                };
-                let vt = Out {
-                    data: view_mut(vt, span(k, n, ldvt), 9)?,
-                    ld: ldvt,
-                };
-                (Some(u), Some(vt))
-            } else {
-                (None, None)
-            };
-            thin_svd(a, s, u, vt)
+            })
         }
     })
 }
@@ -199,46 +256,12 @@ pub unsafe extern "C" fn dgesvd_(
             let (ju, jv) = (flag(jobu, 1)?, flag(jobvt, 2)?);
             let m = dim(m, 3)?;
             let n = dim(n, 4)?;
-            let want_u = match ju {
-                b'N' => false,
-                b'S' => true,
-                b'A' if m <= n => true,
-                _ => return Err(BadArg(1).into()),
-            };
-            let want_vt = match jv {
-                b'N' => false,
-                b'S' => true,
-                b'A' if n <= m => true,
-                _ => return Err(BadArg(2).into()),
-            };
-            let k = m.min(n);
-            let lda = lead(lda, m, 6)?;
-            let ldu = lead(ldu, if want_u { m } else { m.min(1) }, 9)?;
-            let ldvt = lead(ldvt, if want_vt { k } else { k.min(1) }, 11)?;
-            let (mn, mx) = (k as i64, m.max(n) as i64);
-            let minimum = if k == 0 { 1 } else { (3 * mn + mx).max(5 * mn) };
-            let query = check_lwork(int(lwork, 13)?, minimum, 13)?;
-            report_size(work, minimum as f64, 12)?;
-            if query || k == 0 {
-                return Ok(());
-            }
-            let a = input(view(a, span(m, n, lda), 5)?, m, n, lda, 5)?;
-            let s = view_mut(s, Some(k), 7)?;
-            let u = match want_u {
-                true => Some(Out {
-                    data: view_mut(u, span(m, k, ldu), 8)?,
-                    ld: ldu,
-                }),
-                false => None,
-            };
-            let vt = match want_vt {
-                true => Some(Out {
-                    data: view_mut(vt, span(k, n, ldvt), 10)?,
-                    ld: ldvt,
-                }),
-                false => None,
-            };
-            thin_svd(a, s, u, vt)
+            let want_u = wants_factor(ju, m <= n, 1)?;
+            let want_vt = wants_factor(jv, n <= m, 2)?;
+            let args = Arrays(a, lda, s, u, ldu, vt, ldvt, work, lwork);
+            drive(args, 5, (m, n), want_u, want_vt, |mn, mx| {
+                (3 * mn + mx).max(5 * mn)
+            })
         }
     })
 }

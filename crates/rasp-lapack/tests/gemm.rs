@@ -46,6 +46,38 @@ fn run(call: Call<'_>) -> Option<BlasError> {
     take_blas_error()
 }
 
+/// A call with TRANSA = TRANSB = N and null A and B, which BLAS allows when
+/// the sizes make it reference neither, so it cannot go through [`Call`].
+fn run_without_operands(
+    [m, n, k]: [c_int; 3],
+    alpha: f64,
+    [lda, ldb]: [c_int; 2],
+    beta: f64,
+    c: &mut [f64],
+    ldc: c_int,
+) -> Option<BlasError> {
+    // SAFETY: dgemm_ rejects the null A and B wherever it would read them,
+    // and the tests pass a C that covers M, N and LDC.
+    unsafe {
+        dgemm_(
+            &(b'N' as c_char),
+            &(b'N' as c_char),
+            &m,
+            &n,
+            &k,
+            &alpha,
+            ptr::null(),
+            &lda,
+            ptr::null(),
+            &ldb,
+            &beta,
+            c.as_mut_ptr(),
+            &ldc,
+        )
+    };
+    take_blas_error()
+}
+
 /// op(A)(i, j).
 fn op(a: &Mat, t: u8, i: usize, j: usize) -> f64 {
     if t.eq_ignore_ascii_case(&b'N') {
@@ -175,47 +207,17 @@ fn hand_computed_products() {
 fn alpha_zero_or_empty_inner_dimension_only_scales_c() {
     let mut c = Mat::from_rows(&[&[1., 2.], &[3., 4.]], 2);
     // alpha = 0: A and B are not referenced, so null pointers are fine.
-    // SAFETY: the sizes make dgemm_ touch only C.
-    unsafe {
-        dgemm_(
-            &(b'N' as c_char),
-            &(b'N' as c_char),
-            &2,
-            &2,
-            &3,
-            &0.0,
-            ptr::null(),
-            &2,
-            ptr::null(),
-            &3,
-            &3.0,
-            c.data.as_mut_ptr(),
-            &2,
-        )
-    };
-    assert_eq!(take_blas_error(), None);
+    assert_eq!(
+        run_without_operands([2, 2, 3], 0.0, [2, 3], 3.0, &mut c.data, 2),
+        None
+    );
     assert_eq!(c.data, [3., 9., 6., 12.]);
     // k = 0 with beta = 0 clears C, NaN included.
     c.data[0] = f64::NAN;
-    // SAFETY: as above.
-    unsafe {
-        dgemm_(
-            &(b'N' as c_char),
-            &(b'N' as c_char),
-            &2,
-            &2,
-            &0,
-            &1.0,
-            ptr::null(),
-            &2,
-            ptr::null(),
-            &1,
-            &0.0,
-            c.data.as_mut_ptr(),
-            &2,
-        )
-    };
-    assert_eq!(take_blas_error(), None);
+    assert_eq!(
+        run_without_operands([2, 2, 0], 1.0, [2, 1], 0.0, &mut c.data, 2),
+        None
+    );
     assert_eq!(c.data, [0.0; 4]);
 }
 
@@ -223,25 +225,11 @@ fn alpha_zero_or_empty_inner_dimension_only_scales_c() {
 fn empty_output_does_nothing() {
     // Clarabel passes leading dimension 0 when a dimension is 0.
     let mut c = [5.0];
-    // SAFETY: m = 0, so no matrix is referenced.
-    unsafe {
-        dgemm_(
-            &(b'N' as c_char),
-            &(b'N' as c_char),
-            &0,
-            &3,
-            &2,
-            &1.0,
-            ptr::null(),
-            &0,
-            ptr::null(),
-            &2,
-            &0.0,
-            c.as_mut_ptr(),
-            &0,
-        )
-    };
-    assert_eq!(take_blas_error(), None);
+    // m = 0, so no matrix is referenced.
+    assert_eq!(
+        run_without_operands([0, 3, 2], 1.0, [0, 2], 0.0, &mut c, 0),
+        None
+    );
     assert_eq!(c, [5.0]);
 }
 

@@ -382,57 +382,16 @@ fn bad_arguments_and_non_finite_input() {
     let a = Mat::random(&mut rng(25), 4, 2, 4);
     let sq = Mat::random(&mut rng(26), 3, 3, 3);
     let base = |d| thin(d, &a, 0);
+    let (sdd, svd) = (base(Driver::Gesdd(b'S')), base(Driver::Gesvd(b'S', b'S')));
     let cases = [
-        (
-            Args {
-                driver: Driver::Gesdd(b'O'),
-                ..base(Driver::Gesdd(b'S'))
-            },
-            &a,
-            -1,
-        ),
+        (base(Driver::Gesdd(b'O')), &a, -1),
         (base(Driver::Gesdd(b'A')), &a, -1),
         (base(Driver::Gesdd(b'X')), &a, -1),
-        (
-            Args {
-                m: -1,
-                ..base(Driver::Gesdd(b'S'))
-            },
-            &a,
-            -2,
-        ),
-        (
-            Args {
-                n: -1,
-                ..base(Driver::Gesdd(b'S'))
-            },
-            &a,
-            -3,
-        ),
-        (
-            Args {
-                m: 5,
-                ..base(Driver::Gesdd(b'S'))
-            },
-            &a,
-            -5,
-        ),
-        (
-            Args {
-                ldu: 3,
-                ..base(Driver::Gesdd(b'S'))
-            },
-            &a,
-            -8,
-        ),
-        (
-            Args {
-                ldvt: 1,
-                ..base(Driver::Gesdd(b'S'))
-            },
-            &a,
-            -10,
-        ),
+        (Args { m: -1, ..sdd }, &a, -2),
+        (Args { n: -1, ..sdd }, &a, -3),
+        (Args { m: 5, ..sdd }, &a, -5),
+        (Args { ldu: 3, ..sdd }, &a, -8),
+        (Args { ldvt: 1, ..sdd }, &a, -10),
         (
             Args {
                 ldvt: 0,
@@ -445,46 +404,11 @@ fn bad_arguments_and_non_finite_input() {
         (base(Driver::Gesvd(b'A', b'S')), &a, -1),
         (base(Driver::Gesvd(b'S', b'O')), &a, -2),
         (base(Driver::Gesvd(b'S', b'?')), &a, -2),
-        (
-            Args {
-                m: -3,
-                ..base(Driver::Gesvd(b'S', b'S'))
-            },
-            &a,
-            -3,
-        ),
-        (
-            Args {
-                n: -3,
-                ..base(Driver::Gesvd(b'S', b'S'))
-            },
-            &a,
-            -4,
-        ),
-        (
-            Args {
-                m: 5,
-                ..base(Driver::Gesvd(b'S', b'S'))
-            },
-            &a,
-            -6,
-        ),
-        (
-            Args {
-                ldu: 2,
-                ..base(Driver::Gesvd(b'S', b'S'))
-            },
-            &a,
-            -9,
-        ),
-        (
-            Args {
-                ldvt: 1,
-                ..base(Driver::Gesvd(b'S', b'S'))
-            },
-            &a,
-            -11,
-        ),
+        (Args { m: -3, ..svd }, &a, -3),
+        (Args { n: -3, ..svd }, &a, -4),
+        (Args { m: 5, ..svd }, &a, -6),
+        (Args { ldu: 2, ..svd }, &a, -9),
+        (Args { ldvt: 1, ..svd }, &a, -11),
         (
             Args {
                 driver: Driver::Gesvd(b'A', b'A'),
@@ -510,7 +434,7 @@ fn bad_arguments_and_non_finite_input() {
     for bad in [f64::NAN, f64::NEG_INFINITY] {
         let mut b = a.clone();
         b.data[5] = bad;
-        assert_eq!(call(base(Driver::Gesdd(b'S')), &b).info, -4);
-        assert_eq!(call(base(Driver::Gesvd(b'S', b'S')), &b).info, -5);
+        assert_eq!(call(sdd, &b).info, -4);
+        assert_eq!(call(svd, &b).info, -5);
     }
 }
