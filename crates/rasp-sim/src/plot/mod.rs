@@ -2,6 +2,7 @@
 //! with an embedded font, so no system library is involved).
 
 mod certificate;
+mod chart;
 mod contour;
 mod output_plane;
 mod render;
@@ -14,6 +15,9 @@ pub use render::svg_to_png;
 pub use slices::{SliceCertificate, plot_slices};
 
 use serde::{Deserialize, Serialize};
+
+use crate::monte_carlo::SimResult;
+use crate::trajectory::Trajectory;
 
 /// Settings shared by the plot functions.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -58,6 +62,16 @@ impl PlotOptions {
             Some(name) => format!("{name}: {what}"),
             None => what.to_string(),
         }
+    }
+
+    /// The trajectories the figures draw, the same ones in each figure.
+    fn shown<'r>(&self, result: &'r SimResult) -> Vec<&'r Trajectory> {
+        result
+            .trajectories
+            .iter()
+            .filter(|t| t.path.as_ref().is_some_and(|p| !p.is_empty()))
+            .take(self.max_trajectories)
+            .collect()
     }
 
     fn file(&self, stem: &str) -> String {

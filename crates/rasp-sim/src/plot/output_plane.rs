@@ -5,13 +5,13 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 
 use super::PlotOptions;
+use super::chart::*;
 use super::contour::Grid;
 use super::render::{ensure_font, write_figure};
 use super::style::*;
 use crate::closed_loop::ClosedLoop;
 use crate::error::PlotError;
 use crate::monte_carlo::SimResult;
-use crate::trajectory::{Outcome, Trajectory};
 
 /// Draws `output_plane.svg` and `.png` into `dir`: the `psi = 0` and
 /// `phi = 0` contours, the `k1` field and the stored trajectories of `result`
@@ -39,12 +39,7 @@ fn output_plane_svg(
             loop_.ny()
         )));
     }
-    let shown: Vec<&Trajectory> = result
-        .trajectories
-        .iter()
-        .filter(|t| t.path.as_ref().is_some_and(|p| !p.is_empty()))
-        .take(opts.max_trajectories)
-        .collect();
+    let shown = opts.shown(result);
     let window = match opts.window {
         Some(w) => w,
         None => extent(
@@ -67,87 +62,31 @@ fn output_plane_svg(
     let minus_phi = Grid::sample(window, grid, |a, b| -loop_.phi(&[a, b]));
     let phi = Grid::sample(window, grid, |a, b| loop_.phi(&[a, b]));
 
-    let width = px(opts.width.max(300) as f64);
-    let (label_x, label_y, margin, caption) = (px(55.0), px(70.0), px(16.0), px(44.0));
-    let height = equal_aspect_height(
-        width,
-        window,
-        (label_y + 2 * margin, label_x + caption + 2 * margin),
-    );
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                opts.title("closed-loop trajectories in the output plane"),
-                font(22.0),
-            )
-            .margin(margin)
-            .x_label_area_size(label_x)
-            .y_label_area_size(label_y)
-            .build_cartesian_2d(wx.0..wx.1, wy.0..wy.1)
-            .map_err(draw_err)?;
-        let scale = pixel_scale(chart.plotting_area().get_pixel_range(), window);
-        let (cw, ch) = psi.cell();
-        // Half a pixel of overlap hides the seams between fill pieces.
-        let pad = (0.6 / scale.0.max(1e-12), 0.6 / scale.1.max(1e-12));
-        let pad = (pad.0.min(cw), pad.1.min(ch));
+    let (width, height) = plane_size(opts, window);
+    svg_figure(width, height, |root| {
+        let (mut chart, scale) = plane_chart(
+            root,
+            opts.title("closed-loop trajectories in the output plane"),
+            window,
+        )?;
+        let pad = seam_pad(scale, psi.cell());
 
-        let unsafe_fill = minus_psi.positive_region(pad);
-        chart
-            .draw_series(
-                unsafe_fill
-                    .into_iter()
-                    .map(|p| Polygon::new(p, UNSAFE.filled())),
-            )
-            .map_err(draw_err)?
-            .label("outside the safe set (ψ ≤ 0)")
-            .legend(|(x, y)| legend_box((x, y), UNSAFE.filled()));
-        chart
-            .draw_series(
-                minus_phi
-                    .positive_region(pad)
-                    .into_iter()
-                    .map(|p| Polygon::new(p, TARGET_FILL.filled())),
-            )
-            .map_err(draw_err)?
-            .label("target (φ < 0)")
-            .legend(|(x, y)| legend_box((x, y), TARGET_FILL.filled()));
+        draw_unsafe(&mut chart, &minus_psi, pad)?;
+        draw_region(&mut chart, &minus_phi, pad, TARGET_FILL, "target (φ < 0)")?;
+        draw_mesh(
+            &mut chart,
+            window,
+            (&loop_.output_name(0), &loop_.output_name(1)),
+            0.5,
+        )?;
 
-        let (xfmt, yfmt) = (tick_formatter(wx.1 - wx.0), tick_formatter(wy.1 - wy.0));
-        chart
-            .configure_mesh()
-            .x_label_formatter(&xfmt)
-            .y_label_formatter(&yfmt)
-            .axis_style(BLACK.stroke_width(px(1.0)))
-            .x_desc(loop_.output_name(0))
-            .y_desc(loop_.output_name(1))
-            .axis_desc_style(font(18.0))
-            .label_style(font(14.0))
-            .light_line_style(TRANSPARENT)
-            .bold_line_style(GRID_LINE.mix(0.5))
-            .draw()
-            .map_err(draw_err)?;
-
-        chart
-            .draw_series(
-                psi.zero_level()
-                    .into_iter()
-                    .map(|l| PathElement::new(l, BLACK.stroke_width(px(2.0)))),
-            )
-            .map_err(draw_err)?
-            .label("ψ = 0 (safe-set boundary)")
-            .legend(|(x, y)| legend_line((x, y), BLACK.stroke_width(px(2.0))));
-        chart
-            .draw_series(
-                phi.zero_level()
-                    .into_iter()
-                    .map(|l| PathElement::new(l, TARGET_LINE.stroke_width(px(2.0)))),
-            )
-            .map_err(draw_err)?
-            .label("φ = 0 (target boundary)")
-            .legend(|(x, y)| legend_line((x, y), TARGET_LINE.stroke_width(px(2.0))));
+        draw_safe_boundary(&mut chart, &psi)?;
+        draw_level(
+            &mut chart,
+            &phi,
+            TARGET_LINE.stroke_width(px(2.0)),
+            "φ = 0 (target boundary)",
+        )?;
 
         if loop_
             .guide(&[0.5 * (wx.0 + wx.1), 0.5 * (wy.0 + wy.1)])
@@ -156,17 +95,12 @@ fn output_plane_svg(
             let guide = Grid::sample(window, grid, |a, b| {
                 loop_.guide(&[a, b]).unwrap_or(f64::NAN)
             });
-            let style = GUIDE_LINE.stroke_width(px(2.0));
-            chart
-                .draw_series(
-                    guide
-                        .zero_level()
-                        .into_iter()
-                        .map(|l| PathElement::new(l, style)),
-                )
-                .map_err(draw_err)?
-                .label("ψ_g = 0 (certified guide set inside)")
-                .legend(move |(x, y)| legend_line((x, y), style));
+            draw_level(
+                &mut chart,
+                &guide,
+                GUIDE_LINE.stroke_width(px(2.0)),
+                "ψ_g = 0 (certified guide set inside)",
+            )?;
         }
         let arrows = k1_arrows(loop_, window, opts.arrows.max(2), scale);
         chart
@@ -186,29 +120,16 @@ fn output_plane_svg(
             });
 
         let dash = TRAJECTORY.mix(0.85).stroke_width(px(1.4));
-        for (k, t) in shown.iter().enumerate() {
-            let Some(path) = &t.path else { continue };
-            let pts: Vec<(f64, f64)> = path.y.chunks_exact(2).map(|c| (c[0], c[1])).collect();
-            let series = chart
-                .draw_series(DashedLineSeries::new(pts, pxi(6.0), pxi(4.0), dash))
-                .map_err(draw_err)?;
-            if k == 0 {
-                series
-                    .label(format!("trajectories ({} shown)", shown.len()))
-                    .legend(move |(x, y)| legend_dash((x, y), dash));
-            }
-        }
-        let ends = |reached: bool| {
-            shown
-                .iter()
-                .filter(move |t| (t.outcome == Outcome::Reached) == reached)
-                .filter_map(|t| {
-                    let p = t.path.as_ref()?;
-                    let y = p.output(p.len().checked_sub(1)?)?;
-                    Some((*y.first()?, *y.get(1)?))
-                })
-                .collect::<Vec<_>>()
-        };
+        let paths = shown.iter().filter_map(|t| t.path.as_ref()).map(|p| {
+            let pts: Vec<(f64, f64)> = p.y.chunks_exact(2).map(|c| (c[0], c[1])).collect();
+            DashedLineSeries::new(pts, pxi(6.0), pxi(4.0), dash)
+        });
+        draw_listed_once(
+            &mut chart,
+            paths,
+            format!("trajectories ({} shown)", shown.len()),
+            move |(x, y)| legend_dash((x, y), dash),
+        )?;
         let starts: Vec<(f64, f64)> = shown
             .iter()
             .filter_map(|t| {
@@ -225,59 +146,30 @@ fn output_plane_svg(
             .map_err(draw_err)?
             .label("start")
             .legend(|(x, y)| Circle::new((x + pxi(9.0), y), px(3.0), START.filled()));
-        chart
-            .draw_series(
-                ends(true)
-                    .into_iter()
-                    .map(|p| Cross::new(p, px(4.0), END.stroke_width(px(2.0)))),
-            )
-            .map_err(draw_err)?
-            .label("end (target reached)")
-            .legend(|(x, y)| Cross::new((x + pxi(9.0), y), px(4.0), END.stroke_width(px(2.0))));
-        let failed = ends(false);
-        if !failed.is_empty() {
-            chart
-                .draw_series(
-                    failed
-                        .into_iter()
-                        .map(|p| Cross::new(p, px(4.0), FAILURE.stroke_width(px(2.0)))),
-                )
-                .map_err(draw_err)?
-                .label("end (target not reached)")
-                .legend(|(x, y)| {
-                    Cross::new((x + pxi(9.0), y), px(4.0), FAILURE.stroke_width(px(2.0)))
-                });
-        }
+        draw_ends(
+            &mut chart,
+            &shown,
+            |p| {
+                let y = p.output(p.len().checked_sub(1)?)?;
+                Some((*y.first()?, *y.get(1)?))
+            },
+            ("end (target reached)", "end (target not reached)"),
+        )?;
 
         // Drawn last so that trajectories do not hide the obstruction.
         let marks = loop_.obstruction_points();
         if !marks.is_empty() {
-            let style = OBSTRUCTION.stroke_width(px(2.5));
-            chart
-                .draw_series(
-                    marks
-                        .iter()
-                        .filter(|p| p.len() >= 2)
-                        .map(|p| Cross::new((p[0], p[1]), px(7.0), style)),
-                )
-                .map_err(draw_err)?
-                .label("critical point of ψ outside the target")
-                .legend(move |(x, y)| Cross::new((x + pxi(9.0), y), px(5.0), style));
+            draw_crosses(
+                &mut chart,
+                marks.iter().filter(|p| p.len() >= 2).map(|p| (p[0], p[1])),
+                (7.0, 5.0),
+                OBSTRUCTION.stroke_width(px(2.5)),
+                "critical point of ψ outside the target",
+            )?;
         }
 
-        chart
-            .configure_series_labels()
-            .position(legend_corner(loop_, window))
-            .margin(px(10.0))
-            .legend_area_size(px(26.0))
-            .background_style(WHITE.mix(0.9))
-            .border_style(GRID_LINE)
-            .label_font(font(13.0))
-            .draw()
-            .map_err(draw_err)?;
-        root.present().map_err(draw_err)?;
-    }
-    Ok(nominal_size(svg, width, height))
+        draw_legend(&mut chart, legend_corner(loop_, window))
+    })
 }
 
 // Arrows of k1 on a regular grid inside the safe set, with lengths growing

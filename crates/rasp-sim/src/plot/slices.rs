@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 
 use super::PlotOptions;
+use super::chart::*;
 use super::contour::Grid;
 use super::render::{ensure_font, write_figure};
 use super::style::*;
@@ -56,7 +57,6 @@ fn slices_svg(
         check_window(opts.window.ok_or_else(|| {
             PlotError::Unsupported("the slice plot needs an output window".into())
         })?)?;
-    let (wx, wy) = (window[0], window[1]);
     let nx = loop_.nx();
     let grid = opts.grid.max(2);
     // Largest mu first: it has the largest set, and smaller ones are drawn on top.
@@ -76,43 +76,15 @@ fn slices_svg(
     let minus_psi = Grid::sample(window, grid, |a, b| -loop_.psi(&[a, b]));
     let phi = Grid::sample(window, grid, |a, b| loop_.phi(&[a, b]));
 
-    let width = px(opts.width.max(300) as f64);
-    let (label_x, label_y, margin, caption) = (px(55.0), px(70.0), px(16.0), px(44.0));
-    let height = equal_aspect_height(
-        width,
-        window,
-        (label_y + 2 * margin, label_x + caption + 2 * margin),
-    );
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                opts.title("certified set {Ψ > 0} on the slice, for several μ"),
-                font(22.0),
-            )
-            .margin(margin)
-            .x_label_area_size(label_x)
-            .y_label_area_size(label_y)
-            .build_cartesian_2d(wx.0..wx.1, wy.0..wy.1)
-            .map_err(draw_err)?;
-        let scale = pixel_scale(chart.plotting_area().get_pixel_range(), window);
-        let (cw, ch) = psi.cell();
-        let pad = (
-            (0.6 / scale.0.max(1e-12)).min(cw),
-            (0.6 / scale.1.max(1e-12)).min(ch),
-        );
-        chart
-            .draw_series(
-                minus_psi
-                    .positive_region(pad)
-                    .into_iter()
-                    .map(|p| Polygon::new(p, UNSAFE.filled())),
-            )
-            .map_err(draw_err)?
-            .label("outside the safe set (ψ ≤ 0)")
-            .legend(|(x, y)| legend_box((x, y), UNSAFE.filled()));
+    let (width, height) = plane_size(opts, window);
+    svg_figure(width, height, |root| {
+        let (mut chart, scale) = plane_chart(
+            root,
+            opts.title("certified set {Ψ > 0} on the slice, for several μ"),
+            window,
+        )?;
+        let pad = seam_pad(scale, psi.cell());
+        draw_unsafe(&mut chart, &minus_psi, pad)?;
 
         let n = order.len();
         for (rank, (cert, set)) in order.iter().zip(&sets).enumerate() {
@@ -146,51 +118,24 @@ fn slices_svg(
                 .map_err(draw_err)?;
         }
 
-        let (xfmt, yfmt) = (tick_formatter(wx.1 - wx.0), tick_formatter(wy.1 - wy.0));
-        chart
-            .configure_mesh()
-            .x_label_formatter(&xfmt)
-            .y_label_formatter(&yfmt)
-            .axis_style(BLACK.stroke_width(px(1.0)))
-            .x_desc(loop_.output_name(0))
-            .y_desc(loop_.output_name(1))
-            .axis_desc_style(font(18.0))
-            .label_style(font(14.0))
-            .light_line_style(TRANSPARENT)
-            .bold_line_style(GRID_LINE.mix(0.35))
-            .draw()
-            .map_err(draw_err)?;
-        chart
-            .draw_series(
-                psi.zero_level()
-                    .into_iter()
-                    .map(|l| PathElement::new(l, BLACK.stroke_width(px(2.0)))),
-            )
-            .map_err(draw_err)?
-            .label("ψ = 0 (safe-set boundary)")
-            .legend(|(x, y)| legend_line((x, y), BLACK.stroke_width(px(2.0))));
+        draw_mesh(
+            &mut chart,
+            window,
+            (&loop_.output_name(0), &loop_.output_name(1)),
+            0.35,
+        )?;
+        draw_safe_boundary(&mut chart, &psi)?;
         let target = BLACK.stroke_width(px(1.5));
-        for (k, l) in phi.zero_level().into_iter().enumerate() {
-            let series = chart
-                .draw_series(DashedLineSeries::new(l, pxi(6.0), pxi(4.0), target))
-                .map_err(draw_err)?;
-            if k == 0 {
-                series
-                    .label("φ = 0 (target boundary)")
-                    .legend(move |(x, y)| legend_dash((x, y), target));
-            }
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .margin(px(10.0))
-            .legend_area_size(px(26.0))
-            .background_style(WHITE.mix(0.9))
-            .border_style(GRID_LINE)
-            .label_font(font(13.0))
-            .draw()
-            .map_err(draw_err)?;
-        root.present().map_err(draw_err)?;
-    }
-    Ok(nominal_size(svg, width, height))
+        let lines = phi
+            .zero_level()
+            .into_iter()
+            .map(|l| DashedLineSeries::new(l, pxi(6.0), pxi(4.0), target));
+        draw_listed_once(
+            &mut chart,
+            lines,
+            "φ = 0 (target boundary)",
+            move |(x, y)| legend_dash((x, y), target),
+        )?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)
+    })
 }
