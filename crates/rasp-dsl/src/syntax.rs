@@ -551,19 +551,12 @@ impl Reader<'_> {
 
     /// `expr`: a sum of terms.
     fn expr(&self, pair: Pair<'_, Rule>) -> Ast {
-        self.chain(
-            pair,
-            Self::term,
-            |op| op == "-",
-            |first, rest| AstKind::Sum(first, rest),
-        )
+        self.chain(pair, Self::term, |op| op == "-", AstKind::Sum)
     }
 
     fn term(&self, pair: Pair<'_, Rule>) -> Ast {
         let op = |op: &str| if op == "/" { MulOp::Div } else { MulOp::Mul };
-        self.chain(pair, Self::factor, op, |first, rest| {
-            AstKind::Product(first, rest)
-        })
+        self.chain(pair, Self::factor, op, AstKind::Product)
     }
 
     /// `operand (op operand)*`, kept flat as the first operand and the
