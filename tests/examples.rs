@@ -213,6 +213,31 @@ fn simulate_prints_the_summary_as_json() {
     assert_eq!(v["samples"], 30);
     assert_eq!(v["reached"], 30);
     assert_eq!(v["seed"], 7);
+    assert!(v.get("plots").is_none(), "no plots without -o");
+}
+
+#[test]
+fn simulate_with_an_output_directory_writes_the_plots_it_lists() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sim");
+    let (code, stdout, err) = rasp(&[
+        "simulate",
+        "examples/mixed13.rasp",
+        "--samples",
+        "20",
+        "-o",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let plots = v["plots"].as_array().expect("plots listed");
+    assert_eq!(plots.len(), 6, "{plots:?}");
+    for p in plots {
+        let path = out.join(p.as_str().unwrap());
+        assert!(std::fs::metadata(&path).unwrap().len() > 0, "{path:?}");
+    }
+    assert!(out.join("simulation.json").exists());
 }
 
 #[test]

@@ -80,16 +80,19 @@ pub fn sim_config(
     Some(cfg)
 }
 
-/// Simulates and plots into `staged`; returns the summary as JSON.
+/// Simulates, and plots into `staged` when given; returns the summary as JSON.
 pub fn simulate_and_plot(
     run: &mut Run,
     law: LoweredLaw,
     cfg: &SimConfig,
-    staged: &Staged,
+    staged: Option<&Staged>,
 ) -> std::io::Result<serde_json::Value> {
     let closed = Loop::new(&mut run.synthesis, law).map_err(io)?;
     let result = simulate(&closed, cfg).map_err(io)?;
     let mut summary = serde_json::to_value(&result.summary).map_err(io)?;
+    let Some(staged) = staged else {
+        return Ok(summary);
+    };
     let m = closed.ny();
     let region = &run.synthesis.region;
     let opts = PlotOptions {
@@ -263,7 +266,7 @@ pub fn write_artifacts(run: &mut Run, staged: &Staged, args: &SynthArgs) -> std:
         return Ok(());
     }
     if let Some(cfg) = sim_config(run, args.samples, DEFAULT_SEED, SYNTH_SAMPLES) {
-        let summary = simulate_and_plot(run, law, &cfg, staged)?;
+        let summary = simulate_and_plot(run, law, &cfg, Some(staged))?;
         run.report["simulation"] = summary;
     }
     Ok(())

@@ -88,13 +88,10 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
                 "the model has no `simulate { box ... }` to sample initial states from",
             ));
         };
-        // Plots go to a staging directory that is only kept with -o.
-        let target = args.out.clone().unwrap_or_else(|| {
-            std::env::temp_dir().join(format!("rasp-simulate-{}", std::process::id()))
-        });
-        let staged = Staged::new(&target)?;
-        let summary = simulate_and_plot(&mut run, law, &cfg, &staged)?;
-        if args.out.is_some() {
+        // Plots only with -o, staged so that a failed run leaves nothing behind.
+        let staged = args.out.as_deref().map(Staged::new).transpose()?;
+        let summary = simulate_and_plot(&mut run, law, &cfg, staged.as_ref())?;
+        if let Some(staged) = staged {
             staged.write(
                 "simulation.json",
                 serde_json::to_string_pretty(&summary).unwrap_or_default(),
