@@ -23,7 +23,7 @@ fn run(p: &Program, inputs: &[f64], out: &mut [f64]) {
 
 /// The control law of a synthesis, ready for code generation.
 pub fn control_law<'a>(s: &'a Synthesis, name: &str, source: &str) -> Option<ControlLaw<'a>> {
-    let (b, model_states) = (s.backstep.as_ref()?, &s.analysis.system.states);
+    let b = s.backstep.as_ref()?;
     let certified = if s.certified {
         Certification::Certified {
             note: "exact rational SOS certificate; certificate identity checked exactly".into(),
@@ -33,36 +33,13 @@ pub fn control_law<'a>(s: &'a Synthesis, name: &str, source: &str) -> Option<Con
             reason: s.reason.clone().unwrap_or_default(),
         }
     };
-    Some(ControlLaw {
-        cas: &s.cas,
-        name: name.to_string(),
-        source: source.to_string(),
+    Some(ControlLaw::from_system(
+        &s.cas,
+        &s.analysis.system,
+        (b.v.clone(), b.certificate.clone()),
+        (name.to_string(), source.to_string()),
         certified,
-        states: model_states
-            .iter()
-            .map(|&id| (s.cas.symbol_name(id).unwrap_or("x").to_string(), id))
-            .collect(),
-        inputs: s
-            .analysis
-            .system
-            .inputs
-            .iter()
-            .map(|&id| s.cas.symbol_name(id).unwrap_or("u").to_string())
-            .collect(),
-        outputs: s.analysis.system.output_names.clone(),
-        eta: s.analysis.system.eta.iter().flatten().copied().collect(),
-        chains: s
-            .analysis
-            .system
-            .gamma
-            .iter()
-            .map(|&g| g as usize)
-            .collect(),
-        v: b.v.clone(),
-        a: s.analysis.system.a.clone(),
-        alpha: s.analysis.system.alpha.clone(),
-        certificate: b.certificate.clone(),
-    })
+    ))
 }
 
 /// A synthesised closed loop.

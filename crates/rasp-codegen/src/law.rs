@@ -1,6 +1,6 @@
 //! The control law handed to code generation, and its validation.
 
-use rasp_cas::{Cas, Id};
+use rasp_cas::{Cas, Id, SystemAnalysis};
 use rasp_poly::Poly;
 
 use crate::error::CodegenError;
@@ -52,7 +52,38 @@ pub struct ControlLaw<'a> {
     pub certificate: Poly,
 }
 
-impl ControlLaw<'_> {
+impl<'a> ControlLaw<'a> {
+    /// The law of a backstepping design (`v` and `Psi` over the chain
+    /// coordinates) on an analysed system, with the names the CAS knows.
+    pub fn from_system(
+        cas: &'a Cas,
+        system: &SystemAnalysis,
+        (v, certificate): (Vec<Poly>, Poly),
+        (name, source): (String, String),
+        certified: Certification,
+    ) -> ControlLaw<'a> {
+        let named = |id: Id, fallback: &str| cas.symbol_name(id).unwrap_or(fallback).to_string();
+        ControlLaw {
+            cas,
+            name,
+            source,
+            certified,
+            states: system
+                .states
+                .iter()
+                .map(|&id| (named(id, "x"), id))
+                .collect(),
+            inputs: system.inputs.iter().map(|&id| named(id, "u")).collect(),
+            outputs: system.output_names.clone(),
+            eta: system.eta.iter().flatten().copied().collect(),
+            chains: system.gamma.iter().map(|&g| g as usize).collect(),
+            v,
+            a: system.a.clone(),
+            alpha: system.alpha.clone(),
+            certificate,
+        }
+    }
+
     /// Number of states.
     pub fn nx(&self) -> usize {
         self.states.len()

@@ -574,7 +574,7 @@ fn certify_best(
         };
         let count = candidates.len();
         for (i, guide) in candidates.into_iter().enumerate() {
-            let tried = format!("round {round}, rounding {} of {count}", i + 1);
+            let tried = || format!("round {round}, rounding {} of {count}", i + 1);
             let check = check_guide(
                 &problem.psi,
                 &guide,
@@ -586,7 +586,7 @@ fn certify_best(
             if !check.ok() {
                 if opts.progress {
                     let why = check.failure().unwrap_or_default();
-                    eprintln!("{tried}: {why}");
+                    eprintln!("{}: {why}", tried());
                 }
                 continue;
             }
@@ -594,7 +594,7 @@ fn certify_best(
             if !matches!(k1.verdict, K1Verdict::Certified(_)) {
                 if opts.progress {
                     let why = k1.verdict.failure().unwrap_or_default();
-                    eprintln!("{tried}: {why}");
+                    eprintln!("{}: {why}", tried());
                 }
                 continue;
             }

@@ -124,36 +124,21 @@ pub fn example_with(name: &str, kind: K1) -> Example {
 impl Example {
     /// The control law handed to code generation.
     pub fn law(&self) -> ControlLaw<'_> {
-        let states = self
-            .model
-            .states
-            .iter()
-            .zip(&self.analysis.system.states)
-            .map(|(s, &id)| (s.name.clone(), id))
-            .collect();
-        ControlLaw {
-            cas: &self.cas,
-            name: self.model.name.clone(),
-            source: format!("examples/{}.rasp", self.name),
-            certified: Certification::NotCertified {
+        ControlLaw::from_system(
+            &self.cas,
+            &self.analysis.system,
+            (
+                self.backstepping.v.clone(),
+                self.backstepping.certificate.clone(),
+            ),
+            (
+                self.model.name.clone(),
+                format!("examples/{}.rasp", self.name),
+            ),
+            Certification::NotCertified {
                 reason: "test law: k1 was chosen by hand, not synthesised by SOS".into(),
             },
-            states,
-            inputs: self.model.inputs.iter().map(|s| s.name.clone()).collect(),
-            outputs: self.analysis.system.output_names.clone(),
-            eta: self.analysis.system.eta.iter().flatten().copied().collect(),
-            chains: self
-                .analysis
-                .system
-                .gamma
-                .iter()
-                .map(|&g| g as usize)
-                .collect(),
-            v: self.backstepping.v.clone(),
-            a: self.analysis.system.a.clone(),
-            alpha: self.analysis.system.alpha.clone(),
-            certificate: self.backstepping.certificate.clone(),
-        }
+        )
     }
 
     /// The sampling box of the states, from the model's simulation block.
