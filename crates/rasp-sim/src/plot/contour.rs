@@ -42,6 +42,15 @@ impl Grid {
         g
     }
 
+    /// The same grid with every value negated (exact in floating point), so
+    /// that the outside of a set is filled without sampling it again.
+    pub(crate) fn negated(&self) -> Grid {
+        Grid {
+            v: self.v.iter().map(|v| -v).collect(),
+            ..*self
+        }
+    }
+
     fn xi(&self, i: usize) -> f64 {
         self.x.0 + (self.x.1 - self.x.0) * i as f64 / (self.nx - 1) as f64
     }

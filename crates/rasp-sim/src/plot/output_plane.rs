@@ -58,9 +58,9 @@ fn output_plane_svg(
 
     let grid = opts.grid.max(2);
     let psi = Grid::sample(window, grid, |a, b| loop_.psi(&[a, b]));
-    let minus_psi = Grid::sample(window, grid, |a, b| -loop_.psi(&[a, b]));
-    let minus_phi = Grid::sample(window, grid, |a, b| -loop_.phi(&[a, b]));
+    let minus_psi = psi.negated();
     let phi = Grid::sample(window, grid, |a, b| loop_.phi(&[a, b]));
+    let minus_phi = phi.negated();
 
     let (width, height) = plane_size(opts, window);
     svg_figure(width, height, |root| {

@@ -73,7 +73,7 @@ fn slices_svg(
         })
         .collect();
     let psi = Grid::sample(window, grid, |a, b| loop_.psi(&[a, b]));
-    let minus_psi = Grid::sample(window, grid, |a, b| -loop_.psi(&[a, b]));
+    let minus_psi = psi.negated();
     let phi = Grid::sample(window, grid, |a, b| loop_.phi(&[a, b]));
 
     let (width, height) = plane_size(opts, window);
