@@ -1,17 +1,18 @@
-//! What `rasp synth` produces beyond the reports: controller sources, the
-//! closed-loop simulation summary, and plots.
+//! What `rasp synth` produces beyond the reports: the controller, checked in
+//! floating point, its sources, the closed-loop simulation and plots.
 
 use crate::cli::SynthArgs;
 use crate::closed_loop::{Loop, control_law};
-use crate::output::Staged;
+use crate::float_check;
+use crate::output::Outputs;
 use crate::synth::Run;
 use num_traits::ToPrimitive;
 use rasp_backstep::{Design, backstep};
-use rasp_codegen::{Lang, LoweredLaw, sources};
+use rasp_codegen::{Certification, Lang, LoweredLaw, sources};
 use rasp_poly::Q;
 use rasp_sim::{
-    ClosedLoop, PlotOptions, SimConfig, SliceCertificate, plot_certificate, plot_output_plane,
-    plot_slices, simulate,
+    ClosedLoop, PlotOptions, SimConfig, SliceCertificate, Summary, plot_certificate,
+    plot_output_plane, plot_slices, simulate,
 };
 use serde_json::json;
 
@@ -24,28 +25,105 @@ fn io(e: impl std::fmt::Display) -> std::io::Error {
     std::io::Error::other(e.to_string())
 }
 
-/// Lowers the law of a run, if it has one.
-pub fn lowered(run: &Run) -> std::io::Result<Option<LoweredLaw>> {
-    let Some(law) = control_law(&run.synthesis, &run.loaded.model.name, &run.loaded.path) else {
-        return Ok(None);
+/// Withdraws the certificate of a run: the proof holds, but the controller
+/// does not work as certified (or adds the finding to the reason of a run
+/// that was never certified).
+pub fn revoke(run: &mut Run, why: String) {
+    let s = &mut run.synthesis;
+    let reason = match (&s.reason, s.certified) {
+        (Some(r), false) => format!("{r}; also, {why}"),
+        _ => why,
     };
-    LoweredLaw::new(&law).map(Some).map_err(io)
+    s.certified = false;
+    s.reason = Some(reason.clone());
+    run.report["certified"] = json!(false);
+    run.report["reason"] = json!(reason);
 }
 
-/// Writes the C and Rust sources of the law into `staged`.
+/// Lowers the law of a run, if it has one.
+pub fn lowered(run: &Run) -> Result<Option<LoweredLaw>, rasp_codegen::CodegenError> {
+    control_law(&run.synthesis, &run.loaded.model.name, &run.loaded.path)
+        .map(|law| LoweredLaw::new(&law))
+        .transpose()
+}
+
+/// The run's controller as a closed loop, checked in floating point at
+/// sampled states when the model has a simulation box; `None` without a
+/// controller or when it cannot be lowered (the run is then revoked).
+pub fn prepare(run: &mut Run, cfg: Option<&SimConfig>) -> Option<Loop> {
+    let law = match lowered(run) {
+        Ok(Some(l)) => l,
+        Ok(None) => return None,
+        Err(e) => {
+            revoke(run, format!("code generation failed: {e}"));
+            return None;
+        }
+    };
+    let closed = match Loop::new(&mut run.synthesis, law) {
+        Ok(c) => c,
+        Err(e) => {
+            revoke(run, format!("the closed loop cannot be lowered: {e}"));
+            return None;
+        }
+    };
+    if let Some(cfg) = cfg {
+        let fc = float_check::check(&closed, cfg);
+        run.report["floating_point_check"] = json!(fc);
+        if let Some(why) = fc.problem() {
+            revoke(run, why);
+        }
+    }
+    Some(closed)
+}
+
+/// The lowered law, its header stating the run's final verdict.
+pub fn final_law(run: &Run, closed: &Loop) -> LoweredLaw {
+    let mut law = closed.law().clone();
+    if !run.synthesis.certified {
+        law.set_certification(Certification::NotCertified {
+            reason: run.synthesis.reason.clone().unwrap_or_default(),
+        });
+    }
+    law
+}
+
+/// Writes the C and Rust sources of the law into `outputs`.
 pub fn write_sources(
     law: &LoweredLaw,
-    staged: &Staged,
+    outputs: &Outputs,
     langs: &[Lang],
 ) -> std::io::Result<Vec<String>> {
     let mut names = Vec::new();
     for &lang in langs {
         for (name, text) in sources(law, lang) {
-            staged.write(&name, text)?;
+            outputs.write(&name, text)?;
             names.push(name);
         }
     }
     Ok(names)
+}
+
+/// Whether every trajectory reached the target, with no safe-set exit, no
+/// singular stop, no non-finite state, no time-out and the certificate intact.
+pub fn clean(summary: &Summary) -> bool {
+    summary.all_reached() && summary.left_safe_set == 0
+}
+
+/// The simulation counts in one line.
+pub fn summary_line(s: &Summary) -> String {
+    format!(
+        "{} trajectories (seed {}): {} reached the target, {} left the safe set, {} singular, {} non-finite, {} timed out, {} stalled or out of steps, {} certificate violations; max |u| {:.3e}",
+        s.samples,
+        s.seed,
+        s.reached,
+        s.left_safe_set,
+        s.singular,
+        s.non_finite,
+        s.timed_out,
+        s.stalled + s.step_limit,
+        s.certificate_violations,
+        s.max_abs_u
+    )
 }
 
 /// Simulation settings from the model (box, horizon, samples) with `samples` as fallback.
@@ -80,18 +158,17 @@ pub fn sim_config(
     Some(cfg)
 }
 
-/// Simulates, and plots into `staged` when given; returns the summary as JSON.
+/// Simulates, and plots into `outputs` when given.
 pub fn simulate_and_plot(
-    run: &mut Run,
-    law: LoweredLaw,
+    run: &Run,
+    closed: &Loop,
     cfg: &SimConfig,
-    staged: Option<&Staged>,
-) -> std::io::Result<serde_json::Value> {
-    let closed = Loop::new(&mut run.synthesis, law).map_err(io)?;
-    let result = simulate(&closed, cfg).map_err(io)?;
+    outputs: Option<&Outputs>,
+) -> std::io::Result<(Summary, serde_json::Value)> {
+    let result = simulate(closed, cfg).map_err(io)?;
     let mut summary = serde_json::to_value(&result.summary).map_err(io)?;
-    let Some(staged) = staged else {
-        return Ok(summary);
+    let Some(outputs) = outputs else {
+        return Ok((result.summary, summary));
     };
     let m = closed.ny();
     let region = &run.synthesis.region;
@@ -100,7 +177,7 @@ pub fn simulate_and_plot(
         window: (m == 2).then(|| [(region.lo[0], region.hi[0]), (region.lo[1], region.hi[1])]),
         ..PlotOptions::default()
     };
-    let dir = staged.dir();
+    let dir = outputs.dir();
     let mut plots = Vec::new();
     let mut problems = Vec::new();
     // A plot that cannot be drawn (no accepted sample, say) is reported, not
@@ -110,8 +187,8 @@ pub fn simulate_and_plot(
         Err(e) => problems.push(e),
     };
     if m == 2 {
-        keep(plot_output_plane(&closed, &result, &opts, dir).map_err(|e| e.to_string()));
-        keep(slices(run, &closed, &opts, dir).map_err(|e| e.to_string()));
+        keep(plot_output_plane(closed, &result, &opts, dir).map_err(|e| e.to_string()));
+        keep(slices(run, closed, &opts, dir).map_err(|e| e.to_string()));
     }
     keep(plot_certificate(&result, &opts, dir).map_err(|e| e.to_string()));
     summary["plots"] = json!(
@@ -123,7 +200,7 @@ pub fn simulate_and_plot(
     if !problems.is_empty() {
         summary["plot_problems"] = json!(problems);
     }
-    Ok(summary)
+    Ok((result.summary, summary))
 }
 
 /// A certificate on states, shareable across the plotting threads.
@@ -253,21 +330,32 @@ impl SliceMap {
     }
 }
 
-/// Writes generated sources and simulation results into the staging directory,
-/// adding their summaries to the report.
-pub fn write_artifacts(run: &mut Run, staged: &Staged, args: &SynthArgs) -> std::io::Result<()> {
-    let Some(law) = lowered(run)? else {
+/// Checks the controller in floating point, simulates it and writes its
+/// sources and plots into `outputs`, adding their summaries to the report;
+/// a failed check or an unclean simulation revokes the certificate before
+/// the sources are written, so their headers tell the truth.
+pub fn write_artifacts(run: &mut Run, outputs: &Outputs, args: &SynthArgs) -> std::io::Result<()> {
+    let cfg = sim_config(run, args.samples, DEFAULT_SEED, SYNTH_SAMPLES);
+    let Some(closed) = prepare(run, cfg.as_ref()) else {
         return Ok(());
     };
-    let files = write_sources(&law, staged, &[Lang::C, Lang::Rust])?;
+    if let Some(cfg) = cfg.filter(|_| !args.no_simulate) {
+        let (summary, json) = simulate_and_plot(run, &closed, &cfg, Some(outputs))?;
+        run.report["simulation"] = json;
+        if !clean(&summary) {
+            revoke(
+                run,
+                format!(
+                    "the closed-loop simulation is not clean: {}",
+                    summary_line(&summary)
+                ),
+            );
+        }
+        run.simulation = Some(summary);
+    }
+    let law = final_law(run, &closed);
+    let files = write_sources(&law, outputs, &[Lang::C, Lang::Rust])?;
     run.report["generated"] = json!(files);
     run.report["ssa_instructions"] = json!(law.control_program().op_count());
-    if args.no_simulate {
-        return Ok(());
-    }
-    if let Some(cfg) = sim_config(run, args.samples, DEFAULT_SEED, SYNTH_SAMPLES) {
-        let summary = simulate_and_plot(run, law, &cfg, Some(staged))?;
-        run.report["simulation"] = summary;
-    }
     Ok(())
 }

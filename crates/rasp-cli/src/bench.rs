@@ -140,6 +140,7 @@ fn kappa_sweep(files: &[PathBuf], samples: usize) -> ExitCode {
                 },
                 report: serde_json::Value::Null,
                 synthesis: s,
+                simulation: None,
             };
             let (Ok(Some(law)), Some(mut sim)) =
                 (lowered(&run), sim_config(&run, Some(samples), 1, samples))
@@ -185,6 +186,7 @@ fn synthesised(file: &Path) -> Result<Option<crate::synth::Run>, ExitCode> {
         loaded,
         report: serde_json::Value::Null,
         synthesis,
+        simulation: None,
     }))
 }
 

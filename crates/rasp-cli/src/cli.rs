@@ -3,10 +3,34 @@
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
+use rasp_dsl::limits::{self, IntRange};
+
+/// The output rule, printed by `--help`.
+const OUTPUT_RULE: &str = "Output files (-o DIR): rasp only creates or replaces the files it writes \
+itself, by name (report.json, certificate.json, NAME_controller.c, the plots, ...), each through a \
+temporary file renamed into place; it never deletes or moves anything else. A run that does not \
+succeed changes nothing in DIR (with --allow-uncertified, an uncertified result counts as success \
+and is marked NOT certified). -o must name a directory or a path that does not exist yet.";
+
+/// Parses an integer option within the same bounds as the model language.
+fn int_in(text: &str, range: IntRange, subject: &str) -> Result<usize, String> {
+    match text.trim().parse::<i64>() {
+        Ok(n) if range.contains(n) => Ok(n as usize),
+        _ => Err(range.message(subject, text)),
+    }
+}
+
+fn samples(text: &str) -> Result<usize, String> {
+    int_in(text, limits::SAMPLES, "--samples")
+}
+
+fn runs(text: &str) -> Result<usize, String> {
+    int_in(text, limits::BENCH_RUNS, "--runs")
+}
 
 /// Reach-avoid controller synthesis for control-affine systems.
 #[derive(Debug, Parser)]
-#[command(name = "rasp", version)]
+#[command(name = "rasp", version, after_help = OUTPUT_RULE)]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]
@@ -33,7 +57,7 @@ pub enum Command {
 pub struct SynthArgs {
     /// The model file (`.rasp`).
     pub file: PathBuf,
-    /// Output directory (default `out/<model name>`); replaced only when the run succeeds.
+    /// Output directory (default `out/<model name>`); its files are written only when the run succeeds.
     #[arg(short, long)]
     pub out: Option<PathBuf>,
     /// Also print `report.json` on stdout.
@@ -48,8 +72,8 @@ pub struct SynthArgs {
     /// Use the paper's backstepping gains kappa = lambda/2 instead of the measured default.
     #[arg(long)]
     pub paper_kappa: bool,
-    /// Trajectories of the closed-loop check (default: the model's `samples`, else 200).
-    #[arg(long)]
+    /// Trajectories of the closed-loop check (default: the model's `samples`, else 100).
+    #[arg(long, value_parser = samples)]
     pub samples: Option<usize>,
     /// Skip the closed-loop simulation and its plots.
     #[arg(long)]
@@ -87,7 +111,7 @@ pub struct EmitArgs {
     /// Language of the generated source.
     #[arg(long, value_enum)]
     pub lang: EmitLang,
-    /// Output directory; replaced only when the run succeeds.
+    /// Output directory; the sources are written only when the run succeeds.
     #[arg(short, long)]
     pub out: PathBuf,
     /// When nothing certifies, still emit a controller from the paper's form, marked NOT certified.
@@ -101,12 +125,13 @@ pub struct SimulateArgs {
     /// The model file (`.rasp`).
     pub file: PathBuf,
     /// Number of sampled initial states (default: the model's `samples`, else 1000).
-    #[arg(long)]
+    #[arg(long, value_parser = samples)]
     pub samples: Option<usize>,
     /// Seed of the sampler.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Directory for the plots (none written without it).
+    /// Directory for the plots and `simulation.json` (none written without
+    /// it); the synthesis files there are left alone.
     #[arg(short, long)]
     pub out: Option<PathBuf>,
     /// Print the summary as one JSON object.
@@ -123,14 +148,14 @@ pub struct BenchArgs {
     /// Model files (default: every certified shipped example).
     pub files: Vec<PathBuf>,
     /// Runs per file; the table shows medians.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = runs)]
     pub runs: usize,
     /// Instead of timing, compare backstepping gains kappa by simulation
     /// (time to target and peak |u|), the measurement behind the default.
     #[arg(long)]
     pub kappa_sweep: bool,
     /// Trajectories per kappa in the sweep.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, value_parser = samples)]
     pub samples: usize,
     /// Instead of stage times, time the generated controllers: ns per
     /// control-law evaluation of the emitted C (-O2) and Rust (-O), the

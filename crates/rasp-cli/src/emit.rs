@@ -1,14 +1,18 @@
 //! `rasp emit` and `rasp simulate`: the synthesis followed by one stage.
 
-use crate::artifacts::{lowered, sim_config, simulate_and_plot, write_sources};
+use crate::artifacts::{
+    DEFAULT_SEED, clean, final_law, prepare, sim_config, simulate_and_plot, summary_line,
+    write_sources,
+};
 use crate::cli::{EmitArgs, EmitLang, SimulateArgs, SynthArgs};
 use crate::load::{EXIT_OK, EXIT_UNCERTIFIED, EXIT_USAGE};
-use crate::output::Staged;
+use crate::output::{Outputs, check_target};
 use crate::synth::run_pipeline;
 use rasp_codegen::Lang;
+use std::path::Path;
 use std::process::ExitCode;
 
-fn synth_args(file: &std::path::Path, allow_uncertified: bool) -> SynthArgs {
+fn synth_args(file: &Path, allow_uncertified: bool) -> SynthArgs {
     SynthArgs {
         file: file.to_path_buf(),
         out: None,
@@ -22,9 +26,23 @@ fn synth_args(file: &std::path::Path, allow_uncertified: bool) -> SynthArgs {
     }
 }
 
+/// Checks `-o` before any work; prints the usage error.
+fn usable(dir: Option<&Path>) -> Result<(), ExitCode> {
+    match dir.map(check_target) {
+        Some(Err(e)) => {
+            eprintln!("rasp: {e}");
+            Err(ExitCode::from(EXIT_USAGE))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Runs `rasp emit`.
 pub fn run(args: &EmitArgs) -> ExitCode {
-    let run = match run_pipeline(&synth_args(&args.file, args.allow_uncertified)) {
+    if let Err(code) = usable(Some(&args.out)) {
+        return code;
+    }
+    let mut run = match run_pipeline(&synth_args(&args.file, args.allow_uncertified)) {
         Ok(r) => r,
         Err(code) => return ExitCode::from(code),
     };
@@ -32,18 +50,31 @@ pub fn run(args: &EmitArgs) -> ExitCode {
         EmitLang::C => Lang::C,
         EmitLang::Rust => Lang::Rust,
     };
-    let result = (|| -> std::io::Result<Option<Vec<String>>> {
-        let Some(law) = lowered(&run)? else {
-            return Ok(None);
-        };
-        let staged = Staged::new(&args.out)?;
-        let files = write_sources(&law, &staged, &[lang])?;
-        staged.commit()?;
-        Ok(Some(files))
+    let cfg = sim_config(&run, None, DEFAULT_SEED, 0);
+    let Some(closed) = prepare(&mut run, cfg.as_ref()) else {
+        no_controller(&run);
+        eprintln!(
+            "nothing written (use --allow-uncertified for the paper's controller, marked as not certified)"
+        );
+        return ExitCode::from(EXIT_UNCERTIFIED);
+    };
+    let certified = run.synthesis.certified;
+    if !certified && !args.allow_uncertified {
+        no_controller(&run);
+        eprintln!("nothing written to {}", args.out.display());
+        return ExitCode::from(EXIT_UNCERTIFIED);
+    }
+    let law = final_law(&run, &closed);
+    let result = (|| -> Result<Vec<String>, String> {
+        let outputs = Outputs::new(&args.out).map_err(|e| e.to_string())?;
+        let files = write_sources(&law, &outputs, &[lang])
+            .map_err(|e| format!("cannot write {}: {e}", args.out.display()))?;
+        outputs.commit().map_err(|e| e.to_string())?;
+        Ok(files)
     })();
     match result {
-        Ok(Some(files)) => {
-            let mark = if run.synthesis.certified {
+        Ok(files) => {
+            let mark = if certified {
                 "certified"
             } else {
                 "NOT CERTIFIED"
@@ -53,21 +84,10 @@ pub fn run(args: &EmitArgs) -> ExitCode {
                 files.join(", "),
                 args.out.display()
             );
-            ExitCode::from(if run.synthesis.certified {
-                EXIT_OK
-            } else {
-                EXIT_UNCERTIFIED
-            })
-        }
-        Ok(None) => {
-            no_controller(&run);
-            eprintln!(
-                "nothing written (use --allow-uncertified for the paper's controller, marked as not certified)"
-            );
-            ExitCode::from(EXIT_UNCERTIFIED)
+            ExitCode::from(if certified { EXIT_OK } else { EXIT_UNCERTIFIED })
         }
         Err(e) => {
-            eprintln!("rasp: cannot write {}: {e}", args.out.display());
+            eprintln!("rasp: {e}");
             ExitCode::from(EXIT_USAGE)
         }
     }
@@ -75,80 +95,93 @@ pub fn run(args: &EmitArgs) -> ExitCode {
 
 /// Runs `rasp simulate`.
 pub fn simulate(args: &SimulateArgs) -> ExitCode {
+    if let Err(code) = usable(args.out.as_deref()) {
+        return code;
+    }
     let mut run = match run_pipeline(&synth_args(&args.file, args.allow_uncertified)) {
         Ok(r) => r,
         Err(code) => return ExitCode::from(code),
     };
-    let result = (|| -> std::io::Result<Option<serde_json::Value>> {
-        let Some(law) = lowered(&run)? else {
-            return Ok(None);
-        };
-        let Some(cfg) = sim_config(&run, args.samples, args.seed, 1000) else {
-            return Err(std::io::Error::other(
-                "the model has no `simulate { box ... }` to sample initial states from",
-            ));
-        };
-        // Plots only with -o, staged so that a failed run leaves nothing behind.
-        let staged = args.out.as_deref().map(Staged::new).transpose()?;
-        let summary = simulate_and_plot(&mut run, law, &cfg, staged.as_ref())?;
-        if let Some(staged) = staged {
-            staged.write(
-                "simulation.json",
-                serde_json::to_string_pretty(&summary).unwrap_or_default(),
-            )?;
-            staged.commit()?;
+    let Some(cfg) = sim_config(&run, args.samples, args.seed, 1000) else {
+        eprintln!(
+            "rasp: {}: the model has no `simulate {{ box ... }}` to sample initial states from",
+            run.loaded.path
+        );
+        return ExitCode::from(EXIT_USAGE);
+    };
+    let Some(closed) = prepare(&mut run, Some(&cfg)) else {
+        no_controller(&run);
+        return ExitCode::from(EXIT_UNCERTIFIED);
+    };
+    let result = (|| -> Result<_, String> {
+        // Plots only with -o, collected so that a failed run writes nothing.
+        let outputs = args
+            .out
+            .as_deref()
+            .map(Outputs::new)
+            .transpose()
+            .map_err(|e| e.to_string())?;
+        let (summary, json) = simulate_and_plot(&run, &closed, &cfg, outputs.as_ref())
+            .map_err(|e| e.to_string())?;
+        let ok = run.synthesis.certified && clean(&summary);
+        if let Some(outputs) = outputs.filter(|_| ok || args.allow_uncertified) {
+            outputs
+                .write(
+                    "simulation.json",
+                    serde_json::to_string_pretty(&json).unwrap_or_default(),
+                )
+                .map_err(|e| e.to_string())?;
+            outputs.commit().map_err(|e| e.to_string())?;
         }
-        Ok(Some(summary))
+        Ok((summary, json, ok))
     })();
-    match result {
-        Ok(Some(summary)) => {
-            if args.json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&summary).unwrap_or_default()
-                );
-            } else {
-                let get = |k: &str| summary.get(k).map(|v| v.to_string()).unwrap_or_default();
-                println!(
-                    "{}: {} trajectories (seed {}, acceptance rate {})",
-                    run.loaded.path,
-                    get("samples"),
-                    get("seed"),
-                    get("acceptance_rate")
-                );
-                for k in [
-                    "reached",
-                    "left_safe_set",
-                    "singular",
-                    "timed_out",
-                    "non_finite",
-                    "certificate_violations",
-                    "min_psi_margin",
-                    "max_abs_u",
-                    "mean_time_to_target",
-                ] {
-                    println!("  {k:<24} {}", get(k));
-                }
-                if let Some(dir) = &args.out {
-                    println!("wrote plots to {}", dir.display());
-                }
-            }
-            let clean = summary["left_safe_set"] == 0 && summary["certificate_violations"] == 0;
-            ExitCode::from(if run.synthesis.certified && clean {
-                EXIT_OK
-            } else {
-                EXIT_UNCERTIFIED
-            })
-        }
-        Ok(None) => {
-            no_controller(&run);
-            ExitCode::from(EXIT_UNCERTIFIED)
-        }
+    let (summary, json, ok) = match result {
+        Ok(r) => r,
         Err(e) => {
             eprintln!("rasp: {e}");
-            ExitCode::from(EXIT_USAGE)
+            return ExitCode::from(EXIT_USAGE);
+        }
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&json).unwrap_or_default());
+    } else {
+        let get = |k: &str| json.get(k).map(|v| v.to_string()).unwrap_or_default();
+        println!(
+            "{}: {} trajectories (seed {}, acceptance rate {})",
+            run.loaded.path,
+            get("samples"),
+            get("seed"),
+            get("acceptance_rate")
+        );
+        for k in [
+            "reached",
+            "left_safe_set",
+            "singular",
+            "timed_out",
+            "non_finite",
+            "step_limit",
+            "stalled",
+            "certificate_violations",
+            "min_psi_margin",
+            "max_abs_u",
+            "mean_time_to_target",
+        ] {
+            println!("  {k:<24} {}", get(k));
+        }
+        if let Some(dir) = &args.out {
+            if ok || args.allow_uncertified {
+                println!("wrote plots and simulation.json to {}", dir.display());
+            } else {
+                println!("nothing written to {}", dir.display());
+            }
         }
     }
+    if !run.synthesis.certified {
+        no_controller(&run);
+    } else if !clean(&summary) {
+        eprintln!("NOT CLEAN: {}", summary_line(&summary));
+    }
+    ExitCode::from(if ok { EXIT_OK } else { EXIT_UNCERTIFIED })
 }
 
 /// Says why there is no controller to emit or simulate.

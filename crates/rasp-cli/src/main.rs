@@ -6,8 +6,10 @@ mod check;
 mod cli;
 mod closed_loop;
 mod emit;
+mod float_check;
 mod load;
 mod output;
+mod spinner;
 mod synth;
 
 use std::process::ExitCode;
@@ -17,6 +19,7 @@ use clap::Parser;
 fn main() -> ExitCode {
     // clap exits with status 2 on usage errors and 0 for --help/--version.
     let cli = cli::Cli::parse();
+    output::install_signal_cleanup();
     match cli.command {
         cli::Command::Check(args) => check::run(&args),
         cli::Command::Synth(args) => synth::run(&args),

@@ -4,8 +4,9 @@ use crate::cli::SynthArgs;
 use crate::load::{
     EXIT_INTERNAL, EXIT_OK, EXIT_UNCERTIFIED, EXIT_USAGE, cas_diagnostics, load, print_diagnostics,
 };
-use crate::output::Staged;
+use crate::output::{Outputs, check_target};
 use rasp_synth::k1::K1Form;
+use rasp_sos::SosError;
 use rasp_synth::pipeline::{SynthError, Synthesis};
 use rasp_synth::report::{certificate_json, k1_json, report_json, report_md};
 use rasp_synth::{SynthConfig, synthesize};
@@ -21,6 +22,8 @@ pub struct Run {
     pub synthesis: Synthesis,
     /// `report.json`, to which later stages add keys.
     pub report: Value,
+    /// The closed-loop simulation's counts, when one ran.
+    pub simulation: Option<rasp_sim::Summary>,
 }
 
 /// The configuration the flags ask for.
@@ -35,6 +38,7 @@ pub fn config(args: &SynthArgs) -> SynthConfig {
         paper_kappa: args.paper_kappa,
         search_guide: args.search_guide,
         progress: args.search_guide && crate::load::stderr_color(),
+        sdp_progress: crate::spinner::sdp_spinner(),
         ..SynthConfig::default()
     }
 }
@@ -51,6 +55,23 @@ pub fn run_pipeline(args: &SynthArgs) -> Result<Run, u8> {
         Err(SynthError::Settings(msg)) => {
             eprintln!("{}: {msg}", loaded.path);
             return Err(crate::load::EXIT_INVALID);
+        }
+        Err(SynthError::Solver {
+            stage,
+            error: error @ SosError::TooLarge { .. },
+        }) => {
+            eprintln!(
+                "NOT CERTIFIED: {}: {stage} was not attempted: {error} (rasp's documented limit); lower k1_degree or multiplier_degree in the model's synthesis block, or give fewer outputs",
+                loaded.path
+            );
+            return Err(EXIT_UNCERTIFIED);
+        }
+        Err(SynthError::Solver { stage, error }) => {
+            eprintln!("rasp: {}: in {stage}, {error}", loaded.path);
+            eprintln!(
+                "rasp: the numerical solver could not handle this program; lower k1_degree or multiplier_degree, or rescale the model's sets so that their coefficients are of similar size"
+            );
+            return Err(EXIT_INTERNAL);
         }
         Err(e) => {
             eprintln!("rasp: internal error: {e}");
@@ -70,6 +91,7 @@ pub fn run_pipeline(args: &SynthArgs) -> Result<Run, u8> {
         loaded,
         synthesis,
         report,
+        simulation: None,
     })
 }
 
@@ -80,15 +102,15 @@ pub fn out_dir(args: &SynthArgs, model: &str) -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("out").join(model))
 }
 
-/// Writes the JSON and Markdown files of a run into the staging directory.
-pub fn write_reports(run: &mut Run, staged: &Staged) -> std::io::Result<()> {
+/// Adds the JSON and Markdown files of a run to `outputs`.
+pub fn write_reports(run: &mut Run, outputs: &Outputs) -> std::io::Result<()> {
     if let Some(k1) = k1_json(&run.synthesis) {
-        staged.write("k1.json", pretty(&k1))?;
+        outputs.write("k1.json", pretty(&k1))?;
     }
     let cert = certificate_json(&mut run.synthesis);
-    staged.write("certificate.json", pretty(&cert))?;
-    staged.write("report.json", pretty(&run.report))?;
-    staged.write("report.md", report_md(&run.report))?;
+    outputs.write("certificate.json", pretty(&cert))?;
+    outputs.write("report.json", pretty(&run.report))?;
+    outputs.write("report.md", report_md(&run.report))?;
     Ok(())
 }
 
@@ -98,8 +120,8 @@ fn pretty(v: &Value) -> String {
     s
 }
 
-/// A few lines for the terminal.
-pub fn summary(run: &Run, dir: &std::path::Path) -> String {
+/// A few lines for the terminal; `dir` is where the files went, if anywhere.
+pub fn summary(run: &Run, dir: Option<&std::path::Path>) -> String {
     let s = &run.synthesis;
     let mut out = String::new();
     let gamma: Vec<String> = s
@@ -148,6 +170,20 @@ pub fn summary(run: &Run, dir: &std::path::Path) -> String {
     if s.backstep.is_some() {
         out.push_str("step two: backstepping done; certificate identity checked exactly\n");
     }
+    if let Some(fc) = run.report.get("floating_point_check") {
+        out.push_str(&format!(
+            "floating point: law and Psi evaluated at {} sampled states ({} in the certified set), {} non-finite\n",
+            fc["candidates"],
+            fc["certified_states"],
+            fc["psi_non_finite"].as_u64().unwrap_or(0) + fc["control_non_finite"].as_u64().unwrap_or(0)
+        ));
+    }
+    if let Some(sim) = &run.simulation {
+        out.push_str(&format!(
+            "simulation: {}\n",
+            crate::artifacts::summary_line(sim)
+        ));
+    }
     if s.certified {
         out.push_str("CERTIFIED: exact rational certificate\n");
     } else {
@@ -156,34 +192,54 @@ pub fn summary(run: &Run, dir: &std::path::Path) -> String {
             s.reason.as_deref().unwrap_or("unknown reason")
         ));
     }
-    out.push_str(&format!("wrote {}\n", dir.display()));
+    match dir {
+        Some(d) => out.push_str(&format!("wrote {}\n", d.display())),
+        None => out.push_str(
+            "nothing written (a run that does not certify changes no file; --allow-uncertified writes the paper's controller marked NOT certified)\n",
+        ),
+    }
     out
 }
 
 /// Runs `rasp synth`.
 pub fn run(args: &SynthArgs) -> ExitCode {
+    // A bad -o is a usage error found before any solving, touching nothing.
+    if let Some(dir) = &args.out
+        && let Err(e) = check_target(dir)
+    {
+        eprintln!("rasp: {e}");
+        return ExitCode::from(EXIT_USAGE);
+    }
     let mut run = match run_pipeline(args) {
         Ok(r) => r,
         Err(code) => return ExitCode::from(code),
     };
     let dir = out_dir(args, &run.loaded.model.name);
-    let written = (|| -> std::io::Result<PathBuf> {
-        let staged = Staged::new(&dir)?;
-        crate::artifacts::write_artifacts(&mut run, &staged, args)?;
-        write_reports(&mut run, &staged)?;
-        staged.commit()
+    let written = (|| -> Result<Option<PathBuf>, String> {
+        let outputs = Outputs::new(&dir).map_err(|e| e.to_string())?;
+        crate::artifacts::write_artifacts(&mut run, &outputs, args)
+            .map_err(|e| format!("cannot write {}: {e}", dir.display()))?;
+        write_reports(&mut run, &outputs)
+            .map_err(|e| format!("cannot write {}: {e}", dir.display()))?;
+        let keep = run.synthesis.certified
+            || (args.allow_uncertified && run.synthesis.controller.is_some());
+        if !keep {
+            return Ok(None);
+        }
+        outputs.commit().map_err(|e| e.to_string())?;
+        Ok(Some(dir.clone()))
     })();
-    let dir = match written {
+    let written = match written {
         Ok(d) => d,
         Err(e) => {
-            eprintln!("rasp: cannot write {}: {e}", dir.display());
+            eprintln!("rasp: {e}");
             return ExitCode::from(EXIT_USAGE);
         }
     };
     if args.json {
         println!("{}", pretty(&run.report).trim_end());
     } else {
-        print!("{}", summary(&run, &dir));
+        print!("{}", summary(&run, written.as_deref()));
     }
     ExitCode::from(if run.synthesis.certified {
         EXIT_OK

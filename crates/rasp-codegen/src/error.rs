@@ -9,6 +9,18 @@ pub enum CodegenError {
     /// An expression is the CAS's `Undefined` (a division by zero, say).
     #[error("the expression is undefined (a division by zero or a function outside its domain)")]
     Undefined,
+    /// An exact constant that has no finite (or no nonzero) `f64` value.
+    #[error(
+        "the constant {value} in {part} does not fit a double (it rounds to {rounds_to}), so the generated code cannot compute the certified law"
+    )]
+    ConstantOutOfRange {
+        /// Which piece of the law holds it.
+        part: String,
+        /// The constant, short.
+        value: String,
+        /// `infinity` or `0`.
+        rounds_to: &'static str,
+    },
     /// An id that is not in the arena.
     #[error("expression id {0} is not in the CAS arena")]
     UnknownNode(u32),

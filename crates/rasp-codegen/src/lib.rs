@@ -15,6 +15,7 @@
 mod builder;
 mod c;
 mod error;
+mod fits;
 mod formatter;
 mod header;
 mod law;

@@ -110,6 +110,7 @@ impl LoweredLaw {
     /// Lowers `law`.
     pub fn with_config(law: &ControlLaw, config: Config) -> Result<LoweredLaw, CodegenError> {
         law.validate()?;
+        crate::fits::check_constants(law)?;
         let tol = config.pivot_tolerance;
         if !(tol.is_finite() && (0.0..1.0).contains(&tol)) {
             return Err(CodegenError::PivotTolerance(tol));
@@ -188,6 +189,12 @@ impl LoweredLaw {
     /// Names and provenance.
     pub fn info(&self) -> &LawInfo {
         &self.info
+    }
+
+    /// Replaces the certification stated in the headers (a check after
+    /// lowering can withdraw it).
+    pub fn set_certification(&mut self, certified: Certification) {
+        self.info.certified = certified;
     }
 
     /// The configuration it was lowered with.

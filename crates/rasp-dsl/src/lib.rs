@@ -7,6 +7,7 @@
 mod ast;
 pub mod diagnostic;
 pub mod display;
+pub mod limits;
 mod lower;
 mod matrix;
 pub mod model;

@@ -7,6 +7,7 @@ use num_traits::{Signed, Zero};
 
 use crate::ast::{Ast, AstKind, Binding, Range, SynthItem};
 use crate::diagnostic::Diagnostic;
+use crate::limits::{self, IntRange};
 use crate::lower::{Entity, Lowerer, did_you_mean, short_number};
 use crate::model::{Gains, GuideSearch, Span, Synthesis};
 use crate::number;
@@ -146,19 +147,19 @@ impl SynthesisBuilder {
                 }
             }
             (Block::Top, "k1_degree") => {
-                self.synthesis.k1_degree = integer_in(lw, &b.value, &subject, 1, 20);
+                self.synthesis.k1_degree = integer_in(lw, &b.value, &subject, limits::K1_DEGREE);
             }
             (Block::Top, "multiplier_degree") => {
-                self.synthesis.multiplier_degree = integer_in(lw, &b.value, &subject, 0, 20);
+                self.synthesis.multiplier_degree = integer_in(lw, &b.value, &subject, limits::MULTIPLIER_DEGREE);
             }
             (Block::Search, "degree") => {
-                let v = integer_in(lw, &b.value, &subject, 1, 20);
+                let v = integer_in(lw, &b.value, &subject, limits::SEARCH_DEGREE);
                 if let Some(s) = &mut self.synthesis.search {
                     s.degree = v;
                 }
             }
             (Block::Search, "iterations") => {
-                let v = integer_in(lw, &b.value, &subject, 1, 10_000);
+                let v = integer_in(lw, &b.value, &subject, limits::SEARCH_ITERATIONS);
                 if let Some(s) = &mut self.synthesis.search {
                     s.iterations = v;
                 }
@@ -168,7 +169,7 @@ impl SynthesisBuilder {
             }
             (Block::Simulate, "samples") => {
                 self.synthesis.simulation.samples =
-                    integer_in(lw, &b.value, &subject, 1, 10_000_000);
+                    integer_in(lw, &b.value, &subject, limits::SAMPLES);
             }
             _ => {
                 let keys: &[&str] = match block {
@@ -320,20 +321,14 @@ fn positive(lw: &mut Lowerer<'_>, ast: &Ast, subject: &str) -> Option<BigRationa
     Some(q)
 }
 
-fn integer_in(lw: &mut Lowerer<'_>, ast: &Ast, subject: &str, lo: u32, hi: u32) -> Option<u32> {
+fn integer_in(lw: &mut Lowerer<'_>, ast: &Ast, subject: &str, range: IntRange) -> Option<u32> {
     let q = lw.constant(ast, subject)?;
     match number::to_integer(&q) {
-        Some(n) if n >= i64::from(lo) && n <= i64::from(hi) => u32::try_from(n).ok(),
+        Some(n) if range.contains(n) => u32::try_from(n).ok(),
         _ => {
             lw.error(
-                Diagnostic::new(
-                    ast.span,
-                    format!(
-                        "{subject} must be an integer from {lo} to {hi}, found {}",
-                        short_number(&q)
-                    ),
-                )
-                .with_primary("out of range"),
+                Diagnostic::new(ast.span, range.message(subject, &short_number(&q)))
+                    .with_primary("out of range"),
             );
             None
         }

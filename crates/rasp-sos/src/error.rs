@@ -22,6 +22,24 @@ pub enum SosError {
     /// A coefficient that has no finite f64 value.
     #[error("coefficient too large for the floating-point solver: {0}")]
     NonFinite(String),
+    /// A Gram matrix above the caller's size limit; nothing was solved.
+    #[error("the Gram matrix of {name} would have side {side}, above the limit of {limit}")]
+    TooLarge {
+        /// Which SOS variable or constraint.
+        name: String,
+        /// Its basis size.
+        side: usize,
+        /// The limit.
+        limit: usize,
+    },
+    /// Clarabel failed (it panicked or rejected the data) on an SDP of this size.
+    #[error("the SDP solver failed on {size}: {what}")]
+    SolverFailed {
+        /// The SDP handed to Clarabel.
+        size: crate::solution::SdpSize,
+        /// What Clarabel said.
+        what: String,
+    },
     /// Clarabel rejected the problem data or the settings.
     #[error("solver set-up failed: {0}")]
     Solver(String),

@@ -49,4 +49,4 @@ pub use expr::{LinExpr, LinPoly, Var};
 pub use program::{GramId, PolyVar, SProcedure, ScalarKind, Sense, SosId, SosProgram, SosVar};
 pub use rasp_poly::{Poly, Q};
 pub use solution::{SdpSize, Solution, Status};
-pub use solve::{Margin, SdpForm, SolveOptions};
+pub use solve::{Margin, Progress, ProgressEvent, SdpForm, SolveOptions};

@@ -80,6 +80,22 @@ pub struct SdpSize {
     pub psd_sides: Vec<usize>,
 }
 
+impl std::fmt::Display for SdpSize {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let sides: Vec<String> = self.psd_sides.iter().map(|n| n.to_string()).collect();
+        write!(
+            f,
+            "an SDP with {} PSD block{} of side {}, {} variables and {} constraint rows ({:?} form)",
+            self.psd_sides.len(),
+            if self.psd_sides.len() == 1 { "" } else { "s" },
+            sides.join(", "),
+            self.clarabel_columns,
+            self.clarabel_rows,
+            self.form
+        )
+    }
+}
+
 /// Values and diagnostics of a solve.
 #[derive(Clone, Debug)]
 pub struct Solution {

@@ -19,7 +19,7 @@ use crate::solution::{SdpSize, Solution, Status};
 use crate::standard::StandardForm;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, PSDTriangleConeT,
+    DefaultInfo, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, PSDTriangleConeT,
     SolverStatus, SupportedConeT, ZeroConeT,
 };
 use std::panic::AssertUnwindSafe;
@@ -43,6 +43,32 @@ pub struct Margin {
     pub cap: f64,
 }
 
+/// What a solve reports while it runs.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ProgressEvent {
+    /// The SDP is built and about to be handed to Clarabel.
+    Started(SdpSize),
+    /// Clarabel finished an interior-point iteration.
+    Iteration(u32),
+}
+
+/// A callback for [`ProgressEvent`]s (for a spinner on a terminal).
+#[derive(Clone)]
+pub struct Progress(pub std::sync::Arc<dyn Fn(ProgressEvent) + Send + Sync>);
+
+impl std::fmt::Debug for Progress {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Progress(..)")
+    }
+}
+
+impl PartialEq for Progress {
+    /// Callbacks do not change the answer, so options compare equal whatever they report to.
+    fn eq(&self, _: &Progress) -> bool {
+        true
+    }
+}
+
 /// Options of [`SosProgram::solve`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolveOptions {
@@ -58,6 +84,11 @@ pub struct SolveOptions {
     pub tol: f64,
     /// Let Clarabel print its log.
     pub verbose: bool,
+    /// Told the SDP's size and each iteration.
+    pub progress: Option<Progress>,
+    /// Largest Gram matrix side to hand to the solver; larger programs are
+    /// refused before anything is built ([`SosError::TooLarge`]).
+    pub max_psd_side: Option<usize>,
 }
 
 impl Default for SolveOptions {
@@ -69,6 +100,8 @@ impl Default for SolveOptions {
             time_limit: f64::INFINITY,
             tol: 1e-8,
             verbose: false,
+            progress: None,
+            max_psd_side: None,
         }
     }
 }
@@ -176,6 +209,15 @@ fn status_of(s: SolverStatus, swap: bool) -> Status {
 impl SosProgram {
     /// Solves the program numerically with Clarabel.
     pub fn solve(&self, opts: &SolveOptions) -> Result<Solution, SosError> {
+        if let Some(limit) = opts.max_psd_side
+            && let Some((name, side)) = self
+                .basis_sizes()
+                .into_iter()
+                .max_by_key(|&(_, n)| n)
+                .filter(|&(_, n)| n > limit)
+        {
+            return Err(SosError::TooLarge { name, side, limit });
+        }
         let start = Instant::now();
         let cap = opts.margin.map(|m| m.cap);
         let sf = StandardForm::build(self, cap)?;
@@ -246,11 +288,24 @@ impl SosProgram {
             .tol_feas(opts.tol)
             .build()
             .map_err(|e| SosError::Solver(e.to_string()))?;
+        if let Some(p) = &opts.progress {
+            (p.0)(ProgressEvent::Started(size.clone()));
+        }
+        let failed = |what: String| SosError::SolverFailed {
+            size: size.clone(),
+            what,
+        };
         // A panic inside the solver must not take the caller down with it.
         let run = std::panic::catch_unwind(AssertUnwindSafe(|| {
             let mut solver =
                 DefaultSolver::new(&emb.p, &emb.q, &emb.a, &emb.b, &emb.cones, settings)
-                    .map_err(|e| SosError::Solver(e.to_string()))?;
+                    .map_err(|e| failed(e.to_string()))?;
+            if let Some(p) = opts.progress.clone() {
+                solver.set_termination_callback(move |info: &DefaultInfo<f64>| {
+                    (p.0)(ProgressEvent::Iteration(info.iterations));
+                    false
+                });
+            }
             let setup_time = start.elapsed();
             let t0 = Instant::now();
             solver.solve();
@@ -258,7 +313,14 @@ impl SosProgram {
         }));
         let (solver, setup_time, solve_time) = match run {
             Ok(r) => r?,
-            Err(_) => return Err(SosError::Solver("Clarabel panicked".to_string())),
+            Err(panic) => {
+                let what = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "no message".into());
+                return Err(failed(format!("Clarabel panicked ({what})")));
+            }
         };
         let sol = &solver.solution;
         let w: Vec<f64> = match form {

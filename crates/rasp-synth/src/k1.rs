@@ -19,8 +19,8 @@ use crate::scaling::{Scaling, normalise};
 use num_traits::{One, ToPrimitive, Zero};
 use rasp_poly::{Poly, Q, q_from_f64_rounded};
 use rasp_sos::{
-    Certificate, CertifyOptions, LinExpr, LinPoly, Margin, NumericalOnly, PolyVar, SdpForm,
-    SolveOptions, SosError, SosProgram, Status,
+    Certificate, CertifyOptions, LinExpr, LinPoly, Margin, NumericalOnly, PolyVar, Progress,
+    SdpForm, SolveOptions, SosError, SosProgram, Status,
 };
 use std::time::{Duration, Instant};
 
@@ -64,7 +64,14 @@ pub struct K1Options {
     pub paper_eps: Q,
     /// SDP form handed to Clarabel.
     pub sdp_form: SdpForm,
+    /// Told the SDP's size and the solver's iterations.
+    pub progress: Option<Progress>,
 }
+
+/// Largest Gram matrix side rasp hands to the solver (documented in the
+/// README): a side-66 block with about 3000 free coefficients already takes
+/// minutes on 2 cores, and memory grows with the fourth power of the side.
+pub const MAX_GRAM_SIDE: usize = 120;
 
 impl Default for K1Options {
     fn default() -> K1Options {
@@ -74,6 +81,7 @@ impl Default for K1Options {
             coeff_bound: Q::from_integer(1.into()),
             paper_eps: Q::new(1.into(), 1000.into()),
             sdp_form: SdpForm::default(),
+            progress: None,
         }
     }
 }
@@ -126,6 +134,8 @@ pub struct K1Stats {
     pub delta: Option<f64>,
     /// Interior-point iterations, all solves.
     pub iterations: u32,
+    /// Degree of `k1`.
+    pub k1_degree: u32,
 }
 
 /// The result of step one.
@@ -278,6 +288,8 @@ fn solve_options(opts: &K1Options, margin: Option<Margin>) -> SolveOptions {
     SolveOptions {
         form: opts.sdp_form,
         margin,
+        progress: opts.progress.clone(),
+        max_psd_side: Some(MAX_GRAM_SIDE),
         ..SolveOptions::default()
     }
 }
@@ -340,7 +352,10 @@ fn field_values(built: &Built, values: &dyn Fn(rasp_sos::Var) -> Q, m: usize) ->
 pub fn solve_k1(p: &K1Problem, opts: &K1Options) -> Result<K1Result, SosError> {
     let sets = scale_sets(p);
     let m = sets.psi.nvars();
-    let mut stats = K1Stats::default();
+    let mut stats = K1Stats {
+        k1_degree: p.k1_degree,
+        ..K1Stats::default()
+    };
     let zero_field = vec![Poly::zero(m); m];
     match opts.form {
         K1Form::Paper => {

@@ -274,6 +274,25 @@ fn classify(h: &DMatrix<f64>, scale: f64) -> CriticalKind {
     }
 }
 
+/// Most Newton starts in high dimension.
+const MAX_STARTS: usize = 4096;
+
+/// `count` seeded uniform points of the box (the same on every run).
+fn random_starts(region: &OutputBox, count: usize) -> Vec<Vec<f64>> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x0B57_AC1E);
+    (0..count)
+        .map(|_| {
+            region
+                .lo
+                .iter()
+                .zip(&region.hi)
+                .map(|(&l, &h)| if l < h { rng.gen_range(l..h) } else { l })
+                .collect()
+        })
+        .collect()
+}
+
 /// A grid of starting points over the box, sized by the dimension.
 fn grid(region: &OutputBox) -> Vec<Vec<f64>> {
     let m = region.lo.len();
@@ -283,7 +302,13 @@ fn grid(region: &OutputBox) -> Vec<Vec<f64>> {
         2 => 48,
         3 => 14,
         4 => 7,
-        _ => 4,
+        // Beyond four outputs the grid would grow as 4^m (a million starts
+        // and seconds of Newton at ten outputs): the largest of 4, 3, 2
+        // points per axis within MAX_STARTS, else seeded uniform starts.
+        _ => match (2..=4usize).rev().find(|k| k.pow(m as u32) <= MAX_STARTS) {
+            Some(k) => k,
+            None => return random_starts(region, MAX_STARTS),
+        },
     };
     let mut points = vec![Vec::new()];
     for i in 0..m {

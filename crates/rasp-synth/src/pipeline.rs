@@ -45,6 +45,8 @@ pub struct SynthConfig {
     pub search_guide: bool,
     /// Print the guide search's progress on stderr.
     pub progress: bool,
+    /// Told the size of step one's SDPs and the solver's iterations.
+    pub sdp_progress: Option<rasp_sos::Progress>,
 }
 
 impl Default for SynthConfig {
@@ -56,6 +58,7 @@ impl Default for SynthConfig {
             sdp_form: SdpForm::default(),
             search_guide: false,
             progress: false,
+            sdp_progress: None,
         }
     }
 }
@@ -90,6 +93,15 @@ pub enum SynthError {
     /// The SOS layer failed (a malformed program: a bug).
     #[error("SOS program: {0}")]
     Sos(#[from] SosError),
+    /// An SDP of one stage could not be solved: too large to try, or the
+    /// solver failed on it.
+    #[error("{stage}: {error}")]
+    Solver {
+        /// Which stage.
+        stage: &'static str,
+        /// What went wrong, with the SDP's size.
+        error: SosError,
+    },
     /// Backstepping failed; an identity failure is a bug in rasp.
     #[error("backstepping: {0}")]
     Backstep(#[from] BackstepError),
@@ -248,7 +260,11 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
             &analysis.domain,
             &scaling,
             (&region.lo, &region.hi),
-        )?;
+        )
+        .map_err(|error| SynthError::Solver {
+            stage: "the guide containment check",
+            error,
+        })?;
         times.guide = check.time;
         if let Some(f) = check.failure() {
             reason = Some(f);
@@ -293,7 +309,10 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
             multiplier_degree: model.synthesis.multiplier_degree,
             lambda: model.synthesis.lambda.clone(),
         };
-        let found = search_guide(&problem, &opts)?;
+        let found = search_guide(&problem, &opts).map_err(|error| SynthError::Solver {
+            stage: "the guide search",
+            error,
+        })?;
         times.guide = t.elapsed();
         if found.certified && !found.psi_guides {
             // The normal pipeline runs again on the found guide: its
@@ -305,7 +324,11 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
                 &analysis.domain,
                 &scaling,
                 (&region.lo, &region.hi),
-            )?;
+            )
+        .map_err(|error| SynthError::Solver {
+            stage: "the guide containment check",
+            error,
+        })?;
             reason = check.failure();
             cover = Some(found.coverage);
             guiding = found.guide.clone();
@@ -344,14 +367,32 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
             form,
             lambda: lambda_given.clone(),
             sdp_form: cfg.sdp_form,
+            progress: cfg.sdp_progress.clone(),
             ..K1Options::default()
         };
-        let r = solve_k1(&problem, &opts)?;
-        times.sos_setup = r.stats.setup;
-        times.sos_solve = r.stats.solve;
-        times.certification = r.stats.certify;
-        reason = reason.or_else(|| r.verdict.failure());
-        k1 = Some(r);
+        // Without a degree in the model, the lowest degree that certifies:
+        // many decoupled outputs then stay small programs.
+        let degrees: Vec<u32> = match model.synthesis.k1_degree {
+            Some(d) => vec![d],
+            None => (1..=DEFAULT_K1_DEGREE).collect(),
+        };
+        let mut problem = problem;
+        for (i, &d) in degrees.iter().enumerate() {
+            problem.k1_degree = d;
+            let r = solve_k1(&problem, &opts).map_err(|error| SynthError::Solver {
+                stage: "step one (the SOS program for k1)",
+                error,
+            })?;
+            times.sos_setup += r.stats.setup;
+            times.sos_solve += r.stats.solve;
+            times.certification += r.stats.certify;
+            let done = matches!(r.verdict, K1Verdict::Certified(_)) || i + 1 == degrees.len();
+            k1 = Some(r);
+            if done {
+                break;
+            }
+        }
+        reason = reason.or_else(|| k1.as_ref().and_then(|r| r.verdict.failure()));
     }
 
     let mut design = None;

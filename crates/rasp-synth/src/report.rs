@@ -161,6 +161,7 @@ pub fn report_json(s: &Synthesis, model_name: &str, source: &str, parse: Duratio
             "delta": k1.stats.delta,
             "basis_sizes": k1.stats.basis_sizes,
             "iterations": k1.stats.iterations,
+            "k1_degree": k1.stats.k1_degree,
         });
     }
     v["identity_check"] = Value::String(if s.backstep.is_some() {
