@@ -123,17 +123,21 @@ fn guided_arm_reports_its_coverage() {
 #[test]
 fn paper_racetrack_and_arm_end_with_the_obstruction() {
     for (example, point) in [("dubins", "(1.0938, 1.8076)"), ("arm2", "exactly (2, 0)")] {
-        let (code, dir, text) = synth(example, &[]);
-        assert_eq!(code, 3, "{example}: {text}");
-        assert!(text.contains("NOT CERTIFIED"), "{text}");
-        assert!(text.contains(point), "{example}: {text}");
-        let report = read_json(&dir.path().join("out/report.json"));
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let file = format!("examples/{example}.rasp");
+        let (code, stdout, stderr) = rasp(&["synth", &file, "-o", out.to_str().unwrap(), "--json"]);
+        assert_eq!(code, 3, "{example}: {stderr}");
+        assert!(stdout.contains(point), "{example}: {stdout}");
+        let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
         assert_eq!(report["certified"], false);
         assert!(
             report.get("sos").is_none(),
             "no SDP runs before the obstruction is reported"
         );
-        assert!(!dir.path().join("out/k1.json").exists());
+        assert!(!out.exists(), "an uncertified run writes nothing");
+        let (_, _, text) = synth(example, &[]);
+        assert!(text.contains("NOT CERTIFIED"), "{text}");
         // The paper's controller can still be produced, marked everywhere.
         let (code, dir, _) = synth(example, &["--allow-uncertified", "--no-simulate"]);
         assert_eq!(code, 3);

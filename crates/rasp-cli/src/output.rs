@@ -98,7 +98,14 @@ pub fn check_target(dir: &Path) -> Result<(), OutputError> {
         match fs::metadata(&p) {
             Ok(m) if m.is_dir() => return Ok(()),
             Ok(_) => return Err(OutputError::NotADirectory(p)),
-            Err(e) if e.kind() == io::ErrorKind::NotFound => {
+            // A path below a regular file reports "not a directory": walk
+            // up to that file to name it.
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::NotFound | io::ErrorKind::NotADirectory
+                ) =>
+            {
                 if !p.pop() || p.as_os_str().is_empty() {
                     return Ok(());
                 }
