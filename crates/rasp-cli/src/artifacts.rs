@@ -342,7 +342,12 @@ pub fn write_artifacts(run: &mut Run, outputs: &Outputs, args: &SynthArgs) -> st
     if let Some(cfg) = cfg.filter(|_| !args.no_simulate) {
         let (summary, json) = simulate_and_plot(run, &closed, &cfg, Some(outputs))?;
         run.report["simulation"] = json;
-        if !clean(&summary) {
+        // No drawn state in the certified set is no evidence either way; the
+        // report says so, and the proof stands.
+        if summary.samples == 0 {
+            run.report["simulation_note"] =
+                json!("no initial state of the simulation box was drawn inside the certified set");
+        } else if !clean(&summary) {
             revoke(
                 run,
                 format!(

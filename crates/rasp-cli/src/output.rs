@@ -242,6 +242,20 @@ pub fn sweep_stale(target: &Path) {
         head.starts_with('.').then_some(())?;
         pid.parse().ok()
     });
+    // Earlier versions staged whole directories beside the target, as
+    // `.NAME.rasp-staging-PID` (and `.old`); their litter goes too.
+    let Some(own) = target.file_name().and_then(|n| n.to_str()) else {
+        return;
+    };
+    let prefix = format!(".{own}.rasp-staging-");
+    let parent = target
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    sweep(parent, &|name| {
+        let rest = name.strip_prefix(&prefix)?;
+        rest.strip_suffix(".old").unwrap_or(rest).parse().ok()
+    });
 }
 
 /// Whether a process with this PID runs (only where `/proc` tells; elsewhere
@@ -326,11 +340,21 @@ mod tests {
         for p in [&stale, &live, &other] {
             fs::write(p, "x").unwrap();
         }
+        let old_style = root.path().join(".out.rasp-staging-4194304");
+        let old_moved = root.path().join(".out.rasp-staging-4194304.old");
+        let unrelated = root.path().join(".other.rasp-staging-4194304");
+        for p in [&old_style, &old_moved, &unrelated] {
+            fs::create_dir(p).unwrap();
+        }
         sweep_stale(root.path());
+        sweep_stale(&root.path().join("out"));
         if Path::new("/proc/self").exists() {
             assert!(!stale.exists());
+            assert!(!old_style.exists());
+            assert!(!old_moved.exists());
         }
         assert!(live.exists());
         assert!(other.exists());
+        assert!(unrelated.exists(), "only the target's own litter");
     }
 }
