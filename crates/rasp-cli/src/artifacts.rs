@@ -38,6 +38,7 @@ pub fn revoke(run: &mut Run, why: String) {
     s.reason = Some(reason.clone());
     run.report["certified"] = json!(false);
     run.report["reason"] = json!(reason);
+    run.report["coverage"] = serde_json::Value::Null;
 }
 
 /// Lowers the law of a run, if it has one.

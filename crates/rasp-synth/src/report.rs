@@ -108,7 +108,8 @@ pub fn report_json(s: &Synthesis, model_name: &str, source: &str, parse: Duratio
         "guiding_function": s.guiding_name,
         "obstructions": s.obstructions,
         "psi_obstructions": s.psi_obstructions,
-        "coverage": s.coverage,
+        // Coverage is of the certified set: an uncertified run has none.
+        "coverage": s.coverage.filter(|_| s.certified),
         "times_ms": {
             "parse": ms(parse), "cas": ms(t.cas), "obstruction": ms(t.obstruction), "guide": ms(t.guide),
             "sos_setup": ms(t.sos_setup), "sos_solve": ms(t.sos_solve), "certification": ms(t.certification),
