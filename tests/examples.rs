@@ -131,7 +131,10 @@ fn paper_racetrack_and_arm_end_with_the_obstruction() {
         assert!(stdout.contains(point), "{example}: {stdout}");
         let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
         assert_eq!(report["certified"], false);
-        assert!(report["coverage"].is_null(), "no coverage without a certificate");
+        assert!(
+            report["coverage"].is_null(),
+            "no coverage without a certificate"
+        );
         assert!(
             report.get("sos").is_none(),
             "no SDP runs before the obstruction is reported"

@@ -132,13 +132,23 @@ fn a_certified_directory_survives_an_uncertified_run() {
     let a = Area::new();
     let out = a.work.join("out");
     let o = out.to_str().unwrap();
-    let r = a.rasp(&["synth", &model("examples/poly4.rasp"), "-o", o, "--no-simulate"]);
+    let r = a.rasp(&[
+        "synth",
+        &model("examples/poly4.rasp"),
+        "-o",
+        o,
+        "--no-simulate",
+    ]);
     assert_eq!(code(&r), 0, "{}", text(&r));
     let certified = snapshot(&out);
     let r = a.rasp(&["synth", &model("examples/dubins.rasp"), "-o", o]);
     assert_eq!(code(&r), 3, "{}", text(&r));
     assert!(text(&r).contains("nothing written"), "{}", text(&r));
-    assert_eq!(snapshot(&out), certified, "an exit-3 run changed the directory");
+    assert_eq!(
+        snapshot(&out),
+        certified,
+        "an exit-3 run changed the directory"
+    );
     // With --allow-uncertified the uncertified files are written as documented,
     // and the certified run's other files stay.
     let r = a.rasp(&[
@@ -182,11 +192,19 @@ fn output_option_naming_a_file_is_a_usage_error() {
 #[test]
 fn output_option_dot_writes_into_the_current_directory() {
     let a = Area::new();
-    std::fs::write(a.work.join("model.rasp"), std::fs::read(model("examples/mixed13.rasp")).unwrap())
-        .unwrap();
+    std::fs::write(
+        a.work.join("model.rasp"),
+        std::fs::read(model("examples/mixed13.rasp")).unwrap(),
+    )
+    .unwrap();
     let r = a.rasp(&["synth", "model.rasp", "-o", ".", "--samples", "10"]);
     assert_eq!(code(&r), 0, "{}", text(&r));
-    for f in ["model.rasp", "report.json", "certificate.json", "mixed13_controller.c"] {
+    for f in [
+        "model.rasp",
+        "report.json",
+        "certificate.json",
+        "mixed13_controller.c",
+    ] {
         assert!(a.work.join(f).exists(), "{f}");
     }
     let r = a.rasp(&["emit", "model.rasp", "--lang", "c", "-o", "."]);
@@ -230,7 +248,10 @@ fn sigterm_in_the_middle_of_a_run_leaves_no_staging_files() {
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(130));
     assert!(a.tmp_is_empty(), "staging left in the temporary directory");
-    assert!(!out.exists(), "the interrupted run created its output directory");
+    assert!(
+        !out.exists(),
+        "the interrupted run created its output directory"
+    );
 }
 
 #[test]
@@ -249,7 +270,14 @@ fn a_constant_beyond_double_range_is_not_certified() {
     assert!(t.contains("the drift alpha(x)"), "{t}");
     assert!(!t.contains("CERTIFIED: exact"), "{t}");
     assert!(!o.exists());
-    let r = a.rasp(&["emit", &model("tests/systems/huge_coefficient.rasp"), "--lang", "c", "-o", "c"]);
+    let r = a.rasp(&[
+        "emit",
+        &model("tests/systems/huge_coefficient.rasp"),
+        "--lang",
+        "c",
+        "-o",
+        "c",
+    ]);
     assert_eq!(code(&r), 3, "{}", text(&r));
     assert!(!a.work.join("c").exists());
 }
@@ -267,7 +295,10 @@ fn simulate_is_clean_only_when_every_trajectory_reaches_the_target() {
     assert_eq!(code(&r), 3, "{}", text(&r));
     let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
     assert_eq!(v["singular"], v["samples"]);
-    assert!(!a.work.join("sim").exists(), "a run that is not clean writes nothing");
+    assert!(
+        !a.work.join("sim").exists(),
+        "a run that is not clean writes nothing"
+    );
     // synth says so too: the proof holds, but the controller does not run there.
     let r = a.rasp(&["synth", &model("tests/systems/singular_start.rasp")]);
     assert_eq!(code(&r), 3, "{}", text(&r));
@@ -284,10 +315,17 @@ fn ten_outputs_certify_and_oversized_programs_are_refused() {
         "out",
     ]);
     assert_eq!(code(&r), 0, "{}", text(&r));
-    assert!(text(&r).contains("simulation: 50 trajectories"), "{}", text(&r));
+    assert!(
+        text(&r).contains("simulation: 50 trajectories"),
+        "{}",
+        text(&r)
+    );
     let report: serde_json::Value =
         serde_json::from_slice(&std::fs::read(a.work.join("out/report.json")).unwrap()).unwrap();
-    assert_eq!(report["sos"]["k1_degree"], 1, "the lowest degree that certifies");
+    assert_eq!(
+        report["sos"]["k1_degree"], 1,
+        "the lowest degree that certifies"
+    );
     let src = std::fs::read_to_string(model("tests/systems/ten_double_integrators.rasp")).unwrap();
     let big = a.work.join("big.rasp");
     std::fs::write(&big, src.replace("  mu = 1", "  mu = 1\n  k1_degree = 5")).unwrap();

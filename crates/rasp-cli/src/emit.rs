@@ -121,8 +121,8 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
             .map(Outputs::new)
             .transpose()
             .map_err(|e| e.to_string())?;
-        let (summary, json) = simulate_and_plot(&run, &closed, &cfg, outputs.as_ref())
-            .map_err(|e| e.to_string())?;
+        let (summary, json) =
+            simulate_and_plot(&run, &closed, &cfg, outputs.as_ref()).map_err(|e| e.to_string())?;
         let ok = run.synthesis.certified && clean(&summary);
         if let Some(outputs) = outputs.filter(|_| ok || args.allow_uncertified) {
             outputs
@@ -143,7 +143,10 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
         }
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&json).unwrap_or_default());
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json).unwrap_or_default()
+        );
     } else {
         let get = |k: &str| json.get(k).map(|v| v.to_string()).unwrap_or_default();
         println!(

@@ -5,8 +5,8 @@ use crate::load::{
     EXIT_INTERNAL, EXIT_OK, EXIT_UNCERTIFIED, EXIT_USAGE, cas_diagnostics, load, print_diagnostics,
 };
 use crate::output::{Outputs, check_target};
-use rasp_synth::k1::K1Form;
 use rasp_sos::SosError;
+use rasp_synth::k1::K1Form;
 use rasp_synth::pipeline::{SynthError, Synthesis};
 use rasp_synth::report::{certificate_json, k1_json, report_json, report_md};
 use rasp_synth::{SynthConfig, synthesize};

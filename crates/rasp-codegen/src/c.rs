@@ -160,7 +160,15 @@ fn source(law: &LoweredLaw, id: &str) -> String {
         |f| {
             f.line("int i;");
             f.block("for (i = 0; i < n; ++i) {", "}", |f| {
-                f.block("if (!isfinite(v[i])) {", "}", |f| f.line("return 0;"));
+                // -ffast-math lets a compiler assume there is no NaN or
+                // infinity and fold isfinite() to 1; the exponent bits
+                // cannot be assumed away.
+                f.line("/* The exponent bits, not isfinite(), which -ffast-math folds away. */");
+                f.line("union { double d; unsigned long long u; } bits;");
+                f.line("bits.d = v[i];");
+                f.block("if (((bits.u >> 52) & 0x7ffULL) == 0x7ffULL) {", "}", |f| {
+                    f.line("return 0;")
+                });
             });
             f.line("return 1;");
         },

@@ -90,6 +90,16 @@ pub(crate) fn header_lines(law: &LoweredLaw, file: &str, names: &FnNames) -> Vec
             names.certificate, names.eta
         ),
     );
+    // Only C compilers have a fast-math mode that can drop NaN checks.
+    let is_c = file.ends_with(".c") || file.ends_with(".h");
+    if is_c {
+        para(
+            &mut out,
+            "Compiler flags: tested with -O2 and with -O3 -ffast-math. Finiteness is \
+         tested on the bits of each double, so -ffast-math does not remove the \
+         non-finite status; it may reorder arithmetic and change the last bits of u.",
+        );
+    }
     out
 }
 

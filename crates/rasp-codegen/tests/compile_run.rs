@@ -160,40 +160,55 @@ fn drive(exe: &Path, input: &str, nu: usize, neta: usize) -> Vec<Answer> {
         .collect()
 }
 
-/// Builds both drivers for `ex` in `dir`; returns (C, Rust) executables.
-fn build(ex: &Example, law: &LoweredLaw, dir: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
+/// Compiles the generated C and the C driver with `flags` into `dir/exe`.
+fn build_c(ex: &Example, id: &str, dir: &Path, flags: &[&str], exe: &str) -> std::path::PathBuf {
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let object = format!("{exe}.o");
+    run(
+        Command::new(&cc).current_dir(dir).args(flags).args([
+            "-c",
+            &format!("{id}_controller.c"),
+            "-o",
+            &object,
+        ]),
+        &format!("{}: cc {flags:?} of the generated C", ex.name),
+    );
+    let c_exe = dir.join(exe);
+    run(
+        Command::new(&cc)
+            .current_dir(dir)
+            .args(flags)
+            .args(["main.c", &object, "-lm", "-o"])
+            .arg(&c_exe),
+        &format!("{}: cc {flags:?} of the C driver", ex.name),
+    );
+    c_exe
+}
+
+/// The strict flags every generated C file must pass.
+const STRICT: [&str; 6] = [
+    "-std=c99",
+    "-Wall",
+    "-Wextra",
+    "-Wpedantic",
+    "-Werror",
+    "-O2",
+];
+
+/// Writes the sources and the drivers of `law` into `dir`.
+fn write_all(law: &LoweredLaw, dir: &Path) {
     let id = &law.info().ident;
     write_lowered(law, Lang::C, dir).expect("C written");
     write_lowered(law, Lang::Rust, dir).expect("Rust written");
     std::fs::write(dir.join("main.c"), C_DRIVER.replace("NAME", id)).expect("driver");
     std::fs::write(dir.join("main.rs"), RUST_DRIVER.replace("NAME", id)).expect("driver");
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let strict = [
-        "-std=c99",
-        "-Wall",
-        "-Wextra",
-        "-Wpedantic",
-        "-Werror",
-        "-O2",
-    ];
-    run(
-        Command::new(&cc).current_dir(dir).args(strict).args([
-            "-c",
-            &format!("{id}_controller.c"),
-            "-o",
-            "controller.o",
-        ]),
-        &format!("{}: cc of the generated C", ex.name),
-    );
-    let c_exe = dir.join("c_driver");
-    run(
-        Command::new(&cc)
-            .current_dir(dir)
-            .args(strict)
-            .args(["main.c", "controller.o", "-lm", "-o"])
-            .arg(&c_exe),
-        &format!("{}: cc of the C driver", ex.name),
-    );
+}
+
+/// Builds both drivers for `ex` in `dir`; returns (C, Rust) executables.
+fn build(ex: &Example, law: &LoweredLaw, dir: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
+    let id = &law.info().ident;
+    write_all(law, dir);
+    let c_exe = build_c(ex, id, dir, &STRICT, "c_driver");
     let rs_exe = dir.join("rust_driver");
     let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
     run(
@@ -392,6 +407,64 @@ fn check(name: &str) {
         xs.len(),
         "{name}: interpreter and compiled code differ in some bits"
     );
+}
+
+/// Under `-O3 -ffast-math` a compiler may assume no NaN or infinity exists;
+/// the generated C must still return the non-finite status (2) for them.
+fn fast_math_check(name: &str) {
+    let ex = example(name);
+    let law = LoweredLaw::new(&ex.law()).expect("lowers");
+    let dir = tempfile::tempdir().expect("temp dir");
+    write_all(&law, dir.path());
+    let flags = [
+        "-std=c99",
+        "-Wall",
+        "-Wextra",
+        "-Wpedantic",
+        "-Werror",
+        "-O3",
+        "-ffast-math",
+    ];
+    let exe = build_c(
+        &ex,
+        &law.info().ident,
+        dir.path(),
+        &flags,
+        "fast_math_driver",
+    );
+    let xs = states(&ex);
+    let input: String = xs
+        .iter()
+        .map(|x| {
+            let hex: Vec<String> = x.iter().map(|v| format!("{:016x}", v.to_bits())).collect();
+            hex.join(" ") + "\n"
+        })
+        .collect();
+    let out = drive(&exe, &input, law.nu(), law.neta());
+    let mut non_finite = 0;
+    for (x, got) in xs.iter().zip(&out) {
+        if x.iter().any(|v| !v.is_finite()) {
+            non_finite += 1;
+            assert_eq!(got.status, Status::NonFinite.code(), "{name} at {x:?}");
+            assert!(got.u.iter().all(|&v| v == 0.0), "{name}: u is zeroed");
+        } else if got.status == 0 {
+            assert!(got.u.iter().all(|v| v.is_finite()), "{name} at {x:?}");
+            let mine = interpret(&law, x);
+            if mine.status == 0 {
+                for (a, b) in got.u.iter().zip(&mine.u) {
+                    assert!(close(*a, *b, 1e-6), "{name} at {x:?}: {a} vs {b}");
+                }
+            }
+        }
+    }
+    assert_eq!(non_finite, 6, "{name}: the non-finite states were driven");
+}
+
+#[test]
+fn fast_math_keeps_the_non_finite_status() {
+    for name in ["poly4", "dubins"] {
+        fast_math_check(name);
+    }
 }
 
 #[test]

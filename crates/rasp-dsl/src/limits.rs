@@ -26,7 +26,10 @@ impl IntRange {
 }
 
 /// Sampled trajectories (`simulate { samples }`, `--samples`).
-pub const SAMPLES: IntRange = IntRange { lo: 1, hi: 10_000_000 };
+pub const SAMPLES: IntRange = IntRange {
+    lo: 1,
+    hi: 10_000_000,
+};
 /// Degree of `k1` (`k1_degree`).
 pub const K1_DEGREE: IntRange = IntRange { lo: 1, hi: 20 };
 /// Degree of the S-procedure multipliers (`multiplier_degree`).

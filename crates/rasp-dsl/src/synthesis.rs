@@ -150,7 +150,8 @@ impl SynthesisBuilder {
                 self.synthesis.k1_degree = integer_in(lw, &b.value, &subject, limits::K1_DEGREE);
             }
             (Block::Top, "multiplier_degree") => {
-                self.synthesis.multiplier_degree = integer_in(lw, &b.value, &subject, limits::MULTIPLIER_DEGREE);
+                self.synthesis.multiplier_degree =
+                    integer_in(lw, &b.value, &subject, limits::MULTIPLIER_DEGREE);
             }
             (Block::Search, "degree") => {
                 let v = integer_in(lw, &b.value, &subject, limits::SEARCH_DEGREE);

@@ -19,8 +19,8 @@ use crate::solution::{SdpSize, Solution, Status};
 use crate::standard::StandardForm;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultInfo, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, PSDTriangleConeT,
-    SolverStatus, SupportedConeT, ZeroConeT,
+    DefaultInfo, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT,
+    PSDTriangleConeT, SolverStatus, SupportedConeT, ZeroConeT,
 };
 use std::panic::AssertUnwindSafe;
 use std::time::{Duration, Instant};

@@ -325,10 +325,10 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
                 &scaling,
                 (&region.lo, &region.hi),
             )
-        .map_err(|error| SynthError::Solver {
-            stage: "the guide containment check",
-            error,
-        })?;
+            .map_err(|error| SynthError::Solver {
+                stage: "the guide containment check",
+                error,
+            })?;
             reason = check.failure();
             cover = Some(found.coverage);
             guiding = found.guide.clone();
