@@ -1,14 +1,14 @@
 //! What `rasp check` learns from a model: affine extraction, vector relative
 //! degree, chain coordinates, decoupling matrix, drift and their verdicts.
 
-use std::fmt;
-
 use rasp_dsl::{Model, OutputFn, Span};
 use rasp_poly::Poly;
 
 use crate::cas::Cas;
 use crate::error::CasError;
+use crate::lower::Site;
 use crate::node::Id;
+pub use crate::warning::CasWarning;
 use crate::zero::{ZeroConfig, ZeroVerdict};
 
 /// Expressions whose tree is larger than this are not printed in full.
@@ -30,49 +30,10 @@ pub struct ControlSystem {
     pub output_names: Vec<String>,
     /// Output maps `h_i(x)`.
     pub h: Vec<Id>,
-    /// Declaration spans of the states (for diagnostics), if known.
-    pub state_spans: Vec<Option<Span>>,
-    /// Declaration spans of the outputs, if known.
+    /// Where each right-hand side `xdot[i]` is written (for diagnostics), if known.
+    pub xdot_spans: Vec<Option<Span>>,
+    /// Where each output's expression is written, if known.
     pub output_spans: Vec<Option<Span>>,
-}
-
-/// A non-fatal finding of the analysis.
-#[derive(Clone, Debug, PartialEq)]
-pub enum CasWarning {
-    /// `det A(x)` is not identically zero but vanishes somewhere.
-    Singular {
-        /// The equation of the singular set, `... = 0`.
-        equation: String,
-    },
-    /// `det A(x)` is not constant, but too large to print where it vanishes.
-    MaybeSingular {
-        /// DAG size of `det A`.
-        dag_nodes: usize,
-    },
-    /// `sum gamma < n`: internal dynamics the controller does not steer.
-    InternalDynamics {
-        /// Their dimension `n - sum gamma`.
-        dim: usize,
-    },
-}
-
-impl fmt::Display for CasWarning {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            CasWarning::Singular { equation } => write!(
-                f,
-                "the decoupling matrix A(x) is singular where {equation}; the controller is not defined there"
-            ),
-            CasWarning::MaybeSingular { dag_nodes } => write!(
-                f,
-                "det A(x) is not constant and may vanish somewhere (an expression of {dag_nodes} DAG nodes, too large to print)"
-            ),
-            CasWarning::InternalDynamics { dim } => write!(
-                f,
-                "the relative degrees sum to less than the number of states: {dim}-dimensional internal (zero) dynamics are not steered by the controller"
-            ),
-        }
-    }
 }
 
 /// The analysis of the dynamics alone.
@@ -102,8 +63,10 @@ pub struct SystemAnalysis {
     pub det_a: Id,
     /// `det A(x)` simplified, as text in the language syntax.
     pub det_a_text: String,
-    /// Warnings (singular set, internal dynamics).
+    /// Warnings (singular set, internal dynamics, poles, sets).
     pub warnings: Vec<CasWarning>,
+    /// How `det A(x) != 0` everywhere was proven, when it was.
+    pub nonsingular: Option<String>,
     /// `n - sum gamma`.
     pub internal_dynamics_dim: usize,
 }
@@ -134,10 +97,34 @@ pub fn analyse(model: &Model, cas: &mut Cas) -> Result<Analysis, Vec<CasError>> 
         xdot: low.xdot.clone(),
         output_names: model.outputs.iter().map(|o| o.0.name.clone()).collect(),
         h: low.h.clone(),
-        state_spans: model.states.iter().map(|s| Some(s.span)).collect(),
-        output_spans: model.outputs.iter().map(|o| Some(o.0.span)).collect(),
+        xdot_spans: spans_or_none(&model.spans.dynamics, model.states.len()),
+        output_spans: spans_or_none(&model.spans.outputs, model.outputs.len()),
     };
-    let mut errors = Vec::new();
+    let mut errors: Vec<CasError> = low
+        .undefined
+        .iter()
+        .map(|(site, reason)| {
+            let (what, span) = match *site {
+                Site::Let(i) => (format!("`{}`", model.lets[i].name), Some(model.lets[i].span)),
+                Site::Dynamics(i) => (
+                    format!("der({})", model.states[i].name),
+                    sys.xdot_spans.get(i).copied().flatten(),
+                ),
+                Site::Output(i) => (
+                    format!("the output {}", model.outputs[i].0.name),
+                    sys.output_spans.get(i).copied().flatten(),
+                ),
+            };
+            CasError::Undefined {
+                what,
+                reason: Some(*reason),
+                span,
+            }
+        })
+        .collect();
+    if !errors.is_empty() {
+        return Err(errors);
+    }
     let poly = |cas: &mut Cas, of: &OutputFn, errors: &mut Vec<CasError>| {
         let id = cas.lower_output_expr(&of.expr, &low.outputs);
         let p = cas.to_poly(id, &low.outputs);
@@ -157,7 +144,7 @@ pub fn analyse(model: &Model, cas: &mut Cas) -> Result<Analysis, Vec<CasError>> 
         .iter()
         .map(|d| poly(cas, d, &mut errors))
         .collect();
-    let sys = match analyse_system(cas, &sys) {
+    let mut sys = match analyse_system(cas, &sys) {
         Ok(s) if errors.is_empty() => s,
         Ok(_) => return Err(errors),
         Err(mut e) => {
@@ -165,14 +152,31 @@ pub fn analyse(model: &Model, cas: &mut Cas) -> Result<Analysis, Vec<CasError>> 
             return Err(e);
         }
     };
-    Ok(Analysis {
-        system: sys,
+    let mut analysis = Analysis {
+        system: sys.clone(),
         outputs: low.outputs,
         psi,
         phi,
         guide,
         domain,
-    })
+    };
+    sys.warnings.extend(crate::poles::pole_warnings(cas, model, &analysis, &low.xdot));
+    sys.warnings.extend(crate::target::target_warnings(cas, model, &analysis));
+    analysis.system = sys;
+    Ok(analysis)
+}
+
+/// Model spans as optional spans, `None` where the model has none (a model built by hand).
+fn spans_or_none(spans: &[Span], n: usize) -> Vec<Option<Span>> {
+    (0..n).map(|i| spans.get(i).copied()).collect()
+}
+
+/// The smallest span covering all given spans (`None` if there is none).
+pub(crate) fn covering(spans: &[Option<Span>]) -> Option<Span> {
+    let spans: Vec<Span> = spans.iter().flatten().copied().collect();
+    let start = spans.iter().map(|s| s.start).min()?;
+    let end = spans.iter().map(|s| s.end).max()?;
+    Some(Span { start, end })
 }
 
 /// Affine extraction, relative degree, decoupling matrix and verdicts.
@@ -191,7 +195,8 @@ pub fn analyse_system(cas: &mut Cas, sys: &ControlSystem) -> Result<SystemAnalys
         if cas.reachable(&[x]).contains(&undefined) {
             errors.push(CasError::Undefined {
                 what: format!("der({})", state_name(cas, i)),
-                span: sys.state_spans.get(i).copied().flatten(),
+                reason: None,
+                span: sys.xdot_spans.get(i).copied().flatten(),
             });
         }
     }
@@ -199,6 +204,7 @@ pub fn analyse_system(cas: &mut Cas, sys: &ControlSystem) -> Result<SystemAnalys
         if cas.reachable(&[h]).contains(&undefined) {
             errors.push(CasError::Undefined {
                 what: format!("output {}", sys.output_names[i]),
+                reason: None,
                 span: sys.output_spans.get(i).copied().flatten(),
             });
         }
@@ -244,7 +250,7 @@ pub fn analyse_system(cas: &mut Cas, sys: &ControlSystem) -> Result<SystemAnalys
                 errors.push(CasError::NotAffine {
                     state: state_name(cas, *i),
                     inputs: (input_name(cas, *j), input_name(cas, *k)),
-                    span: sys.state_spans.get(*i).copied().flatten(),
+                    span: sys.xdot_spans.get(*i).copied().flatten(),
                 });
             }
             ZeroVerdict::NonZero { .. } => {}
@@ -340,6 +346,7 @@ pub fn analyse_system(cas: &mut Cas, sys: &ControlSystem) -> Result<SystemAnalys
             return Err(vec![CasError::RelativeDegreeNotDefined {
                 matrix,
                 det: "0".into(),
+                span: covering(&sys.output_spans),
             }]);
         }
         ZeroVerdict::Undetermined { reason } => {
@@ -351,9 +358,13 @@ pub fn analyse_system(cas: &mut Cas, sys: &ControlSystem) -> Result<SystemAnalys
         ZeroVerdict::NonZero { .. } => {}
     }
     let mut warnings = Vec::new();
+    let outputs_span = covering(&sys.output_spans);
+    let nonsingular = crate::nonsingular::prove_nonzero(cas, det_a, &sys.states);
     match &shown.singular_set {
+        _ if nonsingular.is_some() => {}
         Some(eq) => warnings.push(CasWarning::Singular {
             equation: eq.clone(),
+            span: outputs_span,
         }),
         None if shown.never_zero => {}
         None => {
@@ -363,6 +374,8 @@ pub fn analyse_system(cas: &mut Cas, sys: &ControlSystem) -> Result<SystemAnalys
             if !constant {
                 warnings.push(CasWarning::MaybeSingular {
                     dag_nodes: cas.dag_size(&[det_a]),
+                    printed: !shown.text.starts_with("<expression of"),
+                    span: outputs_span,
                 });
             }
         }
@@ -370,8 +383,17 @@ pub fn analyse_system(cas: &mut Cas, sys: &ControlSystem) -> Result<SystemAnalys
     let sum: usize = gamma.iter().map(|&k| k as usize).sum();
     let internal_dynamics_dim = n.saturating_sub(sum);
     if internal_dynamics_dim > 0 {
+        let coordinates: Vec<Id> = eta.iter().flatten().copied().collect();
+        let used = cas.reachable(&coordinates);
+        let outside: Vec<usize> = (0..n).filter(|i| !used.contains(&sys.states[*i])).collect();
+        let span = outside
+            .first()
+            .and_then(|&i| sys.xdot_spans.get(i).copied().flatten())
+            .or(outputs_span);
         warnings.push(CasWarning::InternalDynamics {
             dim: internal_dynamics_dim,
+            outside: outside.iter().map(|&i| state_name(cas, i)).collect(),
+            span,
         });
     }
     Ok(SystemAnalysis {
@@ -388,6 +410,7 @@ pub fn analyse_system(cas: &mut Cas, sys: &ControlSystem) -> Result<SystemAnalys
         det_a,
         det_a_text: shown.text,
         warnings,
+        nonsingular,
         internal_dynamics_dim,
     })
 }

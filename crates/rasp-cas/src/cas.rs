@@ -20,6 +20,35 @@ pub struct Cas {
     names: Vec<String>,
     by_name: HashMap<String, Id>,
     pub(crate) deriv_memo: HashMap<(Id, Id), Id>,
+    /// Why the first undefined value since the last [`Cas::take_undefined_reason`] was made.
+    undefined_reason: Option<UndefinedReason>,
+}
+
+/// Why a constructor returned the undefined value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum UndefinedReason {
+    /// A division by an expression that is exactly zero (also `tan` at an odd multiple of pi/2).
+    DivisionByZero,
+    /// `log` of a constant that is not positive.
+    LogNotPositive,
+    /// `sqrt` of a negative constant.
+    SqrtNegative,
+    /// An exponent, after multiplying out nested powers, beyond [`MAX_EXPONENT`].
+    ExponentTooLarge,
+}
+
+impl std::fmt::Display for UndefinedReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            UndefinedReason::DivisionByZero => write!(f, "a division by zero"),
+            UndefinedReason::LogNotPositive => write!(f, "the logarithm of a number that is not positive"),
+            UndefinedReason::SqrtNegative => write!(f, "the square root of a negative number"),
+            UndefinedReason::ExponentTooLarge => write!(
+                f,
+                "an exponent beyond the limit of {MAX_EXPONENT} (2^20) in absolute value, once nested powers are multiplied out"
+            ),
+        }
+    }
 }
 
 impl Default for Cas {
@@ -37,6 +66,7 @@ impl Cas {
             names: Vec::new(),
             by_name: HashMap::new(),
             deriv_memo: HashMap::new(),
+            undefined_reason: None,
         };
         cas.intern(Node::Const(Q::zero()));
         cas.intern(Node::Const(Q::one()));
@@ -91,6 +121,18 @@ impl Cas {
     /// The undefined value (absorbing).
     pub fn undefined(&mut self) -> Id {
         self.intern(Node::Undefined)
+    }
+
+    /// The undefined value, noting why it was made (the first reason since
+    /// the last [`Cas::take_undefined_reason`] is kept).
+    fn undefined_because(&mut self, reason: UndefinedReason) -> Id {
+        self.undefined_reason.get_or_insert(reason);
+        self.undefined()
+    }
+
+    /// Why an undefined value was made since the last call, if one was.
+    pub fn take_undefined_reason(&mut self) -> Option<UndefinedReason> {
+        self.undefined_reason.take()
     }
 
     /// The constant pi.
@@ -265,17 +307,20 @@ impl Cas {
                     Node::Undefined => return self.undefined(),
                     Node::Const(k) => match const_pow(&k, e) {
                         Some(v) => coeff *= v,
-                        None => return self.undefined(),
+                        None => return self.undefined_because(pow_failure(&k)),
                     },
                     Node::Prod { coeff: c2, factors } => {
                         match const_pow(&c2, e) {
                             Some(v) => coeff *= v,
-                            None => return self.undefined(),
+                            None => return self.undefined_because(pow_failure(&c2)),
                         }
                         for (b2, e2) in factors.iter() {
                             match e2.checked_mul(e) {
                                 Some(x) if x.abs() <= MAX_EXPONENT => pending.push((*b2, x)),
-                                _ => return self.undefined(),
+                                _ => {
+                                    return self
+                                        .undefined_because(UndefinedReason::ExponentTooLarge);
+                                }
                             }
                         }
                     }
@@ -288,7 +333,7 @@ impl Cas {
                         let base = self.linear(constant / &k, scaled);
                         match const_pow(&k, e) {
                             Some(v) => coeff *= v,
-                            None => return self.undefined(),
+                            None => return self.undefined_because(pow_failure(&k)),
                         }
                         pending.push((base, e));
                     }
@@ -296,7 +341,7 @@ impl Cas {
                         let slot = acc.entry(b).or_insert(0);
                         *slot = match slot.checked_add(e) {
                             Some(x) if x.abs() <= MAX_EXPONENT => x,
-                            _ => return self.undefined(),
+                            _ => return self.undefined_because(UndefinedReason::ExponentTooLarge),
                         };
                     }
                 }
@@ -396,7 +441,7 @@ impl Cas {
         }
         if let Some(q) = self.as_const(a) {
             if !q.is_positive() {
-                return self.undefined();
+                return self.undefined_because(UndefinedReason::LogNotPositive);
             }
             if q.is_one() {
                 return self.zero();
@@ -412,7 +457,7 @@ impl Cas {
         }
         if let Some(q) = self.as_const(a) {
             if q.is_negative() {
-                return self.undefined();
+                return self.undefined_because(UndefinedReason::SqrtNegative);
             }
             let (n, d) = (q.numer().sqrt(), q.denom().sqrt());
             if &(&n * &n) == q.numer() && &(&d * &d) == q.denom() {
@@ -517,6 +562,15 @@ impl Cas {
 }
 
 /// `k^e` for a rational constant, `None` for `0^negative` or huge exponents.
+/// Why `const_pow(k, e)` failed: zero to a negative power, else the exponent.
+fn pow_failure(k: &Q) -> UndefinedReason {
+    if k.is_zero() {
+        UndefinedReason::DivisionByZero
+    } else {
+        UndefinedReason::ExponentTooLarge
+    }
+}
+
 fn const_pow(k: &Q, e: i64) -> Option<Q> {
     if e == 1 {
         return Some(k.clone());

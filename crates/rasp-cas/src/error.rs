@@ -2,6 +2,8 @@
 
 use rasp_dsl::Span;
 
+use crate::cas::UndefinedReason;
+
 /// Everything that can go wrong in the CAS or the analysis of a model.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum CasError {
@@ -12,7 +14,7 @@ pub enum CasError {
         state: String,
         /// The two inputs (possibly the same one twice).
         inputs: (String, String),
-        /// Where the state was declared.
+        /// The right-hand side of the equation.
         span: Option<Span>,
     },
     /// `det A(x)` is identically zero.
@@ -25,6 +27,8 @@ pub enum CasError {
         matrix: Vec<Vec<String>>,
         /// The determinant as text.
         det: String,
+        /// The outputs, whose choice makes `A(x)` singular.
+        span: Option<Span>,
     },
     /// No input appears in the first `n` time derivatives of an output.
     #[error(
@@ -35,7 +39,7 @@ pub enum CasError {
         output: String,
         /// The number of states.
         n: usize,
-        /// Where the output was declared.
+        /// The output's expression.
         span: Option<Span>,
     },
     /// A set function is not a polynomial in the outputs.
@@ -47,10 +51,12 @@ pub enum CasError {
         span: Option<Span>,
     },
     /// An expression is undefined (division by zero, log of a non-positive constant).
-    #[error("{what} is undefined (a division by zero or a function outside its domain)")]
+    #[error("{}", undefined_message(what, reason))]
     Undefined {
         /// Which expression.
         what: String,
+        /// Why, when the CAS knows.
+        reason: Option<UndefinedReason>,
         /// Where it came from.
         span: Option<Span>,
     },
@@ -80,9 +86,17 @@ impl CasError {
             CasError::NotAffine { span, .. }
             | CasError::RelativeDegreeNotReached { span, .. }
             | CasError::NotPolynomial { span, .. }
+            | CasError::RelativeDegreeNotDefined { span, .. }
             | CasError::Undefined { span, .. } => *span,
             _ => None,
         }
+    }
+}
+
+fn undefined_message(what: &str, reason: &Option<UndefinedReason>) -> String {
+    match reason {
+        Some(r) => format!("{what} is undefined: it contains {r}"),
+        None => format!("{what} is undefined (a division by zero or a function outside its domain)"),
     }
 }
 

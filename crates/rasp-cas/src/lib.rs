@@ -18,7 +18,7 @@ mod node;
 mod subst;
 mod zero;
 
-pub use cas::{Cas, MAX_EXPONENT};
+pub use cas::{Cas, MAX_EXPONENT, UndefinedReason};
 pub use field::P61;
 pub use node::{Fun, Id, Node};
 pub use zero::{ZeroConfig, ZeroVerdict};
@@ -34,12 +34,20 @@ pub use matrix::{MAX_DET_SIZE, Matrix};
 pub use simplify::{SIMPLIFY_BUDGET, SIMPLIFY_WORK, Simplified};
 mod analysis;
 mod lower;
+mod nonsingular;
+mod poles;
+mod sampling;
+mod target;
+mod warning;
 
 pub use analysis::{
     Analysis, CasWarning, ControlSystem, Shown, SystemAnalysis, TEXT_LIMIT, analyse, analyse_system,
 };
-pub use lower::Lowered;
+pub use lower::{Lowered, Site};
+mod diagnostics;
 mod summary;
+
+pub use diagnostics::{error_diagnostics, warning_diagnostics};
 
 pub use summary::CheckSummary;
 pub mod nlink;

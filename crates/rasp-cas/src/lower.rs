@@ -2,7 +2,7 @@
 
 use rasp_dsl::{Expr, Func, Model};
 
-use crate::cas::Cas;
+use crate::cas::{Cas, UndefinedReason};
 use crate::node::Id;
 
 /// The model's symbols and expressions as DAG ids.
@@ -20,6 +20,20 @@ pub struct Lowered {
     pub xdot: Vec<Id>,
     /// Output maps `h_i(x)`.
     pub h: Vec<Id>,
+    /// Expressions that came out undefined by their own fault (not through
+    /// a slot they use), with why, in lowering order.
+    pub undefined: Vec<(Site, UndefinedReason)>,
+}
+
+/// Which expression of the model a lowered id stands for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Site {
+    /// Scalar let-slot number `i`.
+    Let(usize),
+    /// The right-hand side of `der(states[i])`.
+    Dynamics(usize),
+    /// Output number `i`.
+    Output(usize),
 }
 
 /// Symbols and slots an expression may refer to.
@@ -41,7 +55,9 @@ impl Cas {
             .map(|(s, _)| self.symbol(&s.name))
             .collect();
         let mut slots = Vec::with_capacity(model.lets.len());
-        for l in &model.lets {
+        let mut undefined = Vec::new();
+        self.take_undefined_reason();
+        for (i, l) in model.lets.iter().enumerate() {
             let scope = Scope {
                 states: &states,
                 inputs: &inputs,
@@ -49,6 +65,9 @@ impl Cas {
                 slots: &slots,
             };
             let id = self.lower_expr(&l.expr, &scope);
+            if let Some(reason) = self.take_undefined_reason() {
+                undefined.push((Site::Let(i), reason));
+            }
             slots.push(id);
         }
         let scope = Scope {
@@ -57,16 +76,18 @@ impl Cas {
             outputs: &outputs,
             slots: &slots,
         };
-        let xdot = model
-            .dynamics
-            .iter()
-            .map(|e| self.lower_expr(e, &scope))
-            .collect();
-        let h = model
-            .outputs
-            .iter()
-            .map(|(_, e)| self.lower_expr(e, &scope))
-            .collect();
+        let mut lower_all = |cas: &mut Cas, exprs: &mut dyn Iterator<Item = &Expr>, site: fn(usize) -> Site| {
+            let mut ids = Vec::new();
+            for (i, e) in exprs.enumerate() {
+                ids.push(cas.lower_expr(e, &scope));
+                if let Some(reason) = cas.take_undefined_reason() {
+                    undefined.push((site(i), reason));
+                }
+            }
+            ids
+        };
+        let xdot = lower_all(self, &mut model.dynamics.iter(), Site::Dynamics);
+        let h = lower_all(self, &mut model.outputs.iter().map(|(_, e)| e), Site::Output);
         Lowered {
             states,
             inputs,
@@ -74,6 +95,7 @@ impl Cas {
             slots,
             xdot,
             h,
+            undefined,
         }
     }
 

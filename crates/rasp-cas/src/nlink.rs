@@ -127,7 +127,7 @@ pub fn nlink_arm(cas: &mut Cas, n: usize, link: &LinkParams) -> Result<ControlSy
     let mut states = q;
     states.extend(dq);
     Ok(ControlSystem {
-        state_spans: vec![None; states.len()],
+        xdot_spans: vec![None; states.len()],
         output_spans: vec![None; h.len()],
         states,
         inputs: tau,

@@ -19,6 +19,8 @@ pub struct CheckSummary {
     pub decoupling_matrix: Vec<Vec<String>>,
     /// Where `A(x)` is singular (`... = 0`), when it is somewhere.
     pub singular_set: Option<String>,
+    /// How `det A(x) != 0` everywhere was proven, when it was.
+    pub nonsingular: Option<String>,
     /// `n - sum gamma`.
     pub internal_dynamics_dim: usize,
     /// Warnings as sentences.
@@ -40,7 +42,7 @@ impl CheckSummary {
             .map(|row| row.iter().map(|&e| cas.display(e).text).collect())
             .collect();
         let singular_set = analysis.warnings.iter().find_map(|w| match w {
-            crate::analysis::CasWarning::Singular { equation } => Some(equation.clone()),
+            crate::analysis::CasWarning::Singular { equation, .. } => Some(equation.clone()),
             _ => None,
         });
         let all: Vec<_> = analysis.a.iter().flatten().copied().collect();
@@ -49,6 +51,7 @@ impl CheckSummary {
             decoupling_det: analysis.det_a_text.clone(),
             decoupling_matrix,
             singular_set,
+            nonsingular: analysis.nonsingular.clone(),
             internal_dynamics_dim: analysis.internal_dynamics_dim,
             warnings: analysis.warnings.iter().map(|w| w.to_string()).collect(),
             outputs: analysis.output_names.clone(),
@@ -83,14 +86,14 @@ impl fmt::Display for CheckSummary {
         if let Some(s) = &self.singular_set {
             writeln!(f, "A(x) is singular where {s}")?;
         }
+        if let Some(proof) = &self.nonsingular {
+            writeln!(f, "A(x) is nonsingular everywhere: det A(x) never vanishes ({proof})")?;
+        }
         writeln!(
             f,
             "internal dynamics: dimension {}",
             self.internal_dynamics_dim
         )?;
-        for w in &self.warnings {
-            writeln!(f, "warning: {w}")?;
-        }
         Ok(())
     }
 }

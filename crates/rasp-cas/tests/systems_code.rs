@@ -32,7 +32,7 @@ fn system(
         xdot: xdot.iter().map(|e| expr(cas, e)).collect(),
         output_names: (1..=outputs.len()).map(|k| format!("y{k}")).collect(),
         h: outputs.iter().map(|e| expr(cas, e)).collect(),
-        state_spans: vec![None; states.len()],
+        xdot_spans: vec![None; states.len()],
         output_spans: vec![None; outputs.len()],
     }
 }
@@ -157,7 +157,7 @@ fn two_link_arm() {
             expr(&mut cas, "4*cos(q1) + 4*cos(q1 + q2)"),
             expr(&mut cas, "4*sin(q1) + 4*sin(q1 + q2)"),
         ],
-        state_spans: vec![None; 4],
+        xdot_spans: vec![None; 4],
         output_spans: vec![None; 2],
     };
     let a = analyse_system(&mut cas, &sys).expect("arm analyses");

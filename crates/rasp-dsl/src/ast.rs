@@ -99,6 +99,15 @@ pub struct Range {
     pub span: Span,
 }
 
+/// `u in [lo, hi]` in an input declaration: the input and its optional limits.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputItem {
+    /// The input.
+    pub name: Name,
+    /// `(lo, hi, span of [lo, hi])`, when limits are written.
+    pub limits: Option<(Ast, Ast, Span)>,
+}
+
 /// `>=` or `<=` in a domain fact.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Comparison {
@@ -150,8 +159,8 @@ pub enum Statement {
     Model(Name),
     /// `state a, b`.
     State(Vec<Name>),
-    /// `input a, b`.
-    Input(Vec<Name>),
+    /// `input a, b in [lo, hi]`.
+    Input(Vec<InputItem>),
     /// `param a = 1, b = 2`.
     Param(Vec<Binding>),
     /// `let a = ..., b = ...`.

@@ -1,6 +1,6 @@
 //! Diagnostics: every problem found in a model, with spans, rendered by ariadne.
 
-use std::fmt;
+use std::fmt::{self, Write as _};
 
 use ariadne::{Color, Config, IndexType, Label as AriadneLabel, Report, ReportKind, Source};
 
@@ -15,9 +15,21 @@ pub struct Label {
     pub message: String,
 }
 
-/// One error in a model, pointing at the source text.
+/// Whether a diagnostic rejects the model or only warns about it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Severity {
+    /// The model is invalid.
+    #[default]
+    Error,
+    /// The model is valid, but something deserves attention.
+    Warning,
+}
+
+/// One error (or warning) in a model, pointing at the source text.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Diagnostic {
+    /// Error or warning.
+    pub severity: Severity,
     /// The primary span (underlined).
     pub span: Span,
     /// The headline, e.g. "unknown name `x5`".
@@ -34,11 +46,20 @@ impl Diagnostic {
     /// A diagnostic with a headline at a span.
     pub fn new(span: Span, message: impl Into<String>) -> Self {
         Self {
+            severity: Severity::Error,
             span,
             message: message.into(),
             primary_label: String::new(),
             labels: Vec::new(),
             help: None,
+        }
+    }
+
+    /// A warning with a headline at a span.
+    pub fn warning(span: Span, message: impl Into<String>) -> Self {
+        Self {
+            severity: Severity::Warning,
+            ..Self::new(span, message)
         }
     }
 
@@ -78,7 +99,11 @@ pub fn line_col(source: &str, offset: usize) -> (usize, usize) {
     let before = &source[..offset];
     let line = before.matches('\n').count() + 1;
     let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-    let column = before[line_start..].chars().count() + 1;
+    let mut column = before[line_start..].chars().count() + 1;
+    // A byte-order mark is not a character anyone sees.
+    if line == 1 && source.starts_with('\u{FEFF}') && column > 1 {
+        column -= 1;
+    }
     (line, column)
 }
 
@@ -206,6 +231,10 @@ fn render_one<'p>(
 ) {
     let (line, column) = d.line_col(source);
     let mut out_header = format!("{path}:{line}:{column}: {}\n", d.message).into_bytes();
+    if touches_long_line(source, d) {
+        out.extend_from_slice(render_long(d, source, path).as_bytes());
+        return;
+    }
     if source.is_empty() {
         // ariadne has no line to show for an empty file; the header says it all.
         out.append(&mut out_header);
@@ -218,7 +247,11 @@ fn render_one<'p>(
         .with_color(color)
         .with_index_type(IndexType::Byte);
     let primary = visible_range(source, d.span);
-    let mut builder = Report::build(ReportKind::Error, (path, primary.clone()))
+    let kind = match d.severity {
+        Severity::Error => ReportKind::Error,
+        Severity::Warning => ReportKind::Warning,
+    };
+    let mut builder = Report::build(kind, (path, primary.clone()))
         .with_config(config)
         .with_message(format!("{path}:{line}:{column}: {}", d.message));
     // ariadne draws no underline for a label without text; a diagnostic
@@ -252,6 +285,90 @@ fn render_one<'p>(
     if builder.finish().write(&mut *cache, &mut *out).is_err() {
         out.append(&mut out_header);
     }
+}
+
+/// Lines longer than this (in bytes) are shown as an excerpt around the span.
+pub const MAX_SHOWN_LINE: usize = 200;
+
+/// Characters of context shown on each side of a span on a long line.
+const EXCERPT_CONTEXT: usize = 40;
+
+/// Whether a span of the diagnostic lies on a line too long to echo whole.
+fn touches_long_line(source: &str, d: &Diagnostic) -> bool {
+    std::iter::once(d.span)
+        .chain(d.labels.iter().map(|l| l.span))
+        .any(|span| {
+            let r = visible_range(source, span);
+            let start = source[..r.start].rfind('\n').map_or(0, |i| i + 1);
+            let end = source[r.start..]
+                .find('\n')
+                .map_or(source.len(), |i| r.start + i);
+            end - start > MAX_SHOWN_LINE
+        })
+}
+
+/// One span as `line | ...excerpt...` and an underline, at most a few
+/// hundred characters whatever the length of the line.
+fn excerpt(source: &str, span: Span, text: &str, out: &mut String) {
+    let r = visible_range(source, span);
+    let line_start = source[..r.start].rfind('\n').map_or(0, |i| i + 1);
+    let line_end = source[r.start..]
+        .find('\n')
+        .map_or(source.len(), |i| r.start + i);
+    let (line, _) = line_col(source, r.start);
+    let before: Vec<char> = source[line_start..r.start].chars().collect();
+    let marked_end = r.end.min(line_end).max(r.start);
+    let marked: Vec<char> = source[r.start..marked_end].chars().collect();
+    let after: Vec<char> = source[marked_end..line_end].chars().collect();
+    let shown_before = before.len().min(EXCERPT_CONTEXT);
+    let shown_marked = marked.len().clamp(1, 2 * EXCERPT_CONTEXT);
+    let shown_after = after.len().min(EXCERPT_CONTEXT);
+    let mut shown = String::new();
+    if shown_before < before.len() {
+        shown.push_str("...");
+    }
+    let lead = shown.chars().count() + shown_before;
+    shown.extend(&before[before.len() - shown_before..]);
+    shown.extend(marked.iter().take(shown_marked));
+    if shown_marked < marked.len() {
+        shown.push_str("...");
+    }
+    shown.extend(&after[..shown_after]);
+    if shown_after < after.len() {
+        shown.push_str("...");
+    }
+    let width = line.to_string().len();
+    let _ = writeln!(out, " {line:>width$} | {shown}");
+    let underline = "^".repeat(shown_marked.min(marked.len().max(1)));
+    let _ = writeln!(out, " {:>width$} | {}{underline} {text}", "", " ".repeat(lead));
+}
+
+/// A diagnostic on a very long line, rendered without echoing the line.
+fn render_long(d: &Diagnostic, source: &str, path: &str) -> String {
+    let (line, column) = d.line_col(source);
+    let kind = match d.severity {
+        Severity::Error => "Error",
+        Severity::Warning => "Warning",
+    };
+    let mut out = format!("{kind}: {path}:{line}:{column}: {}\n", d.message);
+    let primary = if d.primary_label.is_empty() {
+        "here"
+    } else {
+        d.primary_label.as_str()
+    };
+    excerpt(source, d.span, primary, &mut out);
+    for l in &d.labels {
+        excerpt(source, l.span, &l.message, &mut out);
+    }
+    let _ = writeln!(
+        out,
+        "   (line {line} is {} characters long; an excerpt is shown)",
+        source.lines().nth(line - 1).map_or(0, |l| l.chars().count())
+    );
+    if let Some(help) = &d.help {
+        let _ = writeln!(out, "   Help: {help}");
+    }
+    out
 }
 
 #[cfg(test)]

@@ -15,7 +15,7 @@ mod syntax;
 mod synthesis;
 mod value;
 
-pub use diagnostic::{Diagnostic, Diagnostics, Label, line_col};
+pub use diagnostic::{Diagnostic, Diagnostics, Label, Severity, line_col};
 pub use display::{Names, format_expr, render_model};
 pub use model::*;
 

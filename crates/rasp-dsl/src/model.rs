@@ -159,6 +159,15 @@ pub struct Synthesis {
     pub simulation: Simulation,
 }
 
+/// Where the parts of a model that later stages diagnose were written.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct SourceSpans {
+    /// `dynamics[i]`: the right-hand side of the equation of state `i`.
+    pub dynamics: Vec<Span>,
+    /// `outputs[i]`: the expression of output `i`.
+    pub outputs: Vec<Span>,
+}
+
 /// A parsed and validated model.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Model {
@@ -168,6 +177,9 @@ pub struct Model {
     pub states: Vec<Symbol>,
     /// Inputs in declaration order.
     pub inputs: Vec<Symbol>,
+    /// `input_limits[j]`: the exact limits `(lo, hi)`, `lo < hi`, of input `j`
+    /// when written as `input u in [lo, hi]`.
+    pub input_limits: Vec<Option<(BigRational, BigRational)>>,
     /// Parameters in declaration order (already substituted in expressions).
     pub params: Vec<Param>,
     /// Scalar let-slots in dependency order.
@@ -186,4 +198,6 @@ pub struct Model {
     pub domain: Vec<OutputFn>,
     /// The synthesis block.
     pub synthesis: Synthesis,
+    /// Source spans of the dynamics and outputs, for diagnostics of later stages.
+    pub spans: SourceSpans,
 }

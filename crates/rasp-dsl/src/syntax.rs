@@ -215,6 +215,8 @@ fn rule_text(rule: Rule) -> Option<&'static str> {
         Rule::binding => "a binding `name = expression`",
         Rule::setting => "a setting `name = value`",
         Rule::range => "a range `name in [lo, hi]`",
+        Rule::input_item => "an input",
+        Rule::limits => "limits `[lo, hi]`",
         Rule::comparison => "`>=` or `<=`",
         Rule::add_op | Rule::mul_op | Rule::pow_op => "an operator",
         Rule::index => "`[`",
@@ -467,7 +469,7 @@ impl Reader<'_> {
         Some(match rule {
             Rule::model_decl => Statement::Model(self.name(inner.next()?)),
             Rule::state_decl => Statement::State(inner.map(|p| self.name(p)).collect()),
-            Rule::input_decl => Statement::Input(inner.map(|p| self.name(p)).collect()),
+            Rule::input_decl => Statement::Input(inner.map(|p| self.input_item(p)).collect()),
             Rule::param_decl => Statement::Param(inner.map(|p| self.binding(p)).collect()),
             Rule::let_decl => Statement::Let(inner.map(|p| self.binding(p)).collect()),
             Rule::output_decl => Statement::Output(inner.map(|p| self.binding(p)).collect()),
@@ -500,6 +502,23 @@ impl Reader<'_> {
             }
             _ => return None,
         })
+    }
+
+    fn input_item(&self, pair: Pair<'_, Rule>) -> InputItem {
+        let span = self.span(&pair);
+        let mut inner = self.content(pair);
+        let name = inner.next().map(|p| self.name(p)).unwrap_or_else(|| Name {
+            text: String::new(),
+            span,
+        });
+        let limits = inner.next().map(|limits| {
+            let lspan = self.span(&limits);
+            let mut bounds = limits.into_inner().map(|p| self.expr(p));
+            let lo = bounds.next().unwrap_or_else(|| empty_ast(lspan));
+            let hi = bounds.next().unwrap_or_else(|| empty_ast(lspan));
+            (lo, hi, lspan)
+        });
+        InputItem { name, limits }
     }
 
     fn binding(&self, pair: Pair<'_, Rule>) -> Binding {

@@ -435,9 +435,7 @@ fn ranges_into(lw: &mut Lowerer<'_>, ranges: &[Range], over_states: bool, out: &
         };
         let lo = lw.constant(&r.lo, "a bound");
         let hi = lw.constant(&r.hi, "a bound");
-        let (Some(index), Some(lo), Some(hi)) = (index, lo, hi) else {
-            continue;
-        };
+        let Some(index) = index else { continue };
         if out.iter().any(|b| b.index == index) {
             lw.error(
                 Diagnostic::new(r.name.span, format!("`{name}` has two ranges"))
@@ -445,6 +443,16 @@ fn ranges_into(lw: &mut Lowerer<'_>, ranges: &[Range], over_states: bool, out: &
             );
             continue;
         }
+        // A range with a bad bound still names its variable: the box is
+        // not also "missing" it (that error would be spurious).
+        let (Some(lo), Some(hi)) = (lo, hi) else {
+            out.push(Bound {
+                index,
+                lo: BigRational::zero(),
+                hi: BigRational::zero(),
+            });
+            continue;
+        };
         let empty = if over_states { lo > hi } else { lo >= hi };
         if empty {
             lw.error(
@@ -459,7 +467,6 @@ fn ranges_into(lw: &mut Lowerer<'_>, ranges: &[Range], over_states: bool, out: &
                 .with_primary("empty")
                 .with_help("write `[lo, hi]` with lo < hi"),
             );
-            continue;
         }
         out.push(Bound { index, lo, hi });
     }
