@@ -86,6 +86,8 @@ pub struct CheckReport {
     pub domain: Vec<FunctionReport>,
     /// Errors, in source order (empty when valid).
     pub errors: Vec<ErrorReport>,
+    /// The analysis's warnings that point into the source, located like the errors.
+    pub located_warnings: Vec<ErrorReport>,
     /// What the CAS found: relative degree, decoupling matrix, warnings.
     #[serde(flatten)]
     pub cas: Option<rasp_cas::CheckSummary>,
@@ -134,6 +136,7 @@ pub fn build_report(path: &str, source: &str, result: &Result<Model, Diagnostics
                 guide: model.guide.as_ref().map(|g| function(model, g)),
                 domain: model.domain.iter().map(|d| function(model, d)).collect(),
                 errors: Vec::new(),
+                located_warnings: Vec::new(),
                 cas: None,
             }
         }
@@ -159,6 +162,7 @@ impl CheckReport {
             guide: None,
             domain: Vec::new(),
             errors,
+            located_warnings: Vec::new(),
             cas: None,
         }
     }
@@ -182,20 +186,27 @@ fn error_reports(diagnostics: &Diagnostics, source: &str) -> Vec<ErrorReport> {
         .collect()
 }
 
-/// Runs the CAS on a valid model: adds its summary, or its errors (which
-/// make the model invalid), and returns them as diagnostics for rendering.
-fn add_analysis(report: &mut CheckReport, model: &Model, source: &str) -> Option<Diagnostics> {
+/// Runs the CAS on a valid model: adds its summary and located warnings, or
+/// its errors (which make the model invalid). Returns what to render: the
+/// errors, or the warnings.
+fn add_analysis(
+    report: &mut CheckReport,
+    model: &Model,
+    source: &str,
+) -> Result<Diagnostics, Diagnostics> {
     let mut cas = rasp_cas::Cas::new();
     match rasp_cas::analyse(model, &mut cas) {
         Ok(a) => {
             report.cas = Some(rasp_cas::CheckSummary::new(&a, &mut cas));
-            None
+            let warnings = rasp_cas::warning_diagnostics(&a.system.warnings);
+            report.located_warnings = error_reports(&warnings, source);
+            Ok(warnings)
         }
         Err(errors) => {
             let d = crate::load::cas_diagnostics(&errors);
             report.valid = false;
             report.errors = error_reports(&d, source);
-            Some(d)
+            Err(d)
         }
     }
 }
@@ -266,13 +277,16 @@ pub fn run(args: &CheckArgs) -> ExitCode {
     };
     let result = rasp_dsl::parse_model(&source, &path);
     let mut report = build_report(&path, &source, &result);
-    let cas_errors = match &result {
-        Ok(model) => add_analysis(&mut report, model, &source),
-        Err(_) => None,
-    };
-    let result = match cas_errors {
-        Some(d) => Err(d),
-        None => result,
+    let mut warnings = Diagnostics::default();
+    let result = match result {
+        Ok(model) => match add_analysis(&mut report, &model, &source) {
+            Ok(w) => {
+                warnings = w;
+                Ok(model)
+            }
+            Err(d) => Err(d),
+        },
+        Err(d) => Err(d),
     };
     if args.json {
         match serde_json::to_string_pretty(&report) {
@@ -290,6 +304,15 @@ pub fn run(args: &CheckArgs) -> ExitCode {
                     for line in cas.to_string().lines() {
                         println!("  {line}");
                     }
+                    // Warnings without a place in the source stay in the summary.
+                    for w in &cas.warnings {
+                        if !report.located_warnings.iter().any(|l| &l.message == w) {
+                            println!("  warning: {w}");
+                        }
+                    }
+                    let color = std::io::stdout().is_terminal()
+                        && std::env::var_os("NO_COLOR").is_none();
+                    print!("{}", warnings.render(&source, &path, color));
                 }
             }
             Err(diagnostics) => {

@@ -2,7 +2,7 @@
 //! or into rendered diagnostics.
 
 use rasp_cas::CasError;
-use rasp_dsl::{Diagnostic, Diagnostics, Model};
+use rasp_dsl::{Diagnostics, Model};
 use std::io::IsTerminal;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -76,16 +76,7 @@ pub fn print_diagnostics(d: &Diagnostics, source: &str, path: &str) {
     eprintln!("{path}: {n} error{}", if n == 1 { "" } else { "s" });
 }
 
-/// The CAS's errors as diagnostics pointing into the source (the whole file
-/// when an error carries no span).
+/// The CAS's errors as diagnostics pointing into the source.
 pub fn cas_diagnostics(errors: &[CasError]) -> Diagnostics {
-    Diagnostics::from_vec(
-        errors
-            .iter()
-            .map(|e| {
-                let span = e.span().unwrap_or_default();
-                Diagnostic::new(span, e.to_string())
-            })
-            .collect(),
-    )
+    rasp_cas::error_diagnostics(errors)
 }

@@ -288,7 +288,7 @@ fn render_one<'p>(
 }
 
 /// Lines longer than this (in bytes) are shown as an excerpt around the span.
-pub const MAX_SHOWN_LINE: usize = 200;
+pub const MAX_SHOWN_LINE: usize = 500;
 
 /// Characters of context shown on each side of a span on a long line.
 const EXCERPT_CONTEXT: usize = 40;

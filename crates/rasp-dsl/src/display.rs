@@ -195,7 +195,25 @@ pub fn render_model(model: &Model) -> String {
     };
     let _ = writeln!(out, "model {}", model.name);
     let _ = writeln!(out, "states: {}", list(names.states.clone()));
-    let _ = writeln!(out, "inputs: {}", list(names.inputs.clone()));
+    let inputs: Vec<String> = model
+        .inputs
+        .iter()
+        .enumerate()
+        .map(|(j, u)| match model.input_limits.get(j).cloned().flatten() {
+            Some((lo, hi)) => format!(
+                "{} in [{}, {}]",
+                u.name,
+                format_rational(&lo),
+                format_rational(&hi)
+            ),
+            None => u.name.clone(),
+        })
+        .collect();
+    let _ = writeln!(
+        out,
+        "inputs: {}",
+        list(inputs.iter().map(String::as_str).collect())
+    );
     let _ = writeln!(out, "params:");
     for p in &model.params {
         let _ = writeln!(out, "  {} = {}", p.name, format_rational(&p.value));

@@ -248,3 +248,32 @@ fn many_errors_are_capped() {
             .is_some_and(|d| d.message == "4900 more errors not shown")
     );
 }
+
+#[test]
+fn a_megabyte_line_is_shortened_in_the_diagnostic() {
+    // An unknown name at the end of a line of a million characters.
+    let padding = " ".repeat(1_000_000);
+    let source = format!(
+        "state x\ninput u\nder(x) = u{padding} + nope\noutput y = x\nsafe psi = 1 - y^2\ntarget phi = y^2 - 1/4\n"
+    );
+    let d = rasp_dsl::parse_model(&source, "long.rasp").expect_err("`nope` is unknown");
+    let text = d.render(&source, "long.rasp", false);
+    assert!(
+        text.contains("long.rasp:3:1000014: unknown name `nope`"),
+        "{text}"
+    );
+    assert!(text.contains("line 3 is 1000017 characters long"), "{text}");
+    assert!(text.contains("+ nope"), "the excerpt shows the span: {text}");
+    assert!(text.len() < 1_000, "{} bytes:\n{text}", text.len());
+}
+
+#[test]
+fn a_byte_order_mark_is_skipped_and_columns_ignore_it() {
+    let source = "\u{FEFF}state x\ninput u\nder(x) = nope\n";
+    let d = rasp_dsl::parse_model(source, "bom.rasp").expect_err("`nope` is unknown");
+    let first = d.iter().next().map(|d| d.line_col(source));
+    assert_eq!(first, Some((3, 10)));
+    let source = "\u{FEFF}model m";
+    let d = rasp_dsl::parse_model(source, "bom.rasp").expect_err("no states");
+    assert!(d.iter().all(|d| !d.message.contains("U+FEFF")), "{d}");
+}
