@@ -44,6 +44,9 @@ pub(crate) fn prove_nonzero(cas: &mut Cas, e: Id, vars: &[Id]) -> Option<String>
     if !is_small(cas, e) {
         return None;
     }
+    if cas.as_const(e).is_some_and(|q| !q.is_zero()) {
+        return Some("it is a nonzero constant".to_string());
+    }
     let s = cas.simplify(e)?;
     if let Some(q) = cas.as_const(s.numerator) {
         return (!q.is_zero()).then(|| "its numerator is a nonzero constant".to_string());
@@ -66,7 +69,7 @@ pub(crate) fn prove_nonzero(cas: &mut Cas, e: Id, vars: &[Id]) -> Option<String>
     positive_by_gram(&p.scale(&sign)).then(|| {
         let which = if sign.is_negative() { "-" } else { "" };
         format!(
-            "its numerator is {which}z^T Q z with Q positive definite (exact LDL^T) and z containing 1"
+            "exactly: its numerator is {which}z^T Q z, Q positive definite by a rational LDL^T, 1 among the monomials z"
         )
     })
 }

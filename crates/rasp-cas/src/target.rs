@@ -129,19 +129,21 @@ pub(crate) fn target_warnings(cas: &Cas, model: &Model, a: &Analysis) -> Vec<Cas
     let (region, samples) = match (&plot, state_box(model)) {
         (Some(b), _) => ("the plot box".to_string(), box_samples(b, 0x7a67_e7)),
         (None, Some(states)) => (
-            "the outputs of the simulate box".to_string(),
+            "the image of the simulate box".to_string(),
             box_samples(&states, 0x7a67_e7)
                 .iter()
                 .filter_map(|x| outputs_at(cas, a, x))
                 .collect(),
         ),
         (None, None) => (
-            "the box [-10, 10] of every output".to_string(),
+            "[-10, 10] for every output".to_string(),
             box_samples(&default_box(m), 0x7a67_e7),
         ),
     };
     let near = candidates(&sets, samples);
-    if near.iter().any(|y| sets.in_both(y)) {
+    // Descents may leave the plot box; only what lies inside it counts there.
+    let shown = |y: &Vec<f64>| plot.as_ref().is_none_or(|b| inside(y, b));
+    if near.iter().any(|y| sets.in_both(y) && shown(y)) {
         return Vec::new();
     }
     // Look further out before saying the target is missing or disjoint.

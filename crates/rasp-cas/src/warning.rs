@@ -133,7 +133,7 @@ impl fmt::Display for CasWarning {
             ),
             CasWarning::EmptyTarget { proven: true, .. } => write!(
                 f,
-                "the target set is empty: phi >= 0 everywhere (proven exactly), so no trajectory can reach it"
+                "the target set is empty: phi > 0 everywhere (proven exactly), so no trajectory can reach it"
             ),
             CasWarning::EmptyTarget {
                 proven: false,
@@ -141,11 +141,11 @@ impl fmt::Display for CasWarning {
                 ..
             } => write!(
                 f,
-                "the target set looks empty: no sampled point of {region} has phi < 0"
+                "the target set looks empty: phi < 0 at none of the points sampled in {region}"
             ),
             CasWarning::TargetDisjoint { region, .. } => write!(
                 f,
-                "the target set does not meet the safe set within {region}: no sampled point has both psi > 0 and phi < 0, so no guide set can help"
+                "the target set does not meet the safe set: psi > 0 and phi < 0 at none of the points sampled in {region}, so no guide set can help"
             ),
             CasWarning::TargetOutsidePlot { .. } => write!(
                 f,
