@@ -57,6 +57,7 @@ pub struct Loop {
     nx: usize,
     nu: usize,
     names: Vec<String>,
+    state_names: Vec<String>,
 }
 
 impl Loop {
@@ -113,6 +114,14 @@ impl Loop {
             nx: states.len(),
             nu: inputs.len(),
             names: a.output_names.clone(),
+            state_names: states
+                .iter()
+                .enumerate()
+                .map(|(i, &x)| {
+                    cas.symbol_name(x)
+                        .map_or_else(|| format!("x{}", i + 1), str::to_string)
+                })
+                .collect(),
         })
     }
 
@@ -174,6 +183,12 @@ impl ClosedLoop for Loop {
     }
     fn obstruction_points(&self) -> Vec<Vec<f64>> {
         self.marks.clone()
+    }
+    fn state_name(&self, i: usize) -> String {
+        self.state_names
+            .get(i)
+            .cloned()
+            .unwrap_or_else(|| format!("x{}", i + 1))
     }
     fn output_name(&self, i: usize) -> String {
         self.names

@@ -52,4 +52,8 @@ pub trait ClosedLoop: Sync {
     fn output_name(&self, i: usize) -> String {
         format!("y{}", i + 1)
     }
+    /// Name of state `i`, for titles that name a slice of the state space.
+    fn state_name(&self, i: usize) -> String {
+        format!("x{}", i + 1)
+    }
 }

@@ -175,99 +175,276 @@ pub fn report_json(s: &Synthesis, model_name: &str, source: &str, parse: Duratio
     v
 }
 
-/// `report.md`: the same, for people.
+/// `report.md`: the same, for people: a page of tables, exact numbers as
+/// fractions without quotes, the simulation as a table.
 pub fn report_md(report: &Value) -> String {
     let mut out = String::new();
-    let get = |k: &str| report.get(k).cloned().unwrap_or(Value::Null);
-    let _ = writeln!(
-        out,
-        "# rasp synthesis report: {}\n",
-        get("model").as_str().unwrap_or("")
-    );
-    let _ = writeln!(out, "- source: `{}`", get("source").as_str().unwrap_or(""));
-    let certified = get("certified").as_bool().unwrap_or(false);
-    let _ = writeln!(
-        out,
-        "- **{}**",
-        if certified {
-            "CERTIFIED (exact rational certificate)"
-        } else {
-            "NOT CERTIFIED"
+    let get = |k: &str| report.get(k).filter(|v| !v.is_null());
+    let text = |k: &str| get(k).map(plain).unwrap_or_default();
+    let _ = writeln!(out, "# rasp synthesis report: {}\n", text("model"));
+    let certified = get("certified").and_then(Value::as_bool).unwrap_or(false);
+    if certified {
+        let _ = writeln!(out, "**CERTIFIED**: exact rational certificate.\n");
+    } else {
+        let _ = writeln!(out, "**NOT CERTIFIED**.\n");
+    }
+    if let Some(r) = get("reason") {
+        let _ = writeln!(out, "Reason: {}\n", plain(r));
+    }
+    let _ = writeln!(out, "Model file: `{}`\n", text("source"));
+
+    let _ = writeln!(out, "## System\n");
+    let mut rows = vec![
+        ("relative degree", braces(get("relative_degree"))),
+        ("det A(x)", code(&text("decoupling_det"))),
+        ("internal dynamics", format!("dimension {}", text("internal_dynamics_dim"))),
+        ("guiding function", code(&text("guiding_function"))),
+    ];
+    if let Some(g) = get("guide") {
+        rows.push(("guide", code(&plain(g))));
+    }
+    // Coverage means something only for a certified set.
+    if let (true, Some(c)) = (certified, get("coverage").and_then(Value::as_f64)) {
+        rows.push(("coverage of the safe set", format!("{:.1}%", 100.0 * c)));
+    }
+    table(&mut out, ("", ""), &rows);
+    let warnings: Vec<&Value> = get("warnings").and_then(Value::as_array).into_iter().flatten().collect();
+    if !warnings.is_empty() {
+        let _ = writeln!(out, "### Warnings\n");
+        for w in warnings {
+            let _ = writeln!(out, "- {}", plain(w));
         }
-    );
-    if let Some(r) = report.get("reason").and_then(Value::as_str) {
-        let _ = writeln!(out, "- reason: {r}");
+        let _ = writeln!(out);
     }
-    let _ = writeln!(out, "- relative degree: {}", get("relative_degree"));
-    let _ = writeln!(
-        out,
-        "- det A(x) = `{}`",
-        get("decoupling_det").as_str().unwrap_or("")
-    );
-    let _ = writeln!(
-        out,
-        "- internal dynamics dimension: {}",
-        get("internal_dynamics_dim")
-    );
-    for w in get("warnings").as_array().into_iter().flatten() {
-        let _ = writeln!(out, "- warning: {}", w.as_str().unwrap_or(""));
+
+    if let Some(sos) = get("sos") {
+        let _ = writeln!(out, "## Step one: k1 by SOS\n");
+        let labels = [
+            ("status", "status"),
+            ("detail", "detail"),
+            ("lambda", "lambda"),
+            ("lambda_max", "largest feasible lambda"),
+            ("margin", "margin"),
+            ("delta", "delta"),
+            ("basis_sizes", "Gram matrix sides"),
+            ("iterations", "solver iterations"),
+        ];
+        table(&mut out, ("", ""), &fields(sos, &labels));
     }
-    let _ = writeln!(
-        out,
-        "- guiding function: `{}`",
-        get("guiding_function").as_str().unwrap_or("")
-    );
-    if let Some(g) = report.get("guide").and_then(Value::as_str) {
-        let _ = writeln!(out, "- guide: `{g}`");
+    if let Some(b) = get("backstepping") {
+        let _ = writeln!(out, "## Step two: backstepping\n");
+        let rows = vec![
+            ("identity check", text("identity_check")),
+            ("lambda", plain(&b["lambda"])),
+            ("mu (per chain)", per_chain(&b["mu"])),
+            ("kappa (per chain)", per_chain(&b["kappa"])),
+        ];
+        table(&mut out, ("", ""), &rows);
     }
-    if let Some(c) = report.get("coverage").and_then(Value::as_f64) {
-        let _ = writeln!(out, "- coverage of the safe set: {:.1}%", 100.0 * c);
-    }
-    if let Some(sos) = report.get("sos") {
-        let _ = writeln!(out, "\n## Step one (SOS)\n");
-        for k in [
-            "status",
-            "detail",
-            "lambda",
-            "lambda_max",
-            "margin",
-            "delta",
-            "basis_sizes",
-            "iterations",
-        ] {
-            if let Some(x) = sos.get(k).filter(|x| !x.is_null()) {
-                let _ = writeln!(
-                    out,
-                    "- {k}: {}",
-                    x.as_str()
-                        .map(str::to_string)
-                        .unwrap_or_else(|| x.to_string())
-                );
+    if let Some(sim) = get("simulation") {
+        let _ = writeln!(out, "## Closed-loop simulation\n");
+        let labels = [
+            ("requested", "trajectories requested"),
+            ("samples", "trajectories simulated"),
+            ("attempts", "initial states drawn"),
+            ("acceptance_rate", "share of drawn states in the certified set"),
+            ("reached", "reached the target"),
+            ("left_safe_set", "left the safe set"),
+            ("certificate_violations", "certificate violations"),
+            ("singular", "stopped at a singular A(x)"),
+            ("non_finite", "non-finite values"),
+            ("stalled", "stalled"),
+            ("step_limit", "hit the step limit"),
+            ("timed_out", "timed out"),
+            ("mean_time_to_target", "mean time to target"),
+            ("max_time_to_target", "longest time to target"),
+            ("min_psi_margin", "smallest psi along the trajectories"),
+            ("max_abs_u", "largest |u|"),
+            ("horizon", "horizon"),
+            ("seed", "seed"),
+        ];
+        let mut rows = fields(sim, &labels);
+        // Keys this page does not know yet are shown under their own names.
+        if let Some(obj) = sim.as_object() {
+            for (k, v) in obj {
+                if k != "plots" && !v.is_null() && labels.iter().all(|(key, _)| key != k) {
+                    rows.push((k.as_str(), plain(v)));
+                }
             }
         }
-    }
-    if let Some(b) = report.get("backstepping") {
-        let _ = writeln!(
-            out,
-            "\n## Step two (backstepping)\n\n- identity check: {}\n- lambda: {}\n- mu: {}\n- kappa: {}",
-            get("identity_check").as_str().unwrap_or(""),
-            b["lambda"],
-            b["mu"],
-            b["kappa"]
-        );
-    }
-    if let Some(sim) = report.get("simulation") {
-        let _ = writeln!(
-            out,
-            "\n## Closed-loop simulation\n\n```json\n{}\n```",
-            serde_json::to_string_pretty(sim).unwrap_or_default()
-        );
-    }
-    let _ = writeln!(out, "\n## Stage times (ms)\n\n| stage | ms |\n|---|---|");
-    if let Some(t) = report.get("times_ms").and_then(Value::as_object) {
-        for (k, v) in t {
-            let _ = writeln!(out, "| {k} | {v} |");
+        table(&mut out, ("quantity", "value"), &rows);
+        let plots: Vec<String> = sim["plots"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter_map(Value::as_str)
+            .filter(|p| p.ends_with(".svg"))
+            .map(|p| format!("[{p}]({p})"))
+            .collect();
+        if !plots.is_empty() {
+            let _ = writeln!(out, "Plots: {}\n", plots.join(", "));
         }
     }
+    if let Some(t) = get("times_ms").and_then(Value::as_object) {
+        let _ = writeln!(out, "## Stage times\n");
+        let rows: Vec<(&str, String)> = t.iter().map(|(k, v)| (k.as_str(), plain(v))).collect();
+        table(&mut out, ("stage", "ms"), &rows);
+    }
     out
+}
+
+/// A JSON value as text for people: strings without quotes, floats to four
+/// significant digits, lists in brackets.
+fn plain(v: &Value) -> String {
+    match v {
+        Value::Null => "-".to_string(),
+        Value::String(s) => s.clone(),
+        Value::Number(n) => match (n.as_i64(), n.as_f64()) {
+            (Some(i), _) => i.to_string(),
+            (None, Some(x)) => significant(x),
+            _ => n.to_string(),
+        },
+        Value::Array(items) => {
+            let inner: Vec<String> = items.iter().map(plain).collect();
+            format!("[{}]", inner.join(", "))
+        }
+        other => other.to_string(),
+    }
+}
+
+/// Four significant digits, without an exponent for ordinary magnitudes.
+fn significant(x: f64) -> String {
+    if x == x.trunc() && x.abs() < 1e15 {
+        return format!("{}", x as i64);
+    }
+    if !x.is_finite() {
+        return x.to_string();
+    }
+    let magnitude = x.abs().log10().floor();
+    if (-4.0..6.0).contains(&magnitude) {
+        let decimals = (3.0 - magnitude).max(0.0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+/// `[2, 2]` as `{2, 2}`, the notation of the vector relative degree.
+fn braces(v: Option<&Value>) -> String {
+    let items: Vec<String> = v
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+        .map(plain)
+        .collect();
+    format!("{{{}}}", items.join(", "))
+}
+
+/// Per-chain gains `[[1], [2, 3]]` as `chain 1: 1; chain 2: 2, 3`.
+fn per_chain(v: &Value) -> String {
+    let chains: Vec<String> = v
+        .as_array()
+        .into_iter()
+        .flatten()
+        .enumerate()
+        .map(|(i, c)| {
+            let levels: Vec<String> = c.as_array().into_iter().flatten().map(plain).collect();
+            format!("chain {}: {}", i + 1, levels.join(", "))
+        })
+        .collect();
+    if chains.is_empty() {
+        plain(v)
+    } else {
+        chains.join("; ")
+    }
+}
+
+/// Inline code, unless empty.
+fn code(s: &str) -> String {
+    if s.is_empty() {
+        "-".to_string()
+    } else {
+        format!("`{s}`")
+    }
+}
+
+/// The labelled fields of an object that are present, in label order.
+fn fields<'a>(obj: &Value, labels: &[(&str, &'a str)]) -> Vec<(&'a str, String)> {
+    labels
+        .iter()
+        .filter_map(|(key, label)| {
+            let v = obj.get(*key).filter(|v| !v.is_null())?;
+            let shown = match (*key, v) {
+                ("basis_sizes", Value::Array(items)) => items
+                    .iter()
+                    .map(|pair| match pair.as_array().map(Vec::as_slice) {
+                        Some([name, side]) => format!("{} {}", plain(name), plain(side)),
+                        _ => plain(pair),
+                    })
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                ("acceptance_rate", Value::Number(n)) => {
+                    format!("{:.1}%", 100.0 * n.as_f64().unwrap_or(f64::NAN))
+                }
+                _ => plain(v),
+            };
+            Some((*label, shown))
+        })
+        .collect()
+}
+
+/// A two-column Markdown table (cells with `|` escaped).
+fn table(out: &mut String, head: (&str, &str), rows: &[(&str, String)]) {
+    let cell = |s: &str| s.replace('|', "\\|");
+    let _ = writeln!(out, "| {} | {} |\n|---|---|", cell(head.0), cell(head.1));
+    for (k, v) in rows {
+        let _ = writeln!(out, "| {} | {} |", cell(k), cell(v));
+    }
+    let _ = writeln!(out);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_page_has_tables_and_unquoted_exact_numbers() {
+        let report = json!({
+            "model": "m",
+            "certified": true,
+            "source": "m.rasp",
+            "relative_degree": [2, 2],
+            "decoupling_det": "-v",
+            "internal_dynamics_dim": 0,
+            "guiding_function": "psi",
+            "coverage": 0.5,
+            "warnings": ["w"],
+            "sos": { "status": "certified", "lambda": "1/50000", "margin": 1.1036e-5,
+                     "basis_sizes": [["s0", 3], ["sigma", 6]] },
+            "identity_check": "passed",
+            "backstepping": { "lambda": "1/50000", "mu": [["1"], ["2"]], "kappa": [["-1/2"], ["-1/2"]] },
+            "simulation": { "reached": 100, "samples": 100, "max_abs_u": 1523.8, "new_key": 7,
+                            "plots": ["a.svg", "a.png"] },
+            "times_ms": { "cas": 1.5 },
+        });
+        let page = report_md(&report);
+        assert!(page.contains("| lambda | 1/50000 |"), "{page}");
+        assert!(!page.contains("\"1/50000\""), "{page}");
+        assert!(page.contains("| relative degree | {2, 2} |"), "{page}");
+        assert!(page.contains("| Gram matrix sides | s0 3, sigma 6 |"), "{page}");
+        assert!(page.contains("| mu (per chain) | chain 1: 1; chain 2: 2 |"), "{page}");
+        assert!(page.contains("| reached the target | 100 |"), "{page}");
+        assert!(page.contains("| largest \\|u\\| | 1524 |"), "{page}");
+        assert!(page.contains("| new_key | 7 |"), "{page}");
+        assert!(page.contains("[a.svg](a.svg)") && !page.contains("a.png"), "{page}");
+        assert!(page.contains("| coverage of the safe set | 50.0% |"), "{page}");
+        assert!(!page.contains("```json"), "{page}");
+    }
+
+    #[test]
+    fn an_uncertified_page_has_no_coverage() {
+        let page = report_md(&json!({ "model": "m", "certified": false, "coverage": 1.0 }));
+        assert!(page.contains("**NOT CERTIFIED**"), "{page}");
+        assert!(!page.contains("coverage"), "{page}");
+    }
 }

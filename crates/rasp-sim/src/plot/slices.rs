@@ -37,6 +37,55 @@ pub fn plot_slices(
     write_figure(dir, &opts.file("slices"), &svg, opts.png_scale)
 }
 
+/// "slice x2 = x4 = 0": the states the slice holds fixed, grouped by value,
+/// found by mapping a few outputs of the window to states.
+fn slice_name(
+    loop_: &dyn ClosedLoop,
+    slice: &(dyn Fn(&[f64], &mut [f64]) + Sync),
+    window: [(f64, f64); 2],
+) -> String {
+    let [(a0, a1), (b0, b1)] = window;
+    let probes = [[a0, b0], [a1, b0], [a0, b1], [(a0 + a1) / 2.0, (b0 + b1) / 3.0]];
+    let states: Vec<Vec<f64>> = probes
+        .iter()
+        .map(|y| {
+            let mut x = vec![0.0; loop_.nx()];
+            slice(y, &mut x);
+            x
+        })
+        .collect();
+    // (value, names) in state order of first appearance.
+    let mut fixed: Vec<(f64, Vec<String>)> = Vec::new();
+    for i in 0..loop_.nx() {
+        let v = states[0][i];
+        if !states.iter().all(|x| x[i] == v) {
+            continue;
+        }
+        let name = loop_.state_name(i);
+        match fixed.iter_mut().find(|(w, _)| *w == v) {
+            Some((_, names)) => names.push(name),
+            None => fixed.push((v, vec![name])),
+        }
+    }
+    if fixed.is_empty() {
+        return "slice".to_string();
+    }
+    let parts: Vec<String> = fixed
+        .iter()
+        .map(|(v, names)| format!("{} = {}", names.join(" = "), short_value(*v)))
+        .collect();
+    format!("slice {}", parts.join(", "))
+}
+
+/// A fixed coordinate for a title: integers plainly, others to 4 digits.
+fn short_value(v: f64) -> String {
+    if v == v.trunc() && v.abs() < 1e15 {
+        format!("{}", v as i64)
+    } else {
+        format!("{v:.4}")
+    }
+}
+
 fn slices_svg(
     loop_: &dyn ClosedLoop,
     slice: &(dyn Fn(&[f64], &mut [f64]) + Sync),
@@ -80,7 +129,10 @@ fn slices_svg(
     svg_figure(width, height, |root| {
         let (mut chart, scale) = plane_chart(
             root,
-            opts.title("certified set {Ψ > 0} on the slice, for several μ"),
+            opts.title(&format!(
+                "certified set {{Ψ > 0}} on the {}, for several μ",
+                slice_name(loop_, slice, window)
+            )),
             window,
         )?;
         let pad = seam_pad(scale, psi.cell());
