@@ -121,7 +121,7 @@ fn slices_for_several_mu() {
         &files,
         dir.path(),
         "di_slices",
-        &["μ = 0.25", "μ = 1", "μ = 4", "ψ = 0"],
+        &["μ = 0.25", "μ = 1", "μ = 4", "ψ = 0", "slice x2 = x4 = 0"],
     );
     // Without a window there is nothing to frame the slice with.
     let no_window = PlotOptions {
