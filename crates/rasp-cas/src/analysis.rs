@@ -257,6 +257,7 @@ pub fn analyse_system(cas: &mut Cas, sys: &ControlSystem) -> Result<SystemAnalys
             ZeroVerdict::Undetermined { reason } => errors.push(CasError::Undetermined {
                 what: what(),
                 reason: reason.clone(),
+                span: sys.xdot_spans.get(*i).copied().flatten(),
             }),
         }
     }
@@ -291,6 +292,7 @@ pub fn analyse_system(cas: &mut Cas, sys: &ControlSystem) -> Result<SystemAnalys
                 errors.push(CasError::Undetermined {
                     what: format!("L_g L_f^{} {}", r - 1, sys.output_names[i]),
                     reason,
+                    span: sys.output_spans.get(i).copied().flatten(),
                 });
                 break;
             }
@@ -353,6 +355,7 @@ pub fn analyse_system(cas: &mut Cas, sys: &ControlSystem) -> Result<SystemAnalys
             return Err(vec![CasError::Undetermined {
                 what: "det A(x)".into(),
                 reason,
+                span: covering(&sys.output_spans),
             }]);
         }
         ZeroVerdict::NonZero { .. } => {}

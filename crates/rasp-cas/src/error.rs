@@ -67,6 +67,8 @@ pub enum CasError {
         what: String,
         /// Why.
         reason: String,
+        /// The source of the expression (an equation or the outputs).
+        span: Option<Span>,
     },
     /// Matrix shapes do not fit.
     #[error("matrix shape mismatch: {0}")]
@@ -87,6 +89,7 @@ impl CasError {
             | CasError::RelativeDegreeNotReached { span, .. }
             | CasError::NotPolynomial { span, .. }
             | CasError::RelativeDegreeNotDefined { span, .. }
+            | CasError::Undetermined { span, .. }
             | CasError::Undefined { span, .. } => *span,
             _ => None,
         }

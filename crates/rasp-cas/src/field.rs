@@ -1,5 +1,6 @@
-//! The two fields the zero test evaluates in: integers modulo the Mersenne
-//! prime 2^61 - 1, and exact rationals.
+//! The fields the zero test evaluates in: integers modulo the Mersenne
+//! prime 2^61 - 1, its quadratic extension (where every constant has a
+//! square root), and exact rationals.
 
 use num_bigint::BigInt;
 use num_integer::Integer;
@@ -118,6 +119,87 @@ impl Field for Fp {
     }
     fn random(rng: &mut impl Rng) -> Self {
         Fp(rng.gen_range(0..P61))
+    }
+    fn sample_set_size() -> f64 {
+        P61 as f64
+    }
+}
+
+/// An element `re + im i` of `F_p[i] / (i^2 + 1)`, a field because `-1` is
+/// not a square modulo `p = 3 (mod 4)`. Every element of `F_p` has a square
+/// root here, so `sqrt(3)` (3 is not a square modulo `p`) can be evaluated.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub(crate) struct Fp2 {
+    re: Fp,
+    im: Fp,
+}
+
+impl Field for Fp2 {
+    fn from_q(q: &Q) -> Option<Self> {
+        Some(Fp2 {
+            re: Fp::from_q(q)?,
+            im: Fp(0),
+        })
+    }
+    fn zero() -> Self {
+        Fp2 {
+            re: Fp(0),
+            im: Fp(0),
+        }
+    }
+    fn one() -> Self {
+        Fp2 {
+            re: Fp(1),
+            im: Fp(0),
+        }
+    }
+    fn add(&self, o: &Self) -> Self {
+        Fp2 {
+            re: self.re.add(&o.re),
+            im: self.im.add(&o.im),
+        }
+    }
+    fn sub(&self, o: &Self) -> Self {
+        Fp2 {
+            re: self.re.sub(&o.re),
+            im: self.im.sub(&o.im),
+        }
+    }
+    fn mul(&self, o: &Self) -> Self {
+        Fp2 {
+            re: self.re.mul(&o.re).sub(&self.im.mul(&o.im)),
+            im: self.re.mul(&o.im).add(&self.im.mul(&o.re)),
+        }
+    }
+    fn inv(&self) -> Option<Self> {
+        // 1 / (a + b i) = (a - b i) / (a^2 + b^2); the norm vanishes only at 0.
+        let n = self.re.mul(&self.re).add(&self.im.mul(&self.im)).inv()?;
+        Some(Fp2 {
+            re: self.re.mul(&n),
+            im: self.im.neg().mul(&n),
+        })
+    }
+    fn is_zero(&self) -> bool {
+        self.re.is_zero() && self.im.is_zero()
+    }
+    fn sqrt(&self) -> Option<Self> {
+        // Only roots of the prime field's elements are needed: a, or i t with t^2 = -a.
+        if !self.im.is_zero() {
+            return None;
+        }
+        match self.re.sqrt() {
+            Some(r) => Some(Fp2 { re: r, im: Fp(0) }),
+            None => Some(Fp2 {
+                re: Fp(0),
+                im: self.re.neg().sqrt()?,
+            }),
+        }
+    }
+    fn random(rng: &mut impl Rng) -> Self {
+        Fp2 {
+            re: Fp::random(rng),
+            im: Fp(0),
+        }
     }
     fn sample_set_size() -> f64 {
         P61 as f64

@@ -39,7 +39,8 @@ fn is_small(cas: &Cas, id: Id) -> bool {
     cas.tree_size(&[id]) <= PROOF_TREE_LIMIT
 }
 
-/// A proof, in words, that `e` (an expression in `vars`) vanishes nowhere.
+/// A proof, in words, that `e` (an expression in `vars`, not identically
+/// zero) vanishes nowhere.
 pub(crate) fn prove_nonzero(cas: &mut Cas, e: Id, vars: &[Id]) -> Option<String> {
     if !is_small(cas, e) {
         return None;
@@ -56,6 +57,14 @@ pub(crate) fn prove_nonzero(cas: &mut Cas, e: Id, vars: &[Id]) -> Option<String>
             "its numerator has a nonzero constant term and only even powers with coefficients of that sign"
                 .to_string(),
         );
+    }
+    // A numerator free of the variables (`sqrt(3)`, `pi`) is a constant, and
+    // the caller has found `e` not identically zero; the value confirms it.
+    let reachable = cas.reachable(&[s.numerator]);
+    if !vars.iter().any(|v| reachable.contains(v)) {
+        let value = cas.eval_f64(&[s.numerator], &[])[0];
+        return (value.is_finite() && value.abs() > 1e-9)
+            .then(|| "its numerator is a nonzero constant".to_string());
     }
     if !is_small(cas, s.numerator) {
         return None;

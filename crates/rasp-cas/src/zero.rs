@@ -36,7 +36,7 @@ use rasp_poly::Q;
 
 use crate::atoms::AtomKey;
 use crate::cas::Cas;
-use crate::field::{Field, Fp};
+use crate::field::{Field, Fp, Fp2};
 use crate::node::{Fun, Id, Node};
 
 /// Settings of the zero test.
@@ -182,6 +182,19 @@ impl Cas {
             );
             for (z, k) in zeros.iter_mut().zip(z2) {
                 *z += k;
+            }
+        }
+        // A square root of a constant that is not a square modulo p makes
+        // every point of F_p singular; the extension field has the root.
+        if plan.sqrt_count > 0 && (0..roots.len()).any(|k| out[k].is_none() && zeros[k] == 0) {
+            let mut z2 = vec![0u32; roots.len()];
+            let mut f2 = vec![0u32; roots.len()];
+            self.run_trials::<Fp2>(
+                &plan, roots, trials, &mut rng, &mut out, &mut bound, &mut z2, &mut f2,
+            );
+            for k in 0..roots.len() {
+                zeros[k] += z2[k];
+                failures[k] += f2[k];
             }
         }
         let mut verdicts = Vec::with_capacity(roots.len());
