@@ -94,7 +94,10 @@ fn a_determinant_of_one_plus_squares_is_proven_nonsingular_and_dubins_still_warn
     assert_eq!(code, 0, "{v}");
     assert!(v["singular_set"].is_null(), "{v}");
     assert!(
-        v["nonsingular"].as_str().unwrap().contains("positive definite"),
+        v["nonsingular"]
+            .as_str()
+            .unwrap()
+            .contains("positive definite"),
         "{v}"
     );
     assert!(
@@ -110,10 +113,18 @@ fn a_determinant_of_one_plus_squares_is_proven_nonsingular_and_dubins_still_warn
     let located = dubins["located_warnings"].as_array().unwrap();
     let singular = located
         .iter()
-        .find(|w| w["message"].as_str().unwrap().contains("singular where v = 0"))
+        .find(|w| {
+            w["message"]
+                .as_str()
+                .unwrap()
+                .contains("singular where v = 0")
+        })
         .unwrap_or_else(|| panic!("dubins warns about v = 0: {dubins}"));
     // `output y1 = x1, y2 = x2` on line 15, from column 13.
-    assert_eq!((singular["line"].as_u64(), singular["column"].as_u64()), (Some(15), Some(13)));
+    assert_eq!(
+        (singular["line"].as_u64(), singular["column"].as_u64()),
+        (Some(15), Some(13))
+    );
 }
 
 #[test]
@@ -121,14 +132,27 @@ fn analysis_errors_point_at_the_equation_that_causes_them() {
     for (file, needle, line, column) in [
         ("tests/systems/not_affine.rasp", "not affine", 6, 11),
         ("tests/corpus/analysis/log_of_zero.rasp", "logarithm", 4, 11),
-        ("tests/corpus/analysis/tan_at_pole.rasp", "division by zero", 5, 11),
-        ("tests/systems/singular_everywhere.rasp", "singular everywhere", 8, 13),
+        (
+            "tests/corpus/analysis/tan_at_pole.rasp",
+            "division by zero",
+            5,
+            11,
+        ),
+        (
+            "tests/systems/singular_everywhere.rasp",
+            "singular everywhere",
+            8,
+            13,
+        ),
         ("tests/corpus/analysis/exponent_limit.rasp", "1048576", 5, 5),
     ] {
         let (code, v) = check(file);
         assert_eq!(code, 1, "{file}: {v}");
         let e = &v["errors"][0];
-        assert!(e["message"].as_str().unwrap().contains(needle), "{file}: {v}");
+        assert!(
+            e["message"].as_str().unwrap().contains(needle),
+            "{file}: {v}"
+        );
         assert_eq!(
             (e["line"].as_u64(), e["column"].as_u64()),
             (Some(line), Some(column)),

@@ -105,7 +105,10 @@ pub fn analyse(model: &Model, cas: &mut Cas) -> Result<Analysis, Vec<CasError>> 
         .iter()
         .map(|(site, reason)| {
             let (what, span) = match *site {
-                Site::Let(i) => (format!("`{}`", model.lets[i].name), Some(model.lets[i].span)),
+                Site::Let(i) => (
+                    format!("`{}`", model.lets[i].name),
+                    Some(model.lets[i].span),
+                ),
                 Site::Dynamics(i) => (
                     format!("der({})", model.states[i].name),
                     sys.xdot_spans.get(i).copied().flatten(),
@@ -160,8 +163,11 @@ pub fn analyse(model: &Model, cas: &mut Cas) -> Result<Analysis, Vec<CasError>> 
         guide,
         domain,
     };
-    sys.warnings.extend(crate::poles::pole_warnings(cas, model, &analysis, &low.xdot));
-    sys.warnings.extend(crate::target::target_warnings(cas, model, &analysis));
+    sys.warnings.extend(crate::poles::pole_warnings(
+        cas, model, &analysis, &low.xdot,
+    ));
+    sys.warnings
+        .extend(crate::target::target_warnings(cas, model, &analysis));
     analysis.system = sys;
     Ok(analysis)
 }

@@ -41,7 +41,9 @@ impl std::fmt::Display for UndefinedReason {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             UndefinedReason::DivisionByZero => write!(f, "a division by zero"),
-            UndefinedReason::LogNotPositive => write!(f, "the logarithm of a number that is not positive"),
+            UndefinedReason::LogNotPositive => {
+                write!(f, "the logarithm of a number that is not positive")
+            }
             UndefinedReason::SqrtNegative => write!(f, "the square root of a negative number"),
             UndefinedReason::ExponentTooLarge => write!(
                 f,

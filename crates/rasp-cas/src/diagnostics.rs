@@ -13,13 +13,17 @@ pub fn error_diagnostics(errors: &[CasError]) -> Diagnostics {
             .map(|e| {
                 let d = Diagnostic::new(e.span().unwrap_or_default(), e.to_string());
                 match e {
-                    CasError::NotAffine { .. } => d
-                        .with_primary("not affine in the inputs")
-                        .with_help("write the equation as f(x) + g(x) u: inputs appear only linearly"),
+                    CasError::NotAffine { .. } => {
+                        d.with_primary("not affine in the inputs").with_help(
+                            "write the equation as f(x) + g(x) u: inputs appear only linearly",
+                        )
+                    }
                     CasError::Undefined { .. } => d.with_primary("undefined"),
-                    CasError::RelativeDegreeNotDefined { .. } => d
-                        .with_primary("these outputs")
-                        .with_help("choose outputs whose derivatives are steered by independent inputs"),
+                    CasError::RelativeDegreeNotDefined { .. } => {
+                        d.with_primary("these outputs").with_help(
+                            "choose outputs whose derivatives are steered by independent inputs",
+                        )
+                    }
                     CasError::RelativeDegreeNotReached { .. } => d
                         .with_primary("no input reaches this output")
                         .with_help("choose an output that the inputs influence"),
@@ -38,7 +42,9 @@ pub fn warning_diagnostics(warnings: &[CasWarning]) -> Diagnostics {
             .filter_map(|w| {
                 let span = w.span()?;
                 let label = match w {
-                    CasWarning::Singular { .. } | CasWarning::MaybeSingular { .. } => "these outputs",
+                    CasWarning::Singular { .. } | CasWarning::MaybeSingular { .. } => {
+                        "these outputs"
+                    }
                     CasWarning::InternalDynamics { .. } => "not steered",
                     CasWarning::Pole { .. } => "pole",
                     CasWarning::EmptyTarget { .. }

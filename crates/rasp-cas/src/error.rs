@@ -99,7 +99,9 @@ impl CasError {
 fn undefined_message(what: &str, reason: &Option<UndefinedReason>) -> String {
     match reason {
         Some(r) => format!("{what} is undefined: it contains {r}"),
-        None => format!("{what} is undefined (a division by zero or a function outside its domain)"),
+        None => {
+            format!("{what} is undefined (a division by zero or a function outside its domain)")
+        }
     }
 }
 

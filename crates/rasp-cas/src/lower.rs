@@ -76,18 +76,23 @@ impl Cas {
             outputs: &outputs,
             slots: &slots,
         };
-        let mut lower_all = |cas: &mut Cas, exprs: &mut dyn Iterator<Item = &Expr>, site: fn(usize) -> Site| {
-            let mut ids = Vec::new();
-            for (i, e) in exprs.enumerate() {
-                ids.push(cas.lower_expr(e, &scope));
-                if let Some(reason) = cas.take_undefined_reason() {
-                    undefined.push((site(i), reason));
+        let mut lower_all =
+            |cas: &mut Cas, exprs: &mut dyn Iterator<Item = &Expr>, site: fn(usize) -> Site| {
+                let mut ids = Vec::new();
+                for (i, e) in exprs.enumerate() {
+                    ids.push(cas.lower_expr(e, &scope));
+                    if let Some(reason) = cas.take_undefined_reason() {
+                        undefined.push((site(i), reason));
+                    }
                 }
-            }
-            ids
-        };
+                ids
+            };
         let xdot = lower_all(self, &mut model.dynamics.iter(), Site::Dynamics);
-        let h = lower_all(self, &mut model.outputs.iter().map(|(_, e)| e), Site::Output);
+        let h = lower_all(
+            self,
+            &mut model.outputs.iter().map(|(_, e)| e),
+            Site::Output,
+        );
         Lowered {
             states,
             inputs,

@@ -218,6 +218,10 @@ mod tests {
         assert!(!positive_by_gram(&poly(&[(&[0], 1), (&[2], -1)])));
         assert!(!positive_by_gram(&poly(&[(&[0, 0], 1), (&[1, 1], 1)])));
         // (x^2 - 1)^2 = 1 - 2 x^2 + x^4 is zero at x = 1.
-        assert!(!positive_by_gram(&poly(&[(&[0], 1), (&[2], -2), (&[4], 1)])));
+        assert!(!positive_by_gram(&poly(&[
+            (&[0], 1),
+            (&[2], -2),
+            (&[4], 1)
+        ])));
     }
 }

@@ -139,7 +139,11 @@ impl Probe<'_> {
             if d == 0.0 {
                 return Some(x);
             }
-            let side = if d > 0.0 { &mut positive } else { &mut negative };
+            let side = if d > 0.0 {
+                &mut positive
+            } else {
+                &mut negative
+            };
             if side.len() < MAX_CROSSINGS {
                 side.push(x);
             }

@@ -87,7 +87,10 @@ impl fmt::Display for CheckSummary {
             writeln!(f, "A(x) is singular where {s}")?;
         }
         if let Some(proof) = &self.nonsingular {
-            writeln!(f, "A(x) is nonsingular everywhere: det A(x) never vanishes ({proof})")?;
+            writeln!(
+                f,
+                "A(x) is nonsingular everywhere: det A(x) never vanishes ({proof})"
+            )?;
         }
         writeln!(
             f,

@@ -167,7 +167,13 @@ pub(crate) fn target_warnings(cas: &Cas, model: &Model, a: &Analysis) -> Vec<Cas
 
 /// `h(x)` at a state, when finite.
 fn outputs_at(cas: &Cas, a: &Analysis, x: &[f64]) -> Option<Vec<f64>> {
-    let point: Vec<_> = a.system.states.iter().copied().zip(x.iter().copied()).collect();
+    let point: Vec<_> = a
+        .system
+        .states
+        .iter()
+        .copied()
+        .zip(x.iter().copied())
+        .collect();
     let y = cas.eval_f64(&a.system.h, &point);
     y.iter().all(|v| v.is_finite()).then_some(y)
 }

@@ -154,3 +154,23 @@ impl fmt::Display for CasWarning {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn too_large_to_print_only_when_it_was_not_printed() {
+        let w = |printed| {
+            CasWarning::MaybeSingular {
+                dag_nodes: 9000,
+                printed,
+                span: None,
+            }
+            .to_string()
+        };
+        assert!(w(false).contains("too large to print"), "{}", w(false));
+        assert!(!w(true).contains("too large to print"), "{}", w(true));
+        assert!(w(true).contains("could not simplify"), "{}", w(true));
+    }
+}

@@ -11,8 +11,12 @@ fn rendered(path: &Path) -> String {
         "analysis/{}",
         path.file_name().and_then(|s| s.to_str()).unwrap_or("")
     );
-    let model = rasp_dsl::parse_model(&source, &shown)
-        .unwrap_or_else(|d| panic!("{shown} should parse:\n{}", d.render(&source, &shown, false)));
+    let model = rasp_dsl::parse_model(&source, &shown).unwrap_or_else(|d| {
+        panic!(
+            "{shown} should parse:\n{}",
+            d.render(&source, &shown, false)
+        )
+    });
     let mut cas = rasp_cas::Cas::new();
     match rasp_cas::analyse(&model, &mut cas) {
         Ok(a) => {

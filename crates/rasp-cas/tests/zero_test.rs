@@ -115,7 +115,10 @@ fn singular_everywhere_is_undetermined() {
 fn square_roots_of_constants_that_are_not_squares_modulo_p_are_decided() {
     // 3 and 17 have no square root modulo 2^61 - 1; 2 has one.
     check("sqrt(3)*sqrt(3) - 3", true);
-    check("sqrt(17)/((x + y)^2 + 1) - sqrt(17)/(y^2 + 2*x*y + x^2 + 1)", true);
+    check(
+        "sqrt(17)/((x + y)^2 + 1) - sqrt(17)/(y^2 + 2*x*y + x^2 + 1)",
+        true,
+    );
     check("sqrt(3)*x - sqrt(2)*x", false);
     check("sqrt(3)*x", false);
 }

@@ -310,8 +310,8 @@ pub fn run(args: &CheckArgs) -> ExitCode {
                             println!("  warning: {w}");
                         }
                     }
-                    let color = std::io::stdout().is_terminal()
-                        && std::env::var_os("NO_COLOR").is_none();
+                    let color =
+                        std::io::stdout().is_terminal() && std::env::var_os("NO_COLOR").is_none();
                     print!("{}", warnings.render(&source, &path, color));
                 }
             }

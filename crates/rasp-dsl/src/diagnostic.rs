@@ -340,7 +340,12 @@ fn excerpt(source: &str, span: Span, text: &str, out: &mut String) {
     let width = line.to_string().len();
     let _ = writeln!(out, " {line:>width$} | {shown}");
     let underline = "^".repeat(shown_marked.min(marked.len().max(1)));
-    let _ = writeln!(out, " {:>width$} | {}{underline} {text}", "", " ".repeat(lead));
+    let _ = writeln!(
+        out,
+        " {:>width$} | {}{underline} {text}",
+        "",
+        " ".repeat(lead)
+    );
 }
 
 /// A diagnostic on a very long line, rendered without echoing the line.
@@ -363,7 +368,10 @@ fn render_long(d: &Diagnostic, source: &str, path: &str) -> String {
     let _ = writeln!(
         out,
         "   (line {line} is {} characters long; an excerpt is shown)",
-        source.lines().nth(line - 1).map_or(0, |l| l.chars().count())
+        source
+            .lines()
+            .nth(line - 1)
+            .map_or(0, |l| l.chars().count())
     );
     if let Some(help) = &d.help {
         let _ = writeln!(out, "   Help: {help}");

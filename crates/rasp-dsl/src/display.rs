@@ -199,15 +199,17 @@ pub fn render_model(model: &Model) -> String {
         .inputs
         .iter()
         .enumerate()
-        .map(|(j, u)| match model.input_limits.get(j).cloned().flatten() {
-            Some((lo, hi)) => format!(
-                "{} in [{}, {}]",
-                u.name,
-                format_rational(&lo),
-                format_rational(&hi)
-            ),
-            None => u.name.clone(),
-        })
+        .map(
+            |(j, u)| match model.input_limits.get(j).cloned().flatten() {
+                Some((lo, hi)) => format!(
+                    "{} in [{}, {}]",
+                    u.name,
+                    format_rational(&lo),
+                    format_rational(&hi)
+                ),
+                None => u.name.clone(),
+            },
+        )
         .collect();
     let _ = writeln!(
         out,

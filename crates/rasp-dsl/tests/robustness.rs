@@ -263,7 +263,10 @@ fn a_megabyte_line_is_shortened_in_the_diagnostic() {
         "{text}"
     );
     assert!(text.contains("line 3 is 1000017 characters long"), "{text}");
-    assert!(text.contains("+ nope"), "the excerpt shows the span: {text}");
+    assert!(
+        text.contains("+ nope"),
+        "the excerpt shows the span: {text}"
+    );
     assert!(text.len() < 1_000, "{} bytes:\n{text}", text.len());
 }
 

@@ -197,7 +197,10 @@ pub fn report_md(report: &Value) -> String {
     let mut rows = vec![
         ("relative degree", braces(get("relative_degree"))),
         ("det A(x)", code(&text("decoupling_det"))),
-        ("internal dynamics", format!("dimension {}", text("internal_dynamics_dim"))),
+        (
+            "internal dynamics",
+            format!("dimension {}", text("internal_dynamics_dim")),
+        ),
         ("guiding function", code(&text("guiding_function"))),
     ];
     if let Some(g) = get("guide") {
@@ -208,7 +211,11 @@ pub fn report_md(report: &Value) -> String {
         rows.push(("coverage of the safe set", format!("{:.1}%", 100.0 * c)));
     }
     table(&mut out, ("", ""), &rows);
-    let warnings: Vec<&Value> = get("warnings").and_then(Value::as_array).into_iter().flatten().collect();
+    let warnings: Vec<&Value> = get("warnings")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+        .collect();
     if !warnings.is_empty() {
         let _ = writeln!(out, "### Warnings\n");
         for w in warnings {
@@ -247,7 +254,10 @@ pub fn report_md(report: &Value) -> String {
             ("requested", "trajectories requested"),
             ("samples", "trajectories simulated"),
             ("attempts", "initial states drawn"),
-            ("acceptance_rate", "share of drawn states in the certified set"),
+            (
+                "acceptance_rate",
+                "share of drawn states in the certified set",
+            ),
             ("reached", "reached the target"),
             ("left_safe_set", "left the safe set"),
             ("certificate_violations", "certificate violations"),
@@ -431,13 +441,25 @@ mod tests {
         assert!(page.contains("| lambda | 1/50000 |"), "{page}");
         assert!(!page.contains("\"1/50000\""), "{page}");
         assert!(page.contains("| relative degree | {2, 2} |"), "{page}");
-        assert!(page.contains("| Gram matrix sides | s0 3, sigma 6 |"), "{page}");
-        assert!(page.contains("| mu (per chain) | chain 1: 1; chain 2: 2 |"), "{page}");
+        assert!(
+            page.contains("| Gram matrix sides | s0 3, sigma 6 |"),
+            "{page}"
+        );
+        assert!(
+            page.contains("| mu (per chain) | chain 1: 1; chain 2: 2 |"),
+            "{page}"
+        );
         assert!(page.contains("| reached the target | 100 |"), "{page}");
         assert!(page.contains("| largest \\|u\\| | 1524 |"), "{page}");
         assert!(page.contains("| new_key | 7 |"), "{page}");
-        assert!(page.contains("[a.svg](a.svg)") && !page.contains("a.png"), "{page}");
-        assert!(page.contains("| coverage of the safe set | 50.0% |"), "{page}");
+        assert!(
+            page.contains("[a.svg](a.svg)") && !page.contains("a.png"),
+            "{page}"
+        );
+        assert!(
+            page.contains("| coverage of the safe set | 50.0% |"),
+            "{page}"
+        );
         assert!(!page.contains("```json"), "{page}");
     }
 

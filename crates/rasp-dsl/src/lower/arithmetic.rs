@@ -165,7 +165,12 @@ impl<'s> Lowerer<'s> {
         }
     }
 
-    pub(super) fn power(&mut self, base: &Ast, exponents: &[Exponent], span: Span) -> Option<Value> {
+    pub(super) fn power(
+        &mut self,
+        base: &Ast,
+        exponents: &[Exponent],
+        span: Span,
+    ) -> Option<Value> {
         let base_value = self.lower(base);
         // Right-associative: fold the exponents from the right, all constants.
         let mut exponent: Option<(BigRational, Span)> = None;

@@ -152,5 +152,4 @@ impl<'s> Lowerer<'s> {
         self.error(d);
         None
     }
-
 }

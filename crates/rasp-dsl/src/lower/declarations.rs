@@ -340,7 +340,14 @@ impl<'s> Lowerer<'s> {
         true
     }
 
-    pub(super) fn domain(&mut self, name: &Name, lhs: &Ast, cmp: Comparison, rhs: &Ast, span: Span) {
+    pub(super) fn domain(
+        &mut self,
+        name: &Name,
+        lhs: &Ast,
+        cmp: Comparison,
+        rhs: &Ast,
+        span: Span,
+    ) {
         let subject = format!("the domain fact `{}`", name.text);
         let l = self.output_function(lhs, &subject);
         let r = self.output_function(rhs, &subject);
@@ -365,5 +372,4 @@ impl<'s> Lowerer<'s> {
             span: name.span,
         });
     }
-
 }

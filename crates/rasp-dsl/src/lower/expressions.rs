@@ -230,5 +230,4 @@ impl<'s> Lowerer<'s> {
             .map_err(|e| self.matrix_error(span, e, &[(arg_span, shape)]))
             .ok()
     }
-
 }

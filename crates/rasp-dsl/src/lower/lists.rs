@@ -97,7 +97,6 @@ impl<'s> Lowerer<'s> {
         })
     }
 
-
     pub(super) fn postfix(&mut self, base: &Ast, ops: &[Postfix]) -> Option<Value> {
         let mut value = self.lower(base);
         let mut value_span = base.span;
@@ -132,5 +131,4 @@ impl<'s> Lowerer<'s> {
         }
         value
     }
-
 }

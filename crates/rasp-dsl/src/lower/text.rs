@@ -34,9 +34,7 @@ impl<'s> Lowerer<'s> {
                 }));
         if simple { text } else { format!("({text})") }
     }
-
 }
-
 
 pub(super) fn entries_text(n: usize) -> String {
     format!("{n} entr{}", if n == 1 { "y" } else { "ies" })

@@ -45,7 +45,12 @@ fn slice_name(
     window: [(f64, f64); 2],
 ) -> String {
     let [(a0, a1), (b0, b1)] = window;
-    let probes = [[a0, b0], [a1, b0], [a0, b1], [(a0 + a1) / 2.0, (b0 + b1) / 3.0]];
+    let probes = [
+        [a0, b0],
+        [a1, b0],
+        [a0, b1],
+        [(a0 + a1) / 2.0, (b0 + b1) / 3.0],
+    ];
     let states: Vec<Vec<f64>> = probes
         .iter()
         .map(|y| {
