@@ -174,14 +174,15 @@ fn positive_definite(mut m: Vec<Vec<Q>>) -> bool {
         if !pivot.is_positive() {
             return false;
         }
-        for i in k + 1..n {
-            if m[i][k].is_zero() {
+        let (top, bottom) = m.split_at_mut(k + 1);
+        let pivot_row = &top[k];
+        for row in bottom.iter_mut() {
+            if row[k].is_zero() {
                 continue;
             }
-            let f = &m[i][k] / &pivot;
-            for j in k..n {
-                let d = &f * &m[k][j];
-                m[i][j] -= d;
+            let f = &row[k] / &pivot;
+            for (x, y) in row[k..].iter_mut().zip(&pivot_row[k..]) {
+                *x -= &f * y;
             }
         }
     }

@@ -15,7 +15,7 @@ use crate::analysis::{Analysis, CasWarning};
 use crate::cas::Cas;
 use crate::node::{Id, Node};
 use crate::nonsingular::prove_nonzero;
-use crate::sampling::{Rng, default_box, short, state_box};
+use crate::sampling::{box_points, default_box, short, state_box};
 
 /// Sampled states per model.
 const SAMPLES: usize = 2_000;
@@ -121,19 +121,11 @@ impl Probe<'_> {
 
     /// A safe state where the denominator vanishes, if sampling finds one.
     fn safe_zero(&self, bounds: &[(f64, f64)]) -> Option<Vec<f64>> {
-        let mut rng = Rng::new(0x5eed_0f_9013);
         let mut positive: Vec<Vec<f64>> = Vec::new();
         let mut negative: Vec<Vec<f64>> = Vec::new();
-        // The centre of the box first: models put their origin there.
-        let centre: Vec<f64> = bounds.iter().map(|(lo, hi)| (lo + hi) / 2.0).collect();
-        for k in 0..SAMPLES {
-            let x = if k == 0 {
-                centre.clone()
-            } else {
-                rng.point(bounds)
-            };
+        for x in box_points(bounds, 0x5EED_F913, SAMPLES) {
             let (d, psi) = self.at(&x);
-            if !(psi > 0.0) || !d.is_finite() {
+            if psi.is_nan() || psi <= 0.0 || !d.is_finite() {
                 continue;
             }
             if d == 0.0 {

@@ -34,6 +34,16 @@ impl Rng {
     }
 }
 
+/// `n` points of a box: its centre first (models put their origin there),
+/// then uniform ones from a fixed seed.
+pub(crate) fn box_points(bounds: &[(f64, f64)], seed: u64, n: usize) -> Vec<Vec<f64>> {
+    let mut rng = Rng::new(seed);
+    let centre: Vec<f64> = bounds.iter().map(|(lo, hi)| (lo + hi) / 2.0).collect();
+    let mut out = vec![centre];
+    out.extend((1..n).map(|_| rng.point(bounds)));
+    out
+}
+
 /// The box of initial states in f64, if the model gives one.
 pub(crate) fn state_box(model: &Model) -> Option<Vec<(f64, f64)>> {
     let b = model.synthesis.simulation.initial_box.as_ref()?;

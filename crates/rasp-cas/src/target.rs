@@ -14,7 +14,7 @@ use rasp_poly::{F64Poly, Poly};
 use crate::analysis::{Analysis, CasWarning};
 use crate::cas::Cas;
 use crate::nonsingular::positive_by_gram;
-use crate::sampling::{Rng, default_box, plot_box, state_box};
+use crate::sampling::{box_points, default_box, plot_box, state_box};
 
 /// Sampled points per region.
 const SAMPLES: usize = 4_000;
@@ -61,7 +61,7 @@ impl Sets {
         for _ in 0..STEPS {
             let g: Vec<f64> = self.grad_phi.iter().map(|p| p.eval(&y)).collect();
             let norm = g.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if !(norm > 1e-12) {
+            if norm.is_nan() || norm <= 1e-12 {
                 break;
             }
             loop {
@@ -102,11 +102,7 @@ fn candidates(sets: &Sets, samples: Vec<Vec<f64>>) -> Vec<Vec<f64>> {
 }
 
 fn box_samples(bounds: &[(f64, f64)], seed: u64) -> Vec<Vec<f64>> {
-    let mut rng = Rng::new(seed);
-    let centre: Vec<f64> = bounds.iter().map(|(lo, hi)| (lo + hi) / 2.0).collect();
-    let mut out = vec![centre];
-    out.extend((1..SAMPLES).map(|_| rng.point(bounds)));
-    out
+    box_points(bounds, seed, SAMPLES)
 }
 
 fn inside(y: &[f64], bounds: &[(f64, f64)]) -> bool {
@@ -127,17 +123,17 @@ pub(crate) fn target_warnings(cas: &Cas, model: &Model, a: &Analysis) -> Vec<Cas
     let m = a.outputs.len();
     let plot = plot_box(model);
     let (region, samples) = match (&plot, state_box(model)) {
-        (Some(b), _) => ("the plot box".to_string(), box_samples(b, 0x7a67_e7)),
+        (Some(b), _) => ("the plot box".to_string(), box_samples(b, 0x7A67_00E7)),
         (None, Some(states)) => (
             "the image of the simulate box".to_string(),
-            box_samples(&states, 0x7a67_e7)
+            box_samples(&states, 0x7A67_00E7)
                 .iter()
                 .filter_map(|x| outputs_at(cas, a, x))
                 .collect(),
         ),
         (None, None) => (
             "[-10, 10] for every output".to_string(),
-            box_samples(&default_box(m), 0x7a67_e7),
+            box_samples(&default_box(m), 0x7A67_00E7),
         ),
     };
     let near = candidates(&sets, samples);
@@ -147,7 +143,7 @@ pub(crate) fn target_warnings(cas: &Cas, model: &Model, a: &Analysis) -> Vec<Cas
         return Vec::new();
     }
     // Look further out before saying the target is missing or disjoint.
-    let far = candidates(&sets, box_samples(&default_box(m), 0xfa2));
+    let far = candidates(&sets, box_samples(&default_box(m), 0x0FA2));
     let both_far: Vec<&Vec<f64>> = far.iter().filter(|y| sets.in_both(y)).collect();
     match &plot {
         Some(b) if !both_far.is_empty() && both_far.iter().all(|y| !inside(y, b)) => {

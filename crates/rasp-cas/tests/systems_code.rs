@@ -59,7 +59,7 @@ fn check(
             assert_eq!(a.gamma, gamma);
             assert_eq!(a.internal_dynamics_dim, internal);
             let eq = a.warnings.iter().find_map(|w| match w {
-                CasWarning::Singular { equation } => Some(equation.as_str()),
+                CasWarning::Singular { equation, .. } => Some(equation.as_str()),
                 _ => None,
             });
             match (eq, singular) {
@@ -163,7 +163,7 @@ fn two_link_arm() {
     let a = analyse_system(&mut cas, &sys).expect("arm analyses");
     assert_eq!(a.gamma, vec![2, 2]);
     let eq = a.warnings.iter().find_map(|w| match w {
-        CasWarning::Singular { equation } => Some(equation.clone()),
+        CasWarning::Singular { equation, .. } => Some(equation.clone()),
         _ => None,
     });
     assert_eq!(
