@@ -23,10 +23,14 @@ const SAMPLES: usize = 2_000;
 const MAX_CROSSINGS: usize = 20;
 /// Bisection steps per crossing.
 const BISECTIONS: usize = 60;
+/// Distinct denominators examined per model (each costs a few thousand evaluations).
+const MAX_DENOMINATORS: usize = 8;
+/// Denominators larger than this (DAG nodes) are not examined.
+const MAX_DENOMINATOR_NODES: usize = 2_000;
 /// Denominators printed in full up to this tree size.
 const SHOWN_TREE: u64 = 200;
 
-/// One warning per equation with a pole inside the safe set.
+/// One warning per pole inside the safe set, at the first equation that has it.
 pub(crate) fn pole_warnings(
     cas: &mut Cas,
     model: &Model,
@@ -38,14 +42,17 @@ pub(crate) fn pole_warnings(
     let psi = analysis.psi.to_f64_poly();
     let h = analysis.system.h.clone();
     let mut warnings = Vec::new();
-    let mut proven: Vec<Id> = Vec::new();
+    let mut seen: Vec<Id> = Vec::new();
     for (i, &e) in xdot.iter().enumerate() {
         for base in denominators(cas, e) {
-            if proven.contains(&base) {
+            if seen.contains(&base)
+                || seen.len() >= MAX_DENOMINATORS
+                || cas.dag_size(&[base]) > MAX_DENOMINATOR_NODES
+            {
                 continue;
             }
+            seen.push(base);
             if prove_nonzero(cas, base, &states).is_some() {
-                proven.push(base);
                 continue;
             }
             let probe = Probe {
