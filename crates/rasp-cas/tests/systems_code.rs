@@ -32,7 +32,7 @@ fn system(
         xdot: xdot.iter().map(|e| expr(cas, e)).collect(),
         output_names: (1..=outputs.len()).map(|k| format!("y{k}")).collect(),
         h: outputs.iter().map(|e| expr(cas, e)).collect(),
-        state_spans: vec![None; states.len()],
+        xdot_spans: vec![None; states.len()],
         output_spans: vec![None; outputs.len()],
     }
 }
@@ -59,7 +59,7 @@ fn check(
             assert_eq!(a.gamma, gamma);
             assert_eq!(a.internal_dynamics_dim, internal);
             let eq = a.warnings.iter().find_map(|w| match w {
-                CasWarning::Singular { equation } => Some(equation.as_str()),
+                CasWarning::Singular { equation, .. } => Some(equation.as_str()),
                 _ => None,
             });
             match (eq, singular) {
@@ -157,13 +157,13 @@ fn two_link_arm() {
             expr(&mut cas, "4*cos(q1) + 4*cos(q1 + q2)"),
             expr(&mut cas, "4*sin(q1) + 4*sin(q1 + q2)"),
         ],
-        state_spans: vec![None; 4],
+        xdot_spans: vec![None; 4],
         output_spans: vec![None; 2],
     };
     let a = analyse_system(&mut cas, &sys).expect("arm analyses");
     assert_eq!(a.gamma, vec![2, 2]);
     let eq = a.warnings.iter().find_map(|w| match w {
-        CasWarning::Singular { equation } => Some(equation.clone()),
+        CasWarning::Singular { equation, .. } => Some(equation.clone()),
         _ => None,
     });
     assert_eq!(
