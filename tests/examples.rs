@@ -263,3 +263,25 @@ fn bad_input_is_reported_and_writes_nothing() {
         "no staging directory left behind"
     );
 }
+
+#[test]
+fn synth_json_prints_the_errors_of_an_invalid_model_as_check_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.rasp");
+    std::fs::write(&bad, "state x\ninput u\nder(x) = u*u\noutput y = x\nsafe psi = 1 - y^2\ntarget phi = y^2 - 1/4\n").unwrap();
+    let bad = bad.to_str().unwrap();
+    let (code, synth_out, _) = rasp(&[
+        "synth",
+        bad,
+        "--json",
+        "-o",
+        dir.path().join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    let s: serde_json::Value = serde_json::from_str(&synth_out).expect("errors as JSON");
+    let (_, check_out, _) = rasp(&["check", bad, "--json"]);
+    let c: serde_json::Value = serde_json::from_str(&check_out).unwrap();
+    assert_eq!(s["valid"], false);
+    assert_eq!(s["errors"], c["errors"]);
+    assert_eq!(s["errors"][0]["line"], 3, "{s}");
+}

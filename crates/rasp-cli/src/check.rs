@@ -261,6 +261,12 @@ pub fn render_summary(report: &CheckReport) -> String {
     out
 }
 
+/// The JSON `rasp check --json` prints for a file with these errors.
+pub fn invalid_json(path: &str, source: &str, diagnostics: &Diagnostics) -> String {
+    let report = build_report(path, source, &Err(diagnostics.clone()));
+    serde_json::to_string_pretty(&report).unwrap_or_default()
+}
+
 /// Runs `rasp check` and returns the exit status.
 pub fn run(args: &CheckArgs) -> ExitCode {
     let path = args.file.display().to_string();

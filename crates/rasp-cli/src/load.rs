@@ -37,6 +37,12 @@ pub fn stderr_color() -> bool {
 
 /// Reads and parses `file`; on failure prints what went wrong and returns the exit status.
 pub fn load(file: &Path) -> Result<Loaded, u8> {
+    load_as(file, false)
+}
+
+/// [`load`], printing the errors of an invalid model as the JSON of
+/// `rasp check --json` on stdout when `json` is set.
+pub fn load_as(file: &Path, json: bool) -> Result<Loaded, u8> {
     let path = file.display().to_string();
     let t = Instant::now();
     let source = match std::fs::read(file) {
@@ -63,9 +69,19 @@ pub fn load(file: &Path) -> Result<Loaded, u8> {
             parse_time: t.elapsed(),
         }),
         Err(d) => {
-            print_diagnostics(&d, &source, &path);
+            report_invalid(&d, &source, &path, json);
             Err(EXIT_INVALID)
         }
+    }
+}
+
+/// The errors of an invalid model: rendered on stderr, or as the JSON of
+/// `rasp check --json` on stdout.
+pub fn report_invalid(d: &Diagnostics, source: &str, path: &str, json: bool) {
+    if json {
+        println!("{}", crate::check::invalid_json(path, source, d));
+    } else {
+        print_diagnostics(d, source, path);
     }
 }
 

@@ -2,7 +2,7 @@
 
 use crate::cli::SynthArgs;
 use crate::load::{
-    EXIT_INTERNAL, EXIT_OK, EXIT_UNCERTIFIED, EXIT_USAGE, cas_diagnostics, load, print_diagnostics,
+    EXIT_INTERNAL, EXIT_OK, EXIT_UNCERTIFIED, EXIT_USAGE, cas_diagnostics, load_as, report_invalid,
 };
 use crate::output::{Outputs, check_target};
 use rasp_sos::SosError;
@@ -45,11 +45,12 @@ pub fn config(args: &SynthArgs) -> SynthConfig {
 
 /// Loads and synthesises; prints errors and returns the exit status on failure.
 pub fn run_pipeline(args: &SynthArgs) -> Result<Run, u8> {
-    let loaded = load(&args.file)?;
+    let loaded = load_as(&args.file, args.json)?;
     let synthesis = match synthesize(&loaded.model, &config(args)) {
         Ok(s) => s,
         Err(SynthError::Cas(errors)) => {
-            print_diagnostics(&cas_diagnostics(&errors), &loaded.source, &loaded.path);
+            let d = cas_diagnostics(&errors);
+            report_invalid(&d, &loaded.source, &loaded.path, args.json);
             return Err(crate::load::EXIT_INVALID);
         }
         Err(SynthError::Settings(msg)) => {
