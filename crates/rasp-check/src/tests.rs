@@ -8,8 +8,8 @@ fn poly_json(terms: &[(u32, &str)]) -> Value {
     json!({ "nvars": 1, "terms": terms.iter().map(|(e, c)| json!([[e], c])).collect::<Vec<_>>() })
 }
 
-/// `x^2 + 2x + 3 - s` is SOS with `s = 2` (an SOS variable of basis `[1]`),
-/// as `[1, x] [[1, 1], [1, 1]] [1, x]^T`; also `x - c x == 0` with `c = 1`
+/// `4x^2 + 4x + 3 - s` is SOS with `s = 2` (an SOS variable of basis `[1]`),
+/// as `[1, x] [[1, 2], [2, 4]] [1, x]^T`; also `x - c x == 0` with `c = 1`
 /// and `s - 1 >= 0`.
 fn valid() -> Value {
     json!({
@@ -23,9 +23,9 @@ fn valid() -> Value {
         "sos_variables": [ { "name": "s", "basis": [[0]], "gram": [["2"]] } ],
         "sos_constraints": [ {
             "name": "sigma",
-            "p": { "known": poly_json(&[(2, "1"), (1, "2"), (0, "3")]), "terms": [[0, poly_json(&[(0, "-1")])]] },
+            "p": { "known": poly_json(&[(2, "4"), (1, "4"), (0, "3")]), "terms": [[0, poly_json(&[(0, "-1")])]] },
             "basis": [[0], [1]],
-            "gram": [["1", "1"], ["1", "1"]]
+            "gram": [["1", "2"], ["2", "4"]]
         } ],
         "poly_equalities": [ {
             "name": "eq",
@@ -64,7 +64,7 @@ fn the_valid_certificate_checks() {
 #[test]
 fn a_changed_known_constant_breaks_the_identity() {
     let m = message(with(|v| {
-        v["sos_constraints"][0]["p"]["known"] = poly_json(&[(2, "1"), (1, "2"), (0, "4")])
+        v["sos_constraints"][0]["p"]["known"] = poly_json(&[(2, "4"), (1, "4"), (0, "4")])
     }));
     assert!(m.contains("sigma is not m^T Q m") && m.contains("[0]"), "{m}");
 }
@@ -162,12 +162,12 @@ fn monomials_must_have_the_right_length_and_be_distinct() {
 fn a_reordered_basis_breaks_the_identity() {
     let m = message(with(|v| v["sos_constraints"][0]["basis"] = json!([[1], [0]])));
     assert!(m.contains("sigma is not m^T Q m"), "{m}");
-    // x^2 + 2x + 1 with basis [x, 1] and [[1, 1], [1, 1]] is the same polynomial:
-    // a reordering that is consistent is accepted, as it should be.
+    // The same polynomial with basis [x, 1] and the Gram matrix permuted to
+    // match: a consistent reordering is accepted, as it should be.
     assert!(
         with(|v| {
             v["sos_constraints"][0]["basis"] = json!([[1], [0]]);
-            v["sos_constraints"][0]["gram"] = json!([["1", "1"], ["1", "1"]]);
+            v["sos_constraints"][0]["gram"] = json!([["4", "2"], ["2", "1"]]);
         })
         .is_ok()
     );
