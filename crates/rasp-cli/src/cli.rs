@@ -26,6 +26,8 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Time each synthesis stage on models (a benchmark, printed as a markdown table).
     Bench(BenchArgs),
+    /// Re-check a synthesis directory against its model, trusting nothing it can recompute.
+    Verify(crate::verify::VerifyArgs),
 }
 
 /// Arguments of `rasp synth`.

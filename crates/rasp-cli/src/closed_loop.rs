@@ -21,12 +21,16 @@ fn run(p: &Program, inputs: &[f64], out: &mut [f64]) {
     });
 }
 
+/// The header note of a certified law (also what `rasp verify` regenerates).
+pub const CERTIFIED_NOTE: &str =
+    "exact rational SOS certificate; certificate identity checked exactly";
+
 /// The control law of a synthesis, ready for code generation.
 pub fn control_law<'a>(s: &'a Synthesis, name: &str, source: &str) -> Option<ControlLaw<'a>> {
     let b = s.backstep.as_ref()?;
     let certified = if s.certified {
         Certification::Certified {
-            note: "exact rational SOS certificate; certificate identity checked exactly".into(),
+            note: CERTIFIED_NOTE.into(),
         }
     } else {
         Certification::NotCertified {

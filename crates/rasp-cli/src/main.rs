@@ -9,6 +9,7 @@ mod emit;
 mod load;
 mod output;
 mod synth;
+mod verify;
 
 use std::process::ExitCode;
 
@@ -23,5 +24,6 @@ fn main() -> ExitCode {
         cli::Command::Emit(args) => emit::run(&args),
         cli::Command::Simulate(args) => emit::simulate(&args),
         cli::Command::Bench(args) => bench::run(&args),
+        cli::Command::Verify(args) => verify::run(&args),
     }
 }

@@ -85,7 +85,7 @@ pub fn write_reports(run: &mut Run, staged: &Staged) -> std::io::Result<()> {
     if let Some(k1) = k1_json(&run.synthesis) {
         staged.write("k1.json", pretty(&k1))?;
     }
-    let cert = certificate_json(&mut run.synthesis);
+    let cert = certificate_json(&mut run.synthesis, &run.loaded.model, &run.loaded.path);
     staged.write("certificate.json", pretty(&cert))?;
     staged.write("report.json", pretty(&run.report))?;
     staged.write("report.md", report_md(&run.report))?;

@@ -55,6 +55,22 @@ impl GuideCheck {
     }
 }
 
+/// The multipliers of the containment program: `s_c` for the guide, one
+/// `s_domain<r>` per domain fact; name, the polynomial it multiplies, degree.
+pub(crate) fn containment_multipliers<'a>(
+    psi_s: &Poly,
+    guide_s: &'a Poly,
+    domain_s: &'a [Poly],
+) -> Vec<(String, &'a Poly, u32)> {
+    let deg = psi_s.degree().unwrap_or(0).max(guide_s.degree().unwrap_or(0)) as i64;
+    let mult_deg = |g: &Poly| even_at_most(deg - g.degree().unwrap_or(0) as i64);
+    let mut out = vec![("s_c".to_string(), guide_s, mult_deg(guide_s))];
+    for (r, d) in domain_s.iter().enumerate() {
+        out.push((format!("s_domain{}", r + 1), d, mult_deg(d)));
+    }
+    out
+}
+
 /// Certifies `{psi_g >= 0} ∩ domain ⊂ {psi >= eps}` and that `{psi_g > 0}`
 /// meets `{phi < 0}`, in the coordinates of `scaling`.
 pub fn check_guide(
@@ -73,7 +89,6 @@ pub fn check_guide(
         .map(|d| normalise(&scaling.to_scaled(d)).0)
         .collect();
     let m = psi.nvars();
-    let deg = psi_s.degree().unwrap_or(0).max(g_s.degree().unwrap_or(0)) as i64;
     let build = |eps: Option<&Q>| -> Result<(SosProgram, Option<rasp_sos::Var>), SosError> {
         let mut prog = SosProgram::new(m);
         let mut p = LinPoly::known(psi_s.clone());
@@ -88,14 +103,9 @@ pub fn check_guide(
                 Some(v)
             }
         };
-        let sc = prog.new_sos_deg("s_c", even_at_most(deg - g_s.degree().unwrap_or(0) as i64));
-        p -= sc.poly.mul_poly(&g_s);
-        for (r, d) in dom_s.iter().enumerate() {
-            let s = prog.new_sos_deg(
-                &format!("s_domain{}", r + 1),
-                even_at_most(deg - d.degree().unwrap_or(0) as i64),
-            );
-            p -= s.poly.mul_poly(d);
+        for (name, g, degree) in containment_multipliers(&psi_s, &g_s, &dom_s) {
+            let s = prog.new_sos_deg(&name, degree);
+            p -= s.poly.mul_poly(g);
         }
         prog.add_sos("containment", p)?;
         Ok((prog, var))

@@ -175,6 +175,31 @@ pub(crate) fn even_at_most(d: i64) -> u32 {
     d - d % 2
 }
 
+/// The S-procedure multipliers of the k1 program: name, the polynomial it
+/// multiplies, and its degree.
+pub(crate) fn multipliers(
+    sets: &ScaledSets,
+    k1_degree: u32,
+    multiplier_degree: Option<u32>,
+) -> Vec<(String, &Poly, u32)> {
+    // The degree of sigma: that of grad psi . k1, or of s0 psi when the model
+    // asks for a larger multiplier. Every multiplier gets the largest even
+    // degree that keeps s g within it: a larger one would put s g's leading
+    // form, of the wrong sign, into sigma and force its Gram to be singular.
+    let psi_deg = sets.psi.degree().unwrap_or(0) as i64;
+    let natural =
+        (psi_deg - 1 + k1_degree as i64).max(multiplier_degree.map_or(0, |d| d as i64 + psi_deg));
+    let mult_deg = |g: &Poly| even_at_most(natural - g.degree().unwrap_or(0) as i64);
+    let mut out = vec![
+        ("s0".to_string(), &sets.psi, mult_deg(&sets.psi)),
+        ("s1".to_string(), &sets.phi, mult_deg(&sets.phi)),
+    ];
+    for (r, d) in sets.domain.iter().enumerate() {
+        out.push((format!("s_domain{}", r + 1), d, mult_deg(d)));
+    }
+    out
+}
+
 fn build(
     sets: &ScaledSets,
     p: &K1Problem,
@@ -203,21 +228,8 @@ fn build(
             Some(v)
         }
     };
-    // The degree of sigma: that of grad psi . k1, or of s0 psi when the model
-    // asks for a larger multiplier. Every multiplier gets the largest even
-    // degree that keeps s g within it: a larger one would put s g's leading
-    // form, of the wrong sign, into sigma and force its Gram to be singular.
-    let psi_deg = sets.psi.degree().unwrap_or(0) as i64;
-    let natural = (psi_deg - 1 + p.k1_degree as i64)
-        .max(p.multiplier_degree.map_or(0, |d| d as i64 + psi_deg));
-    let mult_deg = |g: &Poly| even_at_most(natural - g.degree().unwrap_or(0) as i64);
-    let mut multipliers: Vec<(String, &Poly)> =
-        vec![("s0".into(), &sets.psi), ("s1".into(), &sets.phi)];
-    for (r, d) in sets.domain.iter().enumerate() {
-        multipliers.push((format!("s_domain{}", r + 1), d));
-    }
-    for (name, g) in multipliers {
-        let s = prog.new_sos_deg(&name, mult_deg(g));
+    for (name, g, degree) in multipliers(sets, p.k1_degree, p.multiplier_degree) {
+        let s = prog.new_sos_deg(&name, degree);
         sigma -= s.poly.mul_poly(g);
     }
     let delta = if with_delta {
@@ -257,7 +269,8 @@ pub(crate) fn round_rate_below(x: f64) -> Option<Q> {
     Some(unit_q * Q::from_integer(digit.into()))
 }
 
-fn scale_sets(p: &K1Problem) -> ScaledSets {
+/// `psi`, `phi` and the domain facts in scaled coordinates, each normalised.
+pub(crate) fn scale_sets(p: &K1Problem) -> ScaledSets {
     let (psi, psi_factor) = normalise(&p.scaling.to_scaled(&p.psi));
     let (phi, phi_factor) = normalise(&p.scaling.to_scaled(&p.phi));
     let domain = p

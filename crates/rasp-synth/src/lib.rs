@@ -8,5 +8,6 @@ pub mod pipeline;
 pub mod report;
 pub mod scaling;
 pub mod search;
+pub mod verify;
 
 pub use pipeline::{Controller, StageTimes, SynthConfig, SynthError, Synthesis, synthesize};

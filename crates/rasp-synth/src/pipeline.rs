@@ -152,7 +152,7 @@ pub struct Synthesis {
     pub times: StageTimes,
 }
 
-fn gains(
+pub(crate) fn gains(
     g: Option<&Gains>,
     default: &str,
     gamma: &[u32],
@@ -191,8 +191,36 @@ fn gains(
     }
 }
 
+/// The backstepping gains `kappa`: the paper's `lambda/2`, or the model's
+/// (default [`DEFAULT_KAPPA`], clipped to `lambda/2`).
+pub(crate) fn kappa_of(
+    model: &Model,
+    gamma: &[u32],
+    lambda: &Q,
+    paper: bool,
+) -> Result<Vec<Vec<Q>>, SynthError> {
+    let half = lambda / Q::from_integer(2.into());
+    if paper {
+        return Ok(gamma
+            .iter()
+            .map(|&g| vec![half.clone(); g.saturating_sub(1) as usize])
+            .collect());
+    }
+    let mut k = gains(model.synthesis.kappa.as_ref(), DEFAULT_KAPPA, gamma, "kappa")?;
+    // kappa above lambda/2 breaks the certificate; the model's value is
+    // validated by the backstepping, a default is clipped to lambda/2.
+    if model.synthesis.kappa.is_none() {
+        for v in k.iter_mut().flatten() {
+            if *v > half {
+                *v = half.clone();
+            }
+        }
+    }
+    Ok(k)
+}
+
 /// The output box of the model, or a box around the target and the origin.
-fn region_of(model: &Model, m: usize) -> (OutputBox, Vec<Q>, Vec<Q>) {
+pub(crate) fn region_of(model: &Model, m: usize) -> (OutputBox, Vec<Q>, Vec<Q>) {
     match &model.synthesis.simulation.output_box {
         Some(b) if b.len() == m => {
             let lo: Vec<Q> = b.iter().map(|p| p.0.clone()).collect();
@@ -365,31 +393,7 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
         let t = Instant::now();
         let lambda = r.lambda.clone();
         let mu = gains(model.synthesis.mu.as_ref(), DEFAULT_MU, &gamma, "mu")?;
-        let kappa = if cfg.paper_kappa {
-            let half = &lambda / Q::from_integer(2.into());
-            gamma
-                .iter()
-                .map(|&g| vec![half.clone(); g.saturating_sub(1) as usize])
-                .collect()
-        } else {
-            let mut k = gains(
-                model.synthesis.kappa.as_ref(),
-                DEFAULT_KAPPA,
-                &gamma,
-                "kappa",
-            )?;
-            // kappa above lambda/2 breaks the certificate; the model's value is
-            // validated by the backstepping, a default is clipped to lambda/2.
-            if model.synthesis.kappa.is_none() {
-                let half = &lambda / Q::from_integer(2.into());
-                for v in k.iter_mut().flatten() {
-                    if *v > half {
-                        *v = half.clone();
-                    }
-                }
-            }
-            k
-        };
+        let kappa = kappa_of(model, &gamma, &lambda, cfg.paper_kappa)?;
         let d = Design {
             chains: Chains::new(&gamma.iter().map(|&g| g as usize).collect::<Vec<_>>()),
             psi: guiding.clone(),
@@ -446,7 +450,7 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
 }
 
 /// `Psi(x)`, `v(eta(x))` and `u(x)` as expressions in the states.
-fn build_controller(cas: &mut Cas, analysis: &Analysis, b: &Backstepping) -> Controller {
+pub(crate) fn build_controller(cas: &mut Cas, analysis: &Analysis, b: &Backstepping) -> Controller {
     let eta: Vec<Id> = analysis.system.eta.iter().flatten().copied().collect();
     let certificate = cas.from_poly(&b.certificate, &eta);
     let v: Vec<Id> = b.v.iter().map(|p| cas.from_poly(p, &eta)).collect();

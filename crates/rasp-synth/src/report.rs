@@ -3,7 +3,10 @@
 
 use crate::k1::K1Verdict;
 use crate::pipeline::Synthesis;
+use rasp_backstep::{Backstepping, Design};
+use rasp_dsl::Model;
 use rasp_poly::{Poly, Q, q_to_string};
+use sha2::{Digest, Sha256};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::time::Duration;
@@ -12,7 +15,7 @@ fn ms(d: Duration) -> f64 {
     (d.as_secs_f64() * 1e6).round() / 1e3
 }
 
-fn qs(list: &[Vec<Q>]) -> Value {
+pub(crate) fn qs(list: &[Vec<Q>]) -> Value {
     Value::Array(
         list.iter()
             .map(|l| Value::Array(l.iter().map(|q| Value::String(q_to_string(q))).collect()))
@@ -20,7 +23,8 @@ fn qs(list: &[Vec<Q>]) -> Value {
     )
 }
 
-fn poly_text(p: &Poly, names: &[String]) -> String {
+/// A polynomial printed with the given variable names.
+pub fn poly_text(p: &Poly, names: &[String]) -> String {
     let names: Vec<&str> = names.iter().map(String::as_str).collect();
     p.display(&names).to_string()
 }
@@ -43,10 +47,19 @@ pub fn k1_json(s: &Synthesis) -> Option<Value> {
     Some(v)
 }
 
-/// `certificate.json`: the exact SOS certificates and `Psi(x)`.
-pub fn certificate_json(s: &mut Synthesis) -> Value {
+/// `certificate.json`: the exact SOS certificates and `Psi(x)`, bound to the
+/// model (`source` is the path the generated code's header names) by its
+/// digest and by everything `rasp verify` recomputes from it.
+pub fn certificate_json(s: &mut Synthesis, model: &Model, source: &str) -> Value {
     let outputs = s.analysis.system.output_names.clone();
     let mut v = json!({ "certified": s.certified, "outputs": outputs });
+    v["model"] = json!({ "name": model.name, "source": source, "digest": model_digest(model) });
+    v["sets"] = json!({
+        "psi": poly_text(&s.analysis.psi, &outputs),
+        "phi": poly_text(&s.analysis.phi, &outputs),
+        "domain": s.analysis.domain.iter().map(|d| poly_text(d, &outputs)).collect::<Vec<_>>(),
+    });
+    v["system"] = system_json(&s.cas, &s.analysis.system);
     if let Some(r) = &s.reason {
         v["reason"] = Value::String(r.clone());
     }
@@ -61,6 +74,8 @@ pub fn certificate_json(s: &mut Synthesis) -> Value {
             "psi_scaled": poly_text(&k1.scaled.psi, &z),
             "phi_scaled": poly_text(&k1.scaled.phi, &z),
         });
+        v["lambda"] = Value::String(q_to_string(&k1.lambda));
+        v["k1"] = json!(k1.k1.iter().map(|p| poly_text(p, &outputs)).collect::<Vec<_>>());
         v["k1_sos"] = match &k1.verdict {
             K1Verdict::Certified(c) => serde_json::to_value(c.as_ref()).unwrap_or(Value::Null),
             K1Verdict::NumericalOnly(why) => json!({ "numerical_only": why }),
@@ -75,6 +90,9 @@ pub fn certificate_json(s: &mut Synthesis) -> Value {
             Some(c) => serde_json::to_value(c.as_ref()).unwrap_or(Value::Null),
             None => json!({ "numerical_only": g.containment_failure }),
         };
+        if let Some(e) = &g.eps {
+            v["containment_eps"] = Value::String(q_to_string(e));
+        }
         if let Some(p) = &g.target_point {
             v["guide_meets_target_at"] =
                 Value::Array(p.iter().map(|q| Value::String(q_to_string(q))).collect());
@@ -83,7 +101,44 @@ pub fn certificate_json(s: &mut Synthesis) -> Value {
     if let Some(c) = &s.controller {
         v["Psi"] = Value::String(s.cas.to_text(c.certificate));
     }
+    if let (Some(d), Some(b)) = (&s.design, &s.backstep) {
+        v["backstepping"] = backstepping_json(d, b);
+    }
     v
+}
+
+/// The CAS's relative degrees, chain coordinates, `A(x)` and `alpha(x)`, as text.
+pub fn system_json(cas: &rasp_cas::Cas, a: &rasp_cas::SystemAnalysis) -> Value {
+    let text = |ids: &[rasp_cas::Id]| ids.iter().map(|&i| cas.to_text(i)).collect::<Vec<_>>();
+    json!({
+        "relative_degree": a.gamma,
+        "eta": a.eta.iter().map(|c| text(c)).collect::<Vec<_>>(),
+        "decoupling_matrix": a.a.iter().map(|r| text(r)).collect::<Vec<_>>(),
+        "drift": text(&a.alpha),
+    })
+}
+
+/// The gains, virtual controls `k^i_l`, top values `v_i` and `Psi` in eta.
+pub fn backstepping_json(d: &Design, b: &Backstepping) -> Value {
+    let eta = b.chains.var_names();
+    let texts = |l: &[Poly]| l.iter().map(|p| poly_text(p, &eta)).collect::<Vec<_>>();
+    json!({
+        "lambda": q_to_string(&d.lambda),
+        "mu": qs(&d.mu),
+        "kappa": qs(&d.kappa),
+        "virtual_controls": b.k.iter().map(|k| texts(k)).collect::<Vec<_>>(),
+        "v": texts(&b.v),
+        "Psi_eta": poly_text(&b.certificate, &eta),
+    })
+}
+
+/// `sha256:` and the hex SHA-256 of the model's canonical rendering
+/// ([`rasp_dsl::render_model`]): comments and layout do not change it, any
+/// coefficient does.
+pub fn model_digest(model: &Model) -> String {
+    let hash = Sha256::digest(rasp_dsl::render_model(model).as_bytes());
+    let hex: String = hash.iter().map(|b| format!("{b:02x}")).collect();
+    format!("sha256:{hex}")
 }
 
 fn k1_scaling(s: &Synthesis) -> (Vec<String>, Vec<String>) {

@@ -1,0 +1,626 @@
+//! `rasp verify`'s library side: everything a synthesis directory claims,
+//! re-derived from the model and checked against `certificate.json` and
+//! `k1.json`.
+//!
+//! Nothing in the files is trusted that can be recomputed: the model's CAS
+//! analysis, its sets, the scaling, every SOS constraint polynomial (rebuilt
+//! from `k1`, `lambda`, the multipliers' Gram matrices and the scaling), the
+//! multiplier bases, the coefficient bound, the gains and the backstepping.
+//! The files supply only what the solver found: the rational values of `k1`,
+//! `lambda`, the Gram matrices and `eps`. Each certificate is also run
+//! through [`rasp_sos::verify`] and the independent [`rasp_check`].
+
+use crate::guide::containment_multipliers;
+use crate::k1::{K1Problem, ScaledSets, multipliers, scale_sets};
+use crate::pipeline::{
+    DEFAULT_K1_DEGREE, DEFAULT_MU, build_controller, gains, kappa_of, region_of,
+};
+use crate::report::{backstepping_json, model_digest, poly_text, system_json};
+use crate::scaling::{Scaling, normalise};
+use num_traits::{One, Signed};
+use rasp_backstep::{Backstepping, Chains, Design, backstep};
+use rasp_cas::{Analysis, Cas, CasError};
+use rasp_dsl::Model;
+use rasp_poly::{Poly, Q, monomials, q_parse, q_to_string};
+use rasp_sos::{CertValue, Certificate};
+use serde::Serialize;
+use serde_json::Value;
+
+/// One named check and its outcome.
+#[derive(Clone, Debug, Serialize)]
+pub struct Check {
+    /// What was checked, in a few words.
+    pub name: String,
+    /// Whether it held.
+    pub ok: bool,
+    /// On failure, one sentence naming what failed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failure: Option<String>,
+}
+
+/// What the model and the files rebuild, for the code comparison.
+pub struct Rebuilt {
+    /// The arena of the analysis.
+    pub cas: Cas,
+    /// The model's analysis.
+    pub analysis: Analysis,
+    /// The backstepping redone from the certificate's `k1`.
+    pub backstep: Backstepping,
+    /// The path the generated code's header names.
+    pub source: String,
+}
+
+/// The checks in order, and what was rebuilt when far enough.
+pub struct Verification {
+    /// Every check run.
+    pub checks: Vec<Check>,
+    /// Present when the backstepping could be redone.
+    pub rebuilt: Option<Rebuilt>,
+}
+
+impl Verification {
+    /// The first failed check's sentence, if any failed.
+    pub fn first_failure(&self) -> Option<&str> {
+        self.checks.iter().find_map(|c| c.failure.as_deref())
+    }
+}
+
+/// Why verification cannot start: the model itself is invalid.
+#[derive(Debug, thiserror::Error)]
+pub enum VerifyError {
+    /// The CAS rejected the model.
+    #[error("the model cannot be analysed")]
+    Cas(Vec<CasError>),
+}
+
+/// The texts of a synthesis directory's files.
+pub struct Files<'a> {
+    /// `certificate.json`.
+    pub certificate: &'a str,
+    /// `k1.json`.
+    pub k1: &'a str,
+}
+
+type Step<T> = Result<T, String>;
+
+struct Checks(Vec<Check>);
+
+impl Checks {
+    /// Records a check; returns its value when it held.
+    fn run<T>(&mut self, name: &str, r: Step<T>) -> Option<T> {
+        let (ok, failure, value) = match r {
+            Ok(v) => (true, None, Some(v)),
+            Err(e) => (false, Some(e), None),
+        };
+        self.0.push(Check {
+            name: name.into(),
+            ok,
+            failure,
+        });
+        value
+    }
+}
+
+fn same(what: &str, file: &Value, model: &Value) -> Step<()> {
+    if file == model {
+        Ok(())
+    } else {
+        Err(format!(
+            "{what} in the file ({}) differs from the one recomputed from the model ({})",
+            clip(file),
+            clip(model)
+        ))
+    }
+}
+
+fn clip(v: &Value) -> String {
+    let s = v.to_string();
+    match s.char_indices().nth(80) {
+        Some((i, _)) => format!("{}...", &s[..i]),
+        None => s,
+    }
+}
+
+fn json(name: &str, text: &str) -> Step<Value> {
+    serde_json::from_str(text).map_err(|e| format!("{name} is not valid JSON: {e}"))
+}
+
+fn rational(v: &Value, what: &str) -> Step<Q> {
+    v.as_str()
+        .and_then(q_parse)
+        .ok_or_else(|| format!("{what} is not a rational number: {}", clip(v)))
+}
+
+/// One significant digit times a power of ten: the rule that picks `lambda`
+/// and `eps` below the solver's optimum.
+fn is_round(q: &Q) -> bool {
+    let ten = Q::from_integer(10.into());
+    (-40..40).any(|k: i32| {
+        let unit = if k >= 0 {
+            num_traits::pow(ten.clone(), k as usize)
+        } else {
+            Q::one() / num_traits::pow(ten.clone(), (-k) as usize)
+        };
+        let d = q / unit;
+        d.is_integer() && d >= Q::one() && d <= Q::from_integer(9.into())
+    })
+}
+
+fn gram_poly(nvars: usize, basis: &[Vec<u32>], g: &[Vec<Q>]) -> Poly {
+    let terms = basis.iter().enumerate().flat_map(|(i, mi)| {
+        basis.iter().enumerate().map(move |(j, mj)| {
+            let e: Vec<u32> = mi.iter().zip(mj).map(|(a, b)| a + b).collect();
+            (e, g[i][j].clone())
+        })
+    });
+    Poly::from_terms(nvars, terms)
+}
+
+fn values(c: &Certificate) -> Vec<Q> {
+    // Indices were checked by rasp-check before this runs.
+    c.variables
+        .iter()
+        .map(|v| match &v.value {
+            CertValue::Free(q) => q.clone(),
+            CertValue::Gram { gram, i, j } => c.sos_variables[*gram].gram[*i][*j].clone(),
+        })
+        .collect()
+}
+
+fn first_difference(a: &Poly, b: &Poly) -> Option<Vec<u32>> {
+    (a - b).terms().next().map(|(e, _)| e.to_vec())
+}
+
+/// One SOS program of the certificate: its JSON, the multipliers the rule
+/// asks for, and the constraint polynomial without the multiplier terms.
+struct Program<'a> {
+    label: &'a str,
+    json: &'a Value,
+    constraint: &'a str,
+    multipliers: Vec<(String, &'a Poly, u32)>,
+    base: Poly,
+}
+
+/// Checks one certificate against the program rebuilt from the model;
+/// returns the certificate for further checks.
+fn check_program(c: &mut Checks, p: Program<'_>) -> Option<Certificate> {
+    let l = p.label;
+    c.run(
+        &format!("{l}: independent checker (rasp-check)"),
+        rasp_check::check_value(p.json)
+            .map(|_| ())
+            .map_err(|e| format!("the {l} certificate fails the independent checker: {e}")),
+    )?;
+    let cert: Certificate = c.run(
+        &format!("{l}: readable"),
+        serde_json::from_value(p.json.clone())
+            .map_err(|e| format!("the {l} certificate cannot be read: {e}")),
+    )?;
+    c.run(
+        &format!("{l}: library checker (rasp_sos::verify)"),
+        rasp_sos::verify(&cert).map_err(|e| format!("the {l} certificate fails rasp_sos::verify: {e}")),
+    );
+    let m = p.base.nvars();
+    c.run(
+        &format!("{l}: number of variables"),
+        (cert.nvars == m).then_some(()).ok_or_else(|| {
+            format!("the {l} certificate is in {} variables, the model has {m} outputs", cert.nvars)
+        }),
+    )?;
+    let names: Vec<&str> = p.multipliers.iter().map(|(n, _, _)| n.as_str()).collect();
+    let extra = cert
+        .sos_variables
+        .iter()
+        .find(|g| !names.contains(&g.name.as_str()));
+    c.run(
+        &format!("{l}: no unexpected multiplier"),
+        extra.map_or(Ok(()), |g| {
+            Err(format!("the {l} certificate has a multiplier {} that its program does not have", g.name))
+        }),
+    );
+    let mut rebuilt = p.base.clone();
+    let mut complete = true;
+    for (name, g, degree) in &p.multipliers {
+        let found = cert.sos_variables.iter().filter(|s| &s.name == name).collect::<Vec<_>>();
+        let step = match found.as_slice() {
+            [s] => {
+                let want = monomials(m, 0, degree / 2);
+                if s.basis == want {
+                    Ok(gram_poly(m, &s.basis, &s.gram))
+                } else {
+                    Err(format!(
+                        "the basis of the {l} multiplier {name} is not the program's (all monomials of degree at most {})",
+                        degree / 2
+                    ))
+                }
+            }
+            [] => Err(format!("the S-procedure multiplier {name} is missing from the {l} certificate")),
+            _ => Err(format!("the {l} certificate has the multiplier {name} twice")),
+        };
+        match c.run(&format!("{l}: multiplier {name} and its basis"), step) {
+            Some(s) => rebuilt -= &s * *g,
+            None => complete = false,
+        }
+    }
+    if !complete {
+        return None;
+    }
+    let [sos] = cert.sos_constraints.as_slice() else {
+        c.run::<()>(
+            &format!("{l}: one SOS constraint"),
+            Err(format!(
+                "the {l} certificate has {} SOS constraints, its program has exactly one ({})",
+                cert.sos_constraints.len(),
+                p.constraint
+            )),
+        );
+        return None;
+    };
+    c.run(
+        &format!("{l}: constraint name and no other constraints"),
+        if sos.name != p.constraint {
+            Err(format!("the {l} certificate's SOS constraint is {:?}, not {:?}", sos.name, p.constraint))
+        } else if !cert.poly_equalities.is_empty() {
+            Err(format!("the {l} certificate has polynomial equalities its program does not have"))
+        } else {
+            Ok(())
+        },
+    )?;
+    let vals = values(&cert);
+    let mut stated = sos.p.known.clone();
+    for (v, q) in &sos.p.terms {
+        stated += q.scale(&vals[*v]);
+    }
+    c.run(
+        &format!("{l}: constraint {} equals the one rebuilt from the model", p.constraint),
+        match first_difference(&stated, &rebuilt) {
+            None => Ok(()),
+            Some(e) => Err(format!(
+                "the {l} constraint {} in the certificate differs from the one rebuilt from the model, k1, lambda and the multipliers at monomial {e:?}",
+                p.constraint
+            )),
+        },
+    );
+    c.run(
+        &format!("{l}: rebuilt {} == m^T Q m", p.constraint),
+        match first_difference(&rebuilt, &gram_poly(m, &sos.basis, &sos.gram)) {
+            None => Ok(()),
+            Some(e) => Err(format!(
+                "the {l} constraint {} rebuilt from the model is not m^T Q m with the certificate's Gram matrix (monomial {e:?})",
+                p.constraint
+            )),
+        },
+    );
+    let psd = cert
+        .sos_variables
+        .iter()
+        .map(|g| (g.name.as_str(), &g.gram))
+        .chain([(sos.name.as_str(), &sos.gram)])
+        .try_for_each(|(name, g)| {
+            rasp_sos::ldl::check_psd(g)
+                .map(|_| ())
+                .map_err(|e| format!("the {l} Gram matrix of {name} is not positive semidefinite: {e}"))
+        });
+    c.run(&format!("{l}: every Gram matrix PSD (exact LDL^T)"), psd);
+    Some(cert)
+}
+
+/// The `k_z` of the certificate, by the program's variable names `k<i>[e]`.
+fn k_scaled(cert: &Certificate, m: usize, degree: u32) -> Step<Vec<Poly>> {
+    (1..=m)
+        .map(|i| {
+            let terms = monomials(m, 0, degree).into_iter().map(|e| {
+                let name = format!("k{i}{e:?}");
+                match cert.value_of(&name) {
+                    Some(q) => Ok((e, q.clone())),
+                    None => Err(format!("the k1 certificate has no coefficient {name}")),
+                }
+            });
+            Ok(Poly::from_terms(m, terms.collect::<Step<Vec<_>>>()?))
+        })
+        .collect()
+}
+
+/// The coefficient bound stated by the scalar constraints: exactly
+/// `bound - c >= 0` and `c + bound >= 0` for every coefficient `c` of `k_z`.
+fn coefficient_bound(cert: &Certificate, m: usize, degree: u32) -> Step<Q> {
+    let mut vars = Vec::new();
+    for i in 1..=m {
+        for e in monomials(m, 0, degree) {
+            let name = format!("k{i}{e:?}");
+            vars.extend(cert.variables.iter().position(|v| v.name == name));
+        }
+    }
+    let s = &cert.scalar_constraints;
+    let bound = s
+        .first()
+        .map(|c| c.expr.constant.clone())
+        .ok_or("the k1 certificate bounds no coefficient of k1")?;
+    let expected = vars.len() * 2;
+    let ok = s.len() == expected
+        && vars.iter().zip(s.chunks(2)).all(|(v, pair)| {
+            pair.iter().zip([-Q::one(), Q::one()]).all(|(c, sign)| {
+                c.kind == rasp_sos::ScalarKind::NonNeg
+                    && c.expr.constant == bound
+                    && c.expr.terms.len() == 1
+                    && c.expr.terms[0].var == *v
+                    && c.expr.terms[0].coeff == sign
+            })
+        });
+    if ok {
+        Ok(bound)
+    } else {
+        Err(format!(
+            "the k1 certificate's scalar constraints are not the program's coefficient bounds (two per coefficient of k1, {expected} in all, one bound)"
+        ))
+    }
+}
+
+fn texts(l: &[Poly], names: &[String]) -> Value {
+    Value::from(l.iter().map(|p| poly_text(p, names)).collect::<Vec<_>>())
+}
+
+/// Verifies a synthesis directory's files against the model.
+pub fn verify(model: &Model, files: &Files<'_>) -> Result<Verification, VerifyError> {
+    let mut cas = Cas::new();
+    let analysis = rasp_cas::analyse(model, &mut cas).map_err(VerifyError::Cas)?;
+    let mut c = Checks(Vec::new());
+    let rebuilt = run(&mut c, model, files, cas, analysis);
+    Ok(Verification {
+        checks: c.0,
+        rebuilt,
+    })
+}
+
+fn run(c: &mut Checks, model: &Model, files: &Files<'_>, cas: Cas, analysis: Analysis) -> Option<Rebuilt> {
+    let cert = c.run("certificate.json is JSON", json("certificate.json", files.certificate))?;
+    let k1_file = c.run("k1.json is JSON", json("k1.json", files.k1))?;
+    c.run(
+        "certificate says certified",
+        (cert["certified"] == Value::Bool(true))
+            .then_some(())
+            .ok_or_else(|| "certificate.json does not say the synthesis was certified".to_string()),
+    )?;
+    c.run(
+        "model digest",
+        same("the model digest", &cert["model"]["digest"], &Value::from(model_digest(model)))
+            .map_err(|e| format!("{e}: the certificate was made for another model or an edited one")),
+    )?;
+    let outputs = analysis.system.output_names.clone();
+    let m = outputs.len();
+    c.run(
+        "relative degree, chain coordinates, A(x), alpha(x)",
+        same("the CAS analysis", &cert["system"], &system_json(&cas, &analysis.system)),
+    );
+    let a = &analysis;
+    let sets = serde_json::json!({
+        "psi": poly_text(&a.psi, &outputs),
+        "phi": poly_text(&a.phi, &outputs),
+        "domain": a.domain.iter().map(|d| poly_text(d, &outputs)).collect::<Vec<_>>(),
+    });
+    c.run("psi, phi and the domain facts", same("the sets", &cert["sets"], &sets));
+    let guiding = a.guide.clone().unwrap_or_else(|| a.psi.clone());
+    c.run(
+        "guide",
+        same(
+            "the guide",
+            &cert["guide"],
+            &a.guide.as_ref().map_or(Value::Null, |g| Value::from(poly_text(g, &outputs))),
+        ),
+    )?;
+    let (_, lo, hi) = region_of(model, m);
+    let scaling = Scaling::from_box(&lo, &hi);
+    let k1_degree = model.synthesis.k1_degree.unwrap_or(DEFAULT_K1_DEGREE);
+    let problem = K1Problem {
+        psi: guiding.clone(),
+        phi: a.phi.clone(),
+        domain: a.domain.clone(),
+        scaling: scaling.clone(),
+        k1_degree,
+        multiplier_degree: model.synthesis.multiplier_degree,
+    };
+    let scaled: ScaledSets = scale_sets(&problem);
+    let z: Vec<String> = (1..=m).map(|i| format!("z{i}")).collect();
+    let scaling_json = serde_json::json!({
+        "centre": scaling.centre.iter().map(q_to_string).collect::<Vec<_>>(),
+        "half": scaling.half.iter().map(q_to_string).collect::<Vec<_>>(),
+        "psi_factor": q_to_string(&scaled.psi_factor),
+        "phi_factor": q_to_string(&scaled.phi_factor),
+        "psi_scaled": poly_text(&scaled.psi, &z),
+        "phi_scaled": poly_text(&scaled.phi, &z),
+    });
+    let mut file_scaling = cert["scaling"].clone();
+    if let Some(o) = file_scaling.as_object_mut() {
+        o.remove("meaning");
+    }
+    c.run("scaling", same("the scaling", &file_scaling, &scaling_json));
+
+    // Step one: lambda and k1 from the files, everything else from the model.
+    let lambda = c.run("lambda in k1.json", rational(&k1_file["lambda"], "lambda in k1.json"))?;
+    c.run(
+        "lambda agrees between the files",
+        (cert["lambda"] == k1_file["lambda"])
+            .then_some(())
+            .ok_or_else(|| "lambda in k1.json differs from certificate.json's".to_string()),
+    );
+    c.run(
+        "lambda follows the program's rule",
+        match &model.synthesis.lambda {
+            Some(given) if *given != lambda => Err(format!(
+                "lambda is {}, but the model fixes it to {}",
+                q_to_string(&lambda),
+                q_to_string(given)
+            )),
+            _ if !lambda.is_positive() => Err(format!("lambda is {}, not positive", q_to_string(&lambda))),
+            None if !is_round(&lambda) => Err(format!(
+                "lambda is {}, not one significant digit below the solver's rate as the program picks it",
+                q_to_string(&lambda)
+            )),
+            _ => Ok(()),
+        },
+    )?;
+    let k1_json = &cert["k1_sos"];
+    // k_z enters sigma as grad psi_s . k_z; its coefficients come from the file.
+    let kz = match serde_json::from_value::<Certificate>(k1_json.clone()) {
+        Ok(k) if rasp_check::check_value(k1_json).is_ok() => {
+            c.run("k1 coefficients in the certificate", k_scaled(&k, m, k1_degree))?
+        }
+        // check_program reports why the certificate cannot be used.
+        _ => vec![Poly::zero(m); m],
+    };
+    let mut base_k1 = -scaled.psi.scale(&lambda);
+    for (g, k) in scaled.psi.gradient().iter().zip(&kz) {
+        base_k1 += g * k;
+    }
+    let k1_cert = check_program(
+        c,
+        Program {
+            label: "k1",
+            json: k1_json,
+            constraint: "sigma",
+            multipliers: multipliers(&scaled, k1_degree, model.synthesis.multiplier_degree),
+            base: base_k1,
+        },
+    );
+    let k1_cert = k1_cert?;
+    c.run(
+        "k1 coefficient bound follows the program's rule",
+        coefficient_bound(&k1_cert, m, k1_degree).and_then(|bound| {
+            let over = k1_cert
+                .variables
+                .iter()
+                .filter(|v| v.name.starts_with('k'))
+                .filter_map(|v| match &v.value {
+                    CertValue::Free(q) => Some(q),
+                    CertValue::Gram { .. } => None,
+                })
+                .any(|q| q.abs() > bound);
+            match &model.synthesis.lambda {
+                None if bound != Q::one() => Err(format!(
+                    "the k1 coefficient bound is {}, but the program bounds the coefficients of k1 by 1 when the model leaves lambda to rasp",
+                    q_to_string(&bound)
+                )),
+                Some(_) if !(bound.is_integer() && bound >= Q::one()) => Err(format!(
+                    "the k1 coefficient bound is {}, not a whole multiple of 1 as the program scales it",
+                    q_to_string(&bound)
+                )),
+                _ if over => Err("a coefficient of k1 exceeds the bound".into()),
+                _ => Ok(()),
+            }
+        }),
+    );
+    let k1 = scaling.field_from_scaled(&kz);
+    let k1_text = texts(&k1, &outputs);
+    c.run("k1.json's k1 is the certificate's", same("k1 of k1.json", &k1_file["k1"], &k1_text));
+    c.run("certificate.json's k1 is the certificate's", same("k1 of certificate.json", &cert["k1"], &k1_text));
+
+    // The guide's containment in the safe set, and that it meets the target.
+    if let Some(g) = &a.guide {
+        let (psi_s, _) = normalise(&scaling.to_scaled(&a.psi));
+        let (g_s, _) = normalise(&scaling.to_scaled(g));
+        let dom_s: Vec<Poly> = a.domain.iter().map(|d| normalise(&scaling.to_scaled(d)).0).collect();
+        let eps = c.run(
+            "containment eps",
+            rational(&cert["containment_eps"], "containment eps").and_then(|e| {
+                if e.is_positive() && is_round(&e) {
+                    Ok(e)
+                } else {
+                    Err(format!("the containment margin eps = {} is not a positive round number", q_to_string(&e)))
+                }
+            }),
+        )?;
+        check_program(
+            c,
+            Program {
+                label: "containment",
+                json: &cert["containment_sos"],
+                constraint: "containment",
+                multipliers: containment_multipliers(&psi_s, &g_s, &dom_s),
+                base: &psi_s - &Poly::constant(m, eps),
+            },
+        )?;
+        let point: Step<Vec<Q>> = cert["guide_meets_target_at"]
+            .as_array()
+            .ok_or_else(|| "certificate.json gives no point where the guide meets the target".to_string())
+            .and_then(|p| p.iter().map(|q| rational(q, "the target point")).collect());
+        c.run(
+            "guide meets the target",
+            point.and_then(|p| {
+                (p.len() == m && g.eval(&p).is_positive() && a.phi.eval(&p).is_negative())
+                    .then_some(())
+                    .ok_or_else(|| "the stated point does not have psi_g > 0 and phi < 0: the guide is not shown to meet the target".to_string())
+            }),
+        );
+    }
+
+    // Step two: the backstepping, redone.
+    let gamma = &a.system.gamma;
+    let mu = c.run("mu", gains(model.synthesis.mu.as_ref(), DEFAULT_MU, gamma, "mu").map_err(|e| e.to_string()))?;
+    let kappa = [false, true]
+        .iter()
+        .filter_map(|&paper| kappa_of(model, gamma, &lambda, paper).ok())
+        .find(|k| Value::from(crate::report::qs(k)) == k1_file["kappa"])
+        .ok_or_else(|| "kappa in k1.json is neither the model's (or the default) nor the paper's lambda/2".to_string());
+    c.run("mu in k1.json", same("mu", &k1_file["mu"], &crate::report::qs(&mu)));
+    let kappa = c.run("kappa in k1.json", kappa)?;
+    let design = Design {
+        chains: Chains::new(&gamma.iter().map(|&g| g as usize).collect::<Vec<_>>()),
+        psi: guiding,
+        k1,
+        lambda: lambda.clone(),
+        mu,
+        kappa,
+    };
+    let b = c.run("backstepping", backstep(&design).map_err(|e| format!("the backstepping fails: {e}")))?;
+    c.run("identity D Psi - lambda Psi (method section 4)", identity(&design, &b));
+    c.run(
+        "virtual controls, v and Psi in eta",
+        same("the backstepping", &cert["backstepping"], &backstepping_json(&design, &b)),
+    );
+    let mut cas = cas;
+    let controller = build_controller(&mut cas, &analysis, &b);
+    c.run("Psi(x)", same("Psi(x)", &cert["Psi"], &Value::from(cas.to_text(controller.certificate))));
+    let source = cert["model"]["source"].as_str().unwrap_or_default().to_string();
+    Some(Rebuilt {
+        cas,
+        analysis,
+        backstep: b,
+        source,
+    })
+}
+
+/// `D Psi - lambda Psi = (grad psi . k1 - lambda psi) + sum (lambda/2 - kappa) e^2 / mu`
+/// as polynomials in eta, with `D Psi` as the backstepping computed it.
+fn identity(d: &Design, b: &Backstepping) -> Step<()> {
+    let n = d.chains.nvars();
+    let outputs = d.chains.output_vars();
+    let lift = |p: &Poly| p.remap(n, &outputs);
+    let mut rhs = -lift(&d.psi).scale(&d.lambda);
+    for (g, k) in d.psi.gradient().iter().zip(&d.k1) {
+        rhs += &lift(g) * &lift(k);
+    }
+    let half = &d.lambda / Q::from_integer(2.into());
+    for (i, errs) in b.errors.iter().enumerate() {
+        for (l, e) in errs.iter().enumerate() {
+            let w = (&half - &d.kappa[i][l]) / &d.mu[i][l];
+            rhs += (e * e).scale(&w);
+        }
+    }
+    match first_difference(&b.certificate_rate, &rhs) {
+        None if !d.kappa.iter().flatten().any(|k| *k > half) => Ok(()),
+        None => Err("a kappa exceeds lambda/2, so the certificate's extra term is not nonnegative".into()),
+        Some(e) => Err(format!("the certificate identity of method section 4 fails at eta monomial {e:?}")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_numbers_are_one_digit_times_a_power_of_ten() {
+        let q = |s| q_parse(s).unwrap();
+        assert!(is_round(&q("1/50000")) && is_round(&q("3/10")) && is_round(&q("20")));
+        assert!(!is_round(&q("1/3")) && !is_round(&q("11")) && !is_round(&Q::zero()));
+    }
+}
