@@ -109,7 +109,10 @@ impl fmt::Display for CheckError {
                 "polynomial equality {what} fails: the coefficient of {monomial:?} is {value}"
             ),
             CheckError::Scalar { index, value, kind } => {
-                write!(f, "scalar constraint #{index} ({kind}) evaluates to {value}")
+                write!(
+                    f,
+                    "scalar constraint #{index} ({kind}) evaluates to {value}"
+                )
             }
         }
     }
@@ -220,7 +223,10 @@ fn matrix(v: &Value, side: usize, at: &str) -> Result<Vec<Vec<Q>>, CheckError> {
         .map(|(i, r)| {
             let r = array(r, &format!("{at}[{i}]"))?;
             if r.len() != side {
-                return Err(bad(at, format!("row {i} has {} entries, not {side}", r.len())));
+                return Err(bad(
+                    at,
+                    format!("row {i} has {} entries, not {side}", r.len()),
+                ));
             }
             r.iter()
                 .enumerate()
@@ -309,8 +315,8 @@ pub fn check_psd(q: &[Vec<Q>]) -> Result<(), (usize, String)> {
     if let Some(i) = q.iter().position(|r| r.len() != n) {
         return Err((i, "the matrix is not square".into()));
     }
-    for i in 0..n {
-        if let Some(j) = (i + 1..n).find(|&j| q[i][j] != q[j][i]) {
+    for (i, row) in q.iter().enumerate() {
+        if let Some(j) = (i + 1..n).find(|&j| row[j] != q[j][i]) {
             return Err((i, format!("entry ({i}, {j}) differs from ({j}, {i})")));
         }
     }
@@ -326,14 +332,16 @@ pub fn check_psd(q: &[Vec<Q>]) -> Result<(), (usize, String)> {
             }
             continue;
         }
-        for i in k + 1..n {
-            if a[i][k].is_zero() {
+        // Row i of the Schur complement: a[i] -= (a[i][k] / d) a[k], columns > k.
+        let (done, rest) = a.split_at_mut(k + 1);
+        let pivot_row = &done[k];
+        for row in rest {
+            if row[k].is_zero() {
                 continue;
             }
-            let f = &a[i][k] / &d;
-            for j in k + 1..n {
-                let t = &f * &a[k][j];
-                a[i][j] -= t;
+            let f = &row[k] / &d;
+            for (x, p) in row.iter_mut().zip(pivot_row).skip(k + 1) {
+                *x -= &f * p;
             }
         }
     }

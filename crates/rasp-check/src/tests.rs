@@ -56,7 +56,12 @@ fn q(s: &str) -> Q {
 fn the_valid_certificate_checks() {
     let s = check_value(&valid()).unwrap();
     assert_eq!(
-        (s.sos_variables, s.sos_constraints, s.poly_equalities, s.scalar_constraints),
+        (
+            s.sos_variables,
+            s.sos_constraints,
+            s.poly_equalities,
+            s.scalar_constraints
+        ),
         (1, 1, 1, 1)
     );
 }
@@ -66,7 +71,10 @@ fn a_changed_known_constant_breaks_the_identity() {
     let m = message(with(|v| {
         v["sos_constraints"][0]["p"]["known"] = poly_json(&[(2, "4"), (1, "4"), (0, "4")])
     }));
-    assert!(m.contains("sigma is not m^T Q m") && m.contains("[0]"), "{m}");
+    assert!(
+        m.contains("sigma is not m^T Q m") && m.contains("[0]"),
+        "{m}"
+    );
 }
 
 #[test]
@@ -76,7 +84,10 @@ fn a_symmetric_indefinite_gram_matrix_is_rejected() {
         v["sos_constraints"][0]["p"]["known"] = poly_json(&[(2, "1"), (1, "4"), (0, "3")]);
         v["sos_constraints"][0]["gram"] = json!([["1", "2"], ["2", "1"]]);
     }));
-    assert!(m.contains("not positive semidefinite") && m.contains("negative pivot -3"), "{m}");
+    assert!(
+        m.contains("not positive semidefinite") && m.contains("negative pivot -3"),
+        "{m}"
+    );
 }
 
 #[test]
@@ -110,12 +121,17 @@ fn an_asymmetric_or_ragged_matrix_is_rejected() {
 #[test]
 fn a_negative_multiplier_is_rejected() {
     let m = message(with(|v| v["sos_variables"][0]["gram"] = json!([["-1"]])));
-    assert!(m.contains("SOS variable s is not positive semidefinite"), "{m}");
+    assert!(
+        m.contains("SOS variable s is not positive semidefinite"),
+        "{m}"
+    );
 }
 
 #[test]
 fn a_zero_denominator_or_non_number_is_an_error() {
-    let m = message(with(|v| v["sos_constraints"][0]["gram"][0][0] = json!("1/0")));
+    let m = message(with(|v| {
+        v["sos_constraints"][0]["gram"][0][0] = json!("1/0")
+    }));
     assert!(m.contains("zero denominator"), "{m}");
     let m = message(with(|v| v["variables"][1]["value"]["free"] = json!("one")));
     assert!(m.contains("not a rational number"), "{m}");
@@ -148,9 +164,13 @@ fn indices_out_of_range_are_rejected() {
 
 #[test]
 fn monomials_must_have_the_right_length_and_be_distinct() {
-    let m = message(with(|v| v["sos_constraints"][0]["basis"] = json!([[0], [1, 0]])));
+    let m = message(with(|v| {
+        v["sos_constraints"][0]["basis"] = json!([[0], [1, 0]])
+    }));
     assert!(m.contains("monomial of length 2, expected 1"), "{m}");
-    let m = message(with(|v| v["sos_constraints"][0]["basis"] = json!([[1], [1]])));
+    let m = message(with(|v| {
+        v["sos_constraints"][0]["basis"] = json!([[1], [1]])
+    }));
     assert!(m.contains("duplicate basis monomial [1]"), "{m}");
     let m = message(with(|v| {
         v["sos_constraints"][0]["p"]["known"]["terms"] = json!([[[2], "1"], [[2], "0"]])
@@ -160,7 +180,9 @@ fn monomials_must_have_the_right_length_and_be_distinct() {
 
 #[test]
 fn a_reordered_basis_breaks_the_identity() {
-    let m = message(with(|v| v["sos_constraints"][0]["basis"] = json!([[1], [0]])));
+    let m = message(with(|v| {
+        v["sos_constraints"][0]["basis"] = json!([[1], [0]])
+    }));
     assert!(m.contains("sigma is not m^T Q m"), "{m}");
     // The same polynomial with basis [x, 1] and the Gram matrix permuted to
     // match: a consistent reordering is accepted, as it should be.
@@ -177,8 +199,13 @@ fn a_reordered_basis_breaks_the_identity() {
 fn equalities_and_scalar_constraints_are_evaluated() {
     let m = message(with(|v| v["variables"][1]["value"]["free"] = json!("2")));
     assert!(m.contains("polynomial equality eq fails"), "{m}");
-    let m = message(with(|v| v["scalar_constraints"][0]["expr"]["constant"] = json!("-3")));
-    assert!(m.contains("scalar constraint #0 (>=0) evaluates to -1"), "{m}");
+    let m = message(with(|v| {
+        v["scalar_constraints"][0]["expr"]["constant"] = json!("-3")
+    }));
+    assert!(
+        m.contains("scalar constraint #0 (>=0) evaluates to -1"),
+        "{m}"
+    );
     let m = message(with(|v| v["scalar_constraints"][0]["kind"] = json!("==0")));
     assert!(m.contains("evaluates to 1"), "{m}");
 }

@@ -3,7 +3,9 @@
 //! the generated C and Rust are regenerated and compared byte for byte.
 
 use crate::closed_loop::CERTIFIED_NOTE;
-use crate::load::{EXIT_INVALID, EXIT_OK, EXIT_UNCERTIFIED, EXIT_USAGE, cas_diagnostics, load, print_diagnostics};
+use crate::load::{
+    EXIT_INVALID, EXIT_OK, EXIT_UNCERTIFIED, EXIT_USAGE, cas_diagnostics, load, print_diagnostics,
+};
 use clap::Args;
 use rasp_codegen::{Certification, ControlLaw, Lang, LoweredLaw, sources};
 use rasp_synth::verify::{Check, Files, Rebuilt, VerifyError, verify};
@@ -93,7 +95,8 @@ fn verify_dir(args: &VerifyArgs) -> Result<u8, u8> {
         }
     };
     if let Some(r) = &v.rebuilt {
-        v.checks.extend(code_checks(r, &loaded.model.name, &args.dir));
+        v.checks
+            .extend(code_checks(r, &loaded.model.name, &args.dir));
     }
     // A run that stopped early has not rebuilt the law: that alone is a failure.
     let valid = v.rebuilt.is_some() && v.first_failure().is_none();
@@ -110,7 +113,8 @@ fn verify_dir(args: &VerifyArgs) -> Result<u8, u8> {
     } else {
         println!(
             "INVALID: {}",
-            v.first_failure().unwrap_or("verification stopped before the law was rebuilt")
+            v.first_failure()
+                .unwrap_or("verification stopped before the law was rebuilt")
         );
     }
     Ok(if valid { EXIT_OK } else { EXIT_UNCERTIFIED })

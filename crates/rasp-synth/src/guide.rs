@@ -62,7 +62,10 @@ pub(crate) fn containment_multipliers<'a>(
     guide_s: &'a Poly,
     domain_s: &'a [Poly],
 ) -> Vec<(String, &'a Poly, u32)> {
-    let deg = psi_s.degree().unwrap_or(0).max(guide_s.degree().unwrap_or(0)) as i64;
+    let deg = psi_s
+        .degree()
+        .unwrap_or(0)
+        .max(guide_s.degree().unwrap_or(0)) as i64;
     let mult_deg = |g: &Poly| even_at_most(deg - g.degree().unwrap_or(0) as i64);
     let mut out = vec![("s_c".to_string(), guide_s, mult_deg(guide_s))];
     for (r, d) in domain_s.iter().enumerate() {

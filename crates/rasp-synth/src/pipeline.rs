@@ -206,7 +206,12 @@ pub(crate) fn kappa_of(
             .map(|&g| vec![half.clone(); g.saturating_sub(1) as usize])
             .collect());
     }
-    let mut k = gains(model.synthesis.kappa.as_ref(), DEFAULT_KAPPA, gamma, "kappa")?;
+    let mut k = gains(
+        model.synthesis.kappa.as_ref(),
+        DEFAULT_KAPPA,
+        gamma,
+        "kappa",
+    )?;
     // kappa above lambda/2 breaks the certificate; the model's value is
     // validated by the backstepping, a default is clipped to lambda/2.
     if model.synthesis.kappa.is_none() {

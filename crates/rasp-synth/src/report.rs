@@ -6,8 +6,8 @@ use crate::pipeline::Synthesis;
 use rasp_backstep::{Backstepping, Design};
 use rasp_dsl::Model;
 use rasp_poly::{Poly, Q, q_to_string};
-use sha2::{Digest, Sha256};
 use serde_json::{Value, json};
+use sha2::{Digest, Sha256};
 use std::fmt::Write as _;
 use std::time::Duration;
 
@@ -75,7 +75,12 @@ pub fn certificate_json(s: &mut Synthesis, model: &Model, source: &str) -> Value
             "phi_scaled": poly_text(&k1.scaled.phi, &z),
         });
         v["lambda"] = Value::String(q_to_string(&k1.lambda));
-        v["k1"] = json!(k1.k1.iter().map(|p| poly_text(p, &outputs)).collect::<Vec<_>>());
+        v["k1"] = json!(
+            k1.k1
+                .iter()
+                .map(|p| poly_text(p, &outputs))
+                .collect::<Vec<_>>()
+        );
         v["k1_sos"] = match &k1.verdict {
             K1Verdict::Certified(c) => serde_json::to_value(c.as_ref()).unwrap_or(Value::Null),
             K1Verdict::NumericalOnly(why) => json!({ "numerical_only": why }),

@@ -102,15 +102,57 @@ impl Checks {
 }
 
 fn same(what: &str, file: &Value, model: &Value) -> Step<()> {
-    if file == model {
-        Ok(())
-    } else {
-        Err(format!(
-            "{what} in the file ({}) differs from the one recomputed from the model ({})",
-            clip(file),
-            clip(model)
-        ))
+    match where_differs(file, model) {
+        None => Ok(()),
+        Some(at) => {
+            let (f, m) = (file.to_string(), model.to_string());
+            let shown = if f.len() + m.len() <= 160 {
+                format!(" ({f} in the file, {m} from the model)")
+            } else {
+                String::new()
+            };
+            Err(format!(
+                "{what} in the file differs from the one recomputed from the model{at}{shown}"
+            ))
+        }
     }
+}
+
+/// Where two JSON values first differ, as ` at a.b[2]` (empty at the top).
+fn where_differs(a: &Value, b: &Value) -> Option<String> {
+    diff_path(a, b).map(|p| {
+        if p.is_empty() {
+            p
+        } else {
+            format!(" at {}", p.trim_start_matches('.'))
+        }
+    })
+}
+
+fn diff_path(a: &Value, b: &Value) -> Option<String> {
+    if a == b {
+        return None;
+    }
+    let inner = match (a, b) {
+        (Value::Object(x), Value::Object(y)) => x
+            .iter()
+            .find_map(|(k, v)| {
+                let w = y.get(k).unwrap_or(&Value::Null);
+                diff_path(v, w).map(|p| format!(".{k}{p}"))
+            })
+            .or_else(|| {
+                y.keys()
+                    .find(|k| !x.contains_key(*k))
+                    .map(|k| format!(".{k}"))
+            }),
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => x
+            .iter()
+            .zip(y)
+            .enumerate()
+            .find_map(|(i, (v, w))| diff_path(v, w).map(|p| format!("[{i}]{p}"))),
+        _ => None,
+    };
+    Some(inner.unwrap_or_default())
 }
 
 fn clip(v: &Value) -> String {
@@ -177,6 +219,8 @@ struct Program<'a> {
     label: &'a str,
     json: &'a Value,
     constraint: &'a str,
+    /// What the constraint is rebuilt from, for the failure sentence.
+    from: &'a str,
     multipliers: Vec<(String, &'a Poly, u32)>,
     base: Poly,
 }
@@ -198,13 +242,17 @@ fn check_program(c: &mut Checks, p: Program<'_>) -> Option<Certificate> {
     )?;
     c.run(
         &format!("{l}: library checker (rasp_sos::verify)"),
-        rasp_sos::verify(&cert).map_err(|e| format!("the {l} certificate fails rasp_sos::verify: {e}")),
+        rasp_sos::verify(&cert)
+            .map_err(|e| format!("the {l} certificate fails rasp_sos::verify: {e}")),
     );
     let m = p.base.nvars();
     c.run(
         &format!("{l}: number of variables"),
         (cert.nvars == m).then_some(()).ok_or_else(|| {
-            format!("the {l} certificate is in {} variables, the model has {m} outputs", cert.nvars)
+            format!(
+                "the {l} certificate is in {} variables, the model has {m} outputs",
+                cert.nvars
+            )
         }),
     )?;
     let names: Vec<&str> = p.multipliers.iter().map(|(n, _, _)| n.as_str()).collect();
@@ -215,13 +263,20 @@ fn check_program(c: &mut Checks, p: Program<'_>) -> Option<Certificate> {
     c.run(
         &format!("{l}: no unexpected multiplier"),
         extra.map_or(Ok(()), |g| {
-            Err(format!("the {l} certificate has a multiplier {} that its program does not have", g.name))
+            Err(format!(
+                "the {l} certificate has a multiplier {} that its program does not have",
+                g.name
+            ))
         }),
     );
     let mut rebuilt = p.base.clone();
     let mut complete = true;
     for (name, g, degree) in &p.multipliers {
-        let found = cert.sos_variables.iter().filter(|s| &s.name == name).collect::<Vec<_>>();
+        let found = cert
+            .sos_variables
+            .iter()
+            .filter(|s| &s.name == name)
+            .collect::<Vec<_>>();
         let step = match found.as_slice() {
             [s] => {
                 let want = monomials(m, 0, degree / 2);
@@ -234,8 +289,12 @@ fn check_program(c: &mut Checks, p: Program<'_>) -> Option<Certificate> {
                     ))
                 }
             }
-            [] => Err(format!("the S-procedure multiplier {name} is missing from the {l} certificate")),
-            _ => Err(format!("the {l} certificate has the multiplier {name} twice")),
+            [] => Err(format!(
+                "the S-procedure multiplier {name} is missing from the {l} certificate"
+            )),
+            _ => Err(format!(
+                "the {l} certificate has the multiplier {name} twice"
+            )),
         };
         match c.run(&format!("{l}: multiplier {name} and its basis"), step) {
             Some(s) => rebuilt -= &s * *g,
@@ -259,9 +318,14 @@ fn check_program(c: &mut Checks, p: Program<'_>) -> Option<Certificate> {
     c.run(
         &format!("{l}: constraint name and no other constraints"),
         if sos.name != p.constraint {
-            Err(format!("the {l} certificate's SOS constraint is {:?}, not {:?}", sos.name, p.constraint))
+            Err(format!(
+                "the {l} certificate's SOS constraint is {:?}, not {:?}",
+                sos.name, p.constraint
+            ))
         } else if !cert.poly_equalities.is_empty() {
-            Err(format!("the {l} certificate has polynomial equalities its program does not have"))
+            Err(format!(
+                "the {l} certificate has polynomial equalities its program does not have"
+            ))
         } else {
             Ok(())
         },
@@ -276,8 +340,8 @@ fn check_program(c: &mut Checks, p: Program<'_>) -> Option<Certificate> {
         match first_difference(&stated, &rebuilt) {
             None => Ok(()),
             Some(e) => Err(format!(
-                "the {l} constraint {} in the certificate differs from the one rebuilt from the model, k1, lambda and the multipliers at monomial {e:?}",
-                p.constraint
+                "the {l} constraint {} in the certificate differs from the one rebuilt from {} at monomial {e:?}",
+                p.constraint, p.from
             )),
         },
     );
@@ -297,9 +361,9 @@ fn check_program(c: &mut Checks, p: Program<'_>) -> Option<Certificate> {
         .map(|g| (g.name.as_str(), &g.gram))
         .chain([(sos.name.as_str(), &sos.gram)])
         .try_for_each(|(name, g)| {
-            rasp_sos::ldl::check_psd(g)
-                .map(|_| ())
-                .map_err(|e| format!("the {l} Gram matrix of {name} is not positive semidefinite: {e}"))
+            rasp_sos::ldl::check_psd(g).map(|_| ()).map_err(|e| {
+                format!("the {l} Gram matrix of {name} is not positive semidefinite: {e}")
+            })
         });
     c.run(&format!("{l}: every Gram matrix PSD (exact LDL^T)"), psd);
     Some(cert)
@@ -372,8 +436,17 @@ pub fn verify(model: &Model, files: &Files<'_>) -> Result<Verification, VerifyEr
     })
 }
 
-fn run(c: &mut Checks, model: &Model, files: &Files<'_>, cas: Cas, analysis: Analysis) -> Option<Rebuilt> {
-    let cert = c.run("certificate.json is JSON", json("certificate.json", files.certificate))?;
+fn run(
+    c: &mut Checks,
+    model: &Model,
+    files: &Files<'_>,
+    cas: Cas,
+    analysis: Analysis,
+) -> Option<Rebuilt> {
+    let cert = c.run(
+        "certificate.json is JSON",
+        json("certificate.json", files.certificate),
+    )?;
     let k1_file = c.run("k1.json is JSON", json("k1.json", files.k1))?;
     c.run(
         "certificate says certified",
@@ -383,14 +456,22 @@ fn run(c: &mut Checks, model: &Model, files: &Files<'_>, cas: Cas, analysis: Ana
     )?;
     c.run(
         "model digest",
-        same("the model digest", &cert["model"]["digest"], &Value::from(model_digest(model)))
-            .map_err(|e| format!("{e}: the certificate was made for another model or an edited one")),
+        same(
+            "the model digest",
+            &cert["model"]["digest"],
+            &Value::from(model_digest(model)),
+        )
+        .map_err(|e| format!("{e}: the certificate was made for another model or an edited one")),
     )?;
     let outputs = analysis.system.output_names.clone();
     let m = outputs.len();
     c.run(
         "relative degree, chain coordinates, A(x), alpha(x)",
-        same("the CAS analysis", &cert["system"], &system_json(&cas, &analysis.system)),
+        same(
+            "the CAS analysis",
+            &cert["system"],
+            &system_json(&cas, &analysis.system),
+        ),
     );
     let a = &analysis;
     let sets = serde_json::json!({
@@ -398,14 +479,19 @@ fn run(c: &mut Checks, model: &Model, files: &Files<'_>, cas: Cas, analysis: Ana
         "phi": poly_text(&a.phi, &outputs),
         "domain": a.domain.iter().map(|d| poly_text(d, &outputs)).collect::<Vec<_>>(),
     });
-    c.run("psi, phi and the domain facts", same("the sets", &cert["sets"], &sets));
+    c.run(
+        "psi, phi and the domain facts",
+        same("the sets", &cert["sets"], &sets),
+    );
     let guiding = a.guide.clone().unwrap_or_else(|| a.psi.clone());
     c.run(
         "guide",
         same(
             "the guide",
             &cert["guide"],
-            &a.guide.as_ref().map_or(Value::Null, |g| Value::from(poly_text(g, &outputs))),
+            &a.guide
+                .as_ref()
+                .map_or(Value::Null, |g| Value::from(poly_text(g, &outputs))),
         ),
     )?;
     let (_, lo, hi) = region_of(model, m);
@@ -436,7 +522,10 @@ fn run(c: &mut Checks, model: &Model, files: &Files<'_>, cas: Cas, analysis: Ana
     c.run("scaling", same("the scaling", &file_scaling, &scaling_json));
 
     // Step one: lambda and k1 from the files, everything else from the model.
-    let lambda = c.run("lambda in k1.json", rational(&k1_file["lambda"], "lambda in k1.json"))?;
+    let lambda = c.run(
+        "lambda in k1.json",
+        rational(&k1_file["lambda"], "lambda in k1.json"),
+    )?;
     c.run(
         "lambda agrees between the files",
         (cert["lambda"] == k1_file["lambda"])
@@ -462,9 +551,10 @@ fn run(c: &mut Checks, model: &Model, files: &Files<'_>, cas: Cas, analysis: Ana
     let k1_json = &cert["k1_sos"];
     // k_z enters sigma as grad psi_s . k_z; its coefficients come from the file.
     let kz = match serde_json::from_value::<Certificate>(k1_json.clone()) {
-        Ok(k) if rasp_check::check_value(k1_json).is_ok() => {
-            c.run("k1 coefficients in the certificate", k_scaled(&k, m, k1_degree))?
-        }
+        Ok(k) if rasp_check::check_value(k1_json).is_ok() => c.run(
+            "k1 coefficients in the certificate",
+            k_scaled(&k, m, k1_degree),
+        )?,
         // check_program reports why the certificate cannot be used.
         _ => vec![Poly::zero(m); m],
     };
@@ -478,6 +568,7 @@ fn run(c: &mut Checks, model: &Model, files: &Files<'_>, cas: Cas, analysis: Ana
             label: "k1",
             json: k1_json,
             constraint: "sigma",
+            from: "the model, k1, lambda and the multipliers",
             multipliers: multipliers(&scaled, k1_degree, model.synthesis.multiplier_degree),
             base: base_k1,
         },
@@ -511,21 +602,34 @@ fn run(c: &mut Checks, model: &Model, files: &Files<'_>, cas: Cas, analysis: Ana
     );
     let k1 = scaling.field_from_scaled(&kz);
     let k1_text = texts(&k1, &outputs);
-    c.run("k1.json's k1 is the certificate's", same("k1 of k1.json", &k1_file["k1"], &k1_text));
-    c.run("certificate.json's k1 is the certificate's", same("k1 of certificate.json", &cert["k1"], &k1_text));
+    c.run(
+        "k1.json's k1 is the certificate's",
+        same("k1 of k1.json", &k1_file["k1"], &k1_text),
+    );
+    c.run(
+        "certificate.json's k1 is the certificate's",
+        same("k1 of certificate.json", &cert["k1"], &k1_text),
+    );
 
     // The guide's containment in the safe set, and that it meets the target.
     if let Some(g) = &a.guide {
         let (psi_s, _) = normalise(&scaling.to_scaled(&a.psi));
         let (g_s, _) = normalise(&scaling.to_scaled(g));
-        let dom_s: Vec<Poly> = a.domain.iter().map(|d| normalise(&scaling.to_scaled(d)).0).collect();
+        let dom_s: Vec<Poly> = a
+            .domain
+            .iter()
+            .map(|d| normalise(&scaling.to_scaled(d)).0)
+            .collect();
         let eps = c.run(
             "containment eps",
             rational(&cert["containment_eps"], "containment eps").and_then(|e| {
                 if e.is_positive() && is_round(&e) {
                     Ok(e)
                 } else {
-                    Err(format!("the containment margin eps = {} is not a positive round number", q_to_string(&e)))
+                    Err(format!(
+                        "the containment margin eps = {} is not a positive round number",
+                        q_to_string(&e)
+                    ))
                 }
             }),
         )?;
@@ -535,13 +639,16 @@ fn run(c: &mut Checks, model: &Model, files: &Files<'_>, cas: Cas, analysis: Ana
                 label: "containment",
                 json: &cert["containment_sos"],
                 constraint: "containment",
+                from: "the model, eps and the multipliers",
                 multipliers: containment_multipliers(&psi_s, &g_s, &dom_s),
                 base: &psi_s - &Poly::constant(m, eps),
             },
         )?;
         let point: Step<Vec<Q>> = cert["guide_meets_target_at"]
             .as_array()
-            .ok_or_else(|| "certificate.json gives no point where the guide meets the target".to_string())
+            .ok_or_else(|| {
+                "certificate.json gives no point where the guide meets the target".to_string()
+            })
             .and_then(|p| p.iter().map(|q| rational(q, "the target point")).collect());
         c.run(
             "guide meets the target",
@@ -555,13 +662,22 @@ fn run(c: &mut Checks, model: &Model, files: &Files<'_>, cas: Cas, analysis: Ana
 
     // Step two: the backstepping, redone.
     let gamma = &a.system.gamma;
-    let mu = c.run("mu", gains(model.synthesis.mu.as_ref(), DEFAULT_MU, gamma, "mu").map_err(|e| e.to_string()))?;
+    let mu = c.run(
+        "mu",
+        gains(model.synthesis.mu.as_ref(), DEFAULT_MU, gamma, "mu").map_err(|e| e.to_string()),
+    )?;
     let kappa = [false, true]
         .iter()
         .filter_map(|&paper| kappa_of(model, gamma, &lambda, paper).ok())
-        .find(|k| Value::from(crate::report::qs(k)) == k1_file["kappa"])
-        .ok_or_else(|| "kappa in k1.json is neither the model's (or the default) nor the paper's lambda/2".to_string());
-    c.run("mu in k1.json", same("mu", &k1_file["mu"], &crate::report::qs(&mu)));
+        .find(|k| crate::report::qs(k) == k1_file["kappa"])
+        .ok_or_else(|| {
+            "kappa in k1.json is neither the model's (or the default) nor the paper's lambda/2"
+                .to_string()
+        });
+    c.run(
+        "mu in k1.json",
+        same("mu", &k1_file["mu"], &crate::report::qs(&mu)),
+    );
     let kappa = c.run("kappa in k1.json", kappa)?;
     let design = Design {
         chains: Chains::new(&gamma.iter().map(|&g| g as usize).collect::<Vec<_>>()),
@@ -571,16 +687,36 @@ fn run(c: &mut Checks, model: &Model, files: &Files<'_>, cas: Cas, analysis: Ana
         mu,
         kappa,
     };
-    let b = c.run("backstepping", backstep(&design).map_err(|e| format!("the backstepping fails: {e}")))?;
-    c.run("identity D Psi - lambda Psi (method section 4)", identity(&design, &b));
+    let b = c.run(
+        "backstepping",
+        backstep(&design).map_err(|e| format!("the backstepping fails: {e}")),
+    )?;
+    c.run(
+        "identity D Psi - lambda Psi (method section 4)",
+        identity(&design, &b),
+    );
     c.run(
         "virtual controls, v and Psi in eta",
-        same("the backstepping", &cert["backstepping"], &backstepping_json(&design, &b)),
+        same(
+            "the backstepping",
+            &cert["backstepping"],
+            &backstepping_json(&design, &b),
+        ),
     );
     let mut cas = cas;
     let controller = build_controller(&mut cas, &analysis, &b);
-    c.run("Psi(x)", same("Psi(x)", &cert["Psi"], &Value::from(cas.to_text(controller.certificate))));
-    let source = cert["model"]["source"].as_str().unwrap_or_default().to_string();
+    c.run(
+        "Psi(x)",
+        same(
+            "Psi(x)",
+            &cert["Psi"],
+            &Value::from(cas.to_text(controller.certificate)),
+        ),
+    );
+    let source = cert["model"]["source"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
     Some(Rebuilt {
         cas,
         analysis,
@@ -608,8 +744,12 @@ fn identity(d: &Design, b: &Backstepping) -> Step<()> {
     }
     match first_difference(&b.certificate_rate, &rhs) {
         None if !d.kappa.iter().flatten().any(|k| *k > half) => Ok(()),
-        None => Err("a kappa exceeds lambda/2, so the certificate's extra term is not nonnegative".into()),
-        Some(e) => Err(format!("the certificate identity of method section 4 fails at eta monomial {e:?}")),
+        None => Err(
+            "a kappa exceeds lambda/2, so the certificate's extra term is not nonnegative".into(),
+        ),
+        Some(e) => Err(format!(
+            "the certificate identity of method section 4 fails at eta monomial {e:?}"
+        )),
     }
 }
 
@@ -621,6 +761,6 @@ mod tests {
     fn round_numbers_are_one_digit_times_a_power_of_ten() {
         let q = |s| q_parse(s).unwrap();
         assert!(is_round(&q("1/50000")) && is_round(&q("3/10")) && is_round(&q("20")));
-        assert!(!is_round(&q("1/3")) && !is_round(&q("11")) && !is_round(&Q::zero()));
+        assert!(!is_round(&q("1/3")) && !is_round(&q("11")) && !is_round(&q("0")));
     }
 }
