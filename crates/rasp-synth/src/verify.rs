@@ -21,7 +21,7 @@ use num_traits::{One, Signed};
 use rasp_backstep::{Backstepping, Chains, Design, backstep};
 use rasp_cas::{Analysis, Cas, CasError};
 use rasp_dsl::Model;
-use rasp_poly::{Poly, Q, monomials, q_parse, q_to_string};
+use rasp_poly::{Poly, Q, q_to_string};
 use rasp_sos::{CertValue, Certificate};
 use serde::Serialize;
 use serde_json::Value;
@@ -81,6 +81,12 @@ pub struct Files<'a> {
     pub k1: &'a str,
 }
 
+mod compare;
+mod sos;
+
+use compare::{is_round, json, rational, same};
+use sos::{Program, check_program, coefficient_bound, first_difference, k_scaled};
+
 type Step<T> = Result<T, String>;
 
 struct Checks(Vec<Check>);
@@ -101,325 +107,6 @@ impl Checks {
     }
 }
 
-fn same(what: &str, file: &Value, model: &Value) -> Step<()> {
-    match where_differs(file, model) {
-        None => Ok(()),
-        Some(at) => {
-            let (f, m) = (file.to_string(), model.to_string());
-            let shown = if f.len() + m.len() <= 160 {
-                format!(" ({f} in the file, {m} from the model)")
-            } else {
-                String::new()
-            };
-            Err(format!(
-                "{what} in the file differs from the one recomputed from the model{at}{shown}"
-            ))
-        }
-    }
-}
-
-/// Where two JSON values first differ, as ` at a.b[2]` (empty at the top).
-fn where_differs(a: &Value, b: &Value) -> Option<String> {
-    diff_path(a, b).map(|p| {
-        if p.is_empty() {
-            p
-        } else {
-            format!(" at {}", p.trim_start_matches('.'))
-        }
-    })
-}
-
-fn diff_path(a: &Value, b: &Value) -> Option<String> {
-    if a == b {
-        return None;
-    }
-    let inner = match (a, b) {
-        (Value::Object(x), Value::Object(y)) => x
-            .iter()
-            .find_map(|(k, v)| {
-                let w = y.get(k).unwrap_or(&Value::Null);
-                diff_path(v, w).map(|p| format!(".{k}{p}"))
-            })
-            .or_else(|| {
-                y.keys()
-                    .find(|k| !x.contains_key(*k))
-                    .map(|k| format!(".{k}"))
-            }),
-        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => x
-            .iter()
-            .zip(y)
-            .enumerate()
-            .find_map(|(i, (v, w))| diff_path(v, w).map(|p| format!("[{i}]{p}"))),
-        _ => None,
-    };
-    Some(inner.unwrap_or_default())
-}
-
-fn clip(v: &Value) -> String {
-    let s = v.to_string();
-    match s.char_indices().nth(80) {
-        Some((i, _)) => format!("{}...", &s[..i]),
-        None => s,
-    }
-}
-
-fn json(name: &str, text: &str) -> Step<Value> {
-    serde_json::from_str(text).map_err(|e| format!("{name} is not valid JSON: {e}"))
-}
-
-fn rational(v: &Value, what: &str) -> Step<Q> {
-    v.as_str()
-        .and_then(q_parse)
-        .ok_or_else(|| format!("{what} is not a rational number: {}", clip(v)))
-}
-
-/// One significant digit times a power of ten: the rule that picks `lambda`
-/// and `eps` below the solver's optimum.
-fn is_round(q: &Q) -> bool {
-    let ten = Q::from_integer(10.into());
-    (-40..40).any(|k: i32| {
-        let unit = if k >= 0 {
-            num_traits::pow(ten.clone(), k as usize)
-        } else {
-            Q::one() / num_traits::pow(ten.clone(), (-k) as usize)
-        };
-        let d = q / unit;
-        d.is_integer() && d >= Q::one() && d <= Q::from_integer(9.into())
-    })
-}
-
-fn gram_poly(nvars: usize, basis: &[Vec<u32>], g: &[Vec<Q>]) -> Poly {
-    let terms = basis.iter().enumerate().flat_map(|(i, mi)| {
-        basis.iter().enumerate().map(move |(j, mj)| {
-            let e: Vec<u32> = mi.iter().zip(mj).map(|(a, b)| a + b).collect();
-            (e, g[i][j].clone())
-        })
-    });
-    Poly::from_terms(nvars, terms)
-}
-
-fn values(c: &Certificate) -> Vec<Q> {
-    // Indices were checked by rasp-check before this runs.
-    c.variables
-        .iter()
-        .map(|v| match &v.value {
-            CertValue::Free(q) => q.clone(),
-            CertValue::Gram { gram, i, j } => c.sos_variables[*gram].gram[*i][*j].clone(),
-        })
-        .collect()
-}
-
-fn first_difference(a: &Poly, b: &Poly) -> Option<Vec<u32>> {
-    (a - b).terms().next().map(|(e, _)| e.to_vec())
-}
-
-/// One SOS program of the certificate: its JSON, the multipliers the rule
-/// asks for, and the constraint polynomial without the multiplier terms.
-struct Program<'a> {
-    label: &'a str,
-    json: &'a Value,
-    constraint: &'a str,
-    /// What the constraint is rebuilt from, for the failure sentence.
-    from: &'a str,
-    multipliers: Vec<(String, &'a Poly, u32)>,
-    base: Poly,
-}
-
-/// Checks one certificate against the program rebuilt from the model;
-/// returns the certificate for further checks.
-fn check_program(c: &mut Checks, p: Program<'_>) -> Option<Certificate> {
-    let l = p.label;
-    c.run(
-        &format!("{l}: independent checker (rasp-check)"),
-        rasp_check::check_value(p.json)
-            .map(|_| ())
-            .map_err(|e| format!("the {l} certificate fails the independent checker: {e}")),
-    )?;
-    let cert: Certificate = c.run(
-        &format!("{l}: readable"),
-        serde_json::from_value(p.json.clone())
-            .map_err(|e| format!("the {l} certificate cannot be read: {e}")),
-    )?;
-    c.run(
-        &format!("{l}: library checker (rasp_sos::verify)"),
-        rasp_sos::verify(&cert)
-            .map_err(|e| format!("the {l} certificate fails rasp_sos::verify: {e}")),
-    );
-    let m = p.base.nvars();
-    c.run(
-        &format!("{l}: number of variables"),
-        (cert.nvars == m).then_some(()).ok_or_else(|| {
-            format!(
-                "the {l} certificate is in {} variables, the model has {m} outputs",
-                cert.nvars
-            )
-        }),
-    )?;
-    let names: Vec<&str> = p.multipliers.iter().map(|(n, _, _)| n.as_str()).collect();
-    let extra = cert
-        .sos_variables
-        .iter()
-        .find(|g| !names.contains(&g.name.as_str()));
-    c.run(
-        &format!("{l}: no unexpected multiplier"),
-        extra.map_or(Ok(()), |g| {
-            Err(format!(
-                "the {l} certificate has a multiplier {} that its program does not have",
-                g.name
-            ))
-        }),
-    );
-    let mut rebuilt = p.base.clone();
-    let mut complete = true;
-    for (name, g, degree) in &p.multipliers {
-        let found = cert
-            .sos_variables
-            .iter()
-            .filter(|s| &s.name == name)
-            .collect::<Vec<_>>();
-        let step = match found.as_slice() {
-            [s] => {
-                let want = monomials(m, 0, degree / 2);
-                if s.basis == want {
-                    Ok(gram_poly(m, &s.basis, &s.gram))
-                } else {
-                    Err(format!(
-                        "the basis of the {l} multiplier {name} is not the program's (all monomials of degree at most {})",
-                        degree / 2
-                    ))
-                }
-            }
-            [] => Err(format!(
-                "the S-procedure multiplier {name} is missing from the {l} certificate"
-            )),
-            _ => Err(format!(
-                "the {l} certificate has the multiplier {name} twice"
-            )),
-        };
-        match c.run(&format!("{l}: multiplier {name} and its basis"), step) {
-            Some(s) => rebuilt -= &s * *g,
-            None => complete = false,
-        }
-    }
-    if !complete {
-        return None;
-    }
-    let [sos] = cert.sos_constraints.as_slice() else {
-        c.run::<()>(
-            &format!("{l}: one SOS constraint"),
-            Err(format!(
-                "the {l} certificate has {} SOS constraints, its program has exactly one ({})",
-                cert.sos_constraints.len(),
-                p.constraint
-            )),
-        );
-        return None;
-    };
-    c.run(
-        &format!("{l}: constraint name and no other constraints"),
-        if sos.name != p.constraint {
-            Err(format!(
-                "the {l} certificate's SOS constraint is {:?}, not {:?}",
-                sos.name, p.constraint
-            ))
-        } else if !cert.poly_equalities.is_empty() {
-            Err(format!(
-                "the {l} certificate has polynomial equalities its program does not have"
-            ))
-        } else {
-            Ok(())
-        },
-    )?;
-    let vals = values(&cert);
-    let mut stated = sos.p.known.clone();
-    for (v, q) in &sos.p.terms {
-        stated += q.scale(&vals[*v]);
-    }
-    c.run(
-        &format!("{l}: constraint {} equals the one rebuilt from the model", p.constraint),
-        match first_difference(&stated, &rebuilt) {
-            None => Ok(()),
-            Some(e) => Err(format!(
-                "the {l} constraint {} in the certificate differs from the one rebuilt from {} at monomial {e:?}",
-                p.constraint, p.from
-            )),
-        },
-    );
-    c.run(
-        &format!("{l}: rebuilt {} == m^T Q m", p.constraint),
-        match first_difference(&rebuilt, &gram_poly(m, &sos.basis, &sos.gram)) {
-            None => Ok(()),
-            Some(e) => Err(format!(
-                "the {l} constraint {} rebuilt from the model is not m^T Q m with the certificate's Gram matrix (monomial {e:?})",
-                p.constraint
-            )),
-        },
-    );
-    let psd = cert
-        .sos_variables
-        .iter()
-        .map(|g| (g.name.as_str(), &g.gram))
-        .chain([(sos.name.as_str(), &sos.gram)])
-        .try_for_each(|(name, g)| {
-            rasp_sos::ldl::check_psd(g).map(|_| ()).map_err(|e| {
-                format!("the {l} Gram matrix of {name} is not positive semidefinite: {e}")
-            })
-        });
-    c.run(&format!("{l}: every Gram matrix PSD (exact LDL^T)"), psd);
-    Some(cert)
-}
-
-/// The `k_z` of the certificate, by the program's variable names `k<i>[e]`.
-fn k_scaled(cert: &Certificate, m: usize, degree: u32) -> Step<Vec<Poly>> {
-    (1..=m)
-        .map(|i| {
-            let terms = monomials(m, 0, degree).into_iter().map(|e| {
-                let name = format!("k{i}{e:?}");
-                match cert.value_of(&name) {
-                    Some(q) => Ok((e, q.clone())),
-                    None => Err(format!("the k1 certificate has no coefficient {name}")),
-                }
-            });
-            Ok(Poly::from_terms(m, terms.collect::<Step<Vec<_>>>()?))
-        })
-        .collect()
-}
-
-/// The coefficient bound stated by the scalar constraints: exactly
-/// `bound - c >= 0` and `c + bound >= 0` for every coefficient `c` of `k_z`.
-fn coefficient_bound(cert: &Certificate, m: usize, degree: u32) -> Step<Q> {
-    let mut vars = Vec::new();
-    for i in 1..=m {
-        for e in monomials(m, 0, degree) {
-            let name = format!("k{i}{e:?}");
-            vars.extend(cert.variables.iter().position(|v| v.name == name));
-        }
-    }
-    let s = &cert.scalar_constraints;
-    let bound = s
-        .first()
-        .map(|c| c.expr.constant.clone())
-        .ok_or("the k1 certificate bounds no coefficient of k1")?;
-    let expected = vars.len() * 2;
-    let ok = s.len() == expected
-        && vars.iter().zip(s.chunks(2)).all(|(v, pair)| {
-            pair.iter().zip([-Q::one(), Q::one()]).all(|(c, sign)| {
-                c.kind == rasp_sos::ScalarKind::NonNeg
-                    && c.expr.constant == bound
-                    && c.expr.terms.len() == 1
-                    && c.expr.terms[0].var == *v
-                    && c.expr.terms[0].coeff == sign
-            })
-        });
-    if ok {
-        Ok(bound)
-    } else {
-        Err(format!(
-            "the k1 certificate's scalar constraints are not the program's coefficient bounds (two per coefficient of k1, {expected} in all, one bound)"
-        ))
-    }
-}
-
 fn texts(l: &[Poly], names: &[String]) -> Value {
     Value::from(l.iter().map(|p| poly_text(p, names)).collect::<Vec<_>>())
 }
@@ -436,6 +123,16 @@ pub fn verify(model: &Model, files: &Files<'_>) -> Result<Verification, VerifyEr
     })
 }
 
+/// What the files and the model agree on once the binding holds.
+struct Bound {
+    cert: Value,
+    k1_file: Value,
+    guiding: Poly,
+    scaling: Scaling,
+    scaled: ScaledSets,
+    k1_degree: u32,
+}
+
 fn run(
     c: &mut Checks,
     model: &Model,
@@ -443,6 +140,22 @@ fn run(
     cas: Cas,
     analysis: Analysis,
 ) -> Option<Rebuilt> {
+    let bound = binding(c, model, files, &cas, &analysis)?;
+    let (lambda, k1) = step_one(c, model, &analysis, &bound)?;
+    if let Some(g) = &analysis.guide {
+        containment(c, &analysis, g, &bound)?;
+    }
+    step_two(c, model, (cas, analysis), &bound, lambda, k1)
+}
+
+/// The model digest, the CAS analysis, the sets, the guide and the scaling.
+fn binding(
+    c: &mut Checks,
+    model: &Model,
+    files: &Files<'_>,
+    cas: &Cas,
+    analysis: &Analysis,
+) -> Option<Bound> {
     let cert = c.run(
         "certificate.json is JSON",
         json("certificate.json", files.certificate),
@@ -470,10 +183,10 @@ fn run(
         same(
             "the CAS analysis",
             &cert["system"],
-            &system_json(&cas, &analysis.system),
+            &system_json(cas, &analysis.system),
         ),
     );
-    let a = &analysis;
+    let a = analysis;
     let sets = serde_json::json!({
         "psi": poly_text(&a.psi, &outputs),
         "phi": poly_text(&a.phi, &outputs),
@@ -521,7 +234,22 @@ fn run(
     }
     c.run("scaling", same("the scaling", &file_scaling, &scaling_json));
 
-    // Step one: lambda and k1 from the files, everything else from the model.
+    Some(Bound {
+        cert,
+        k1_file,
+        guiding,
+        scaling,
+        scaled,
+        k1_degree,
+    })
+}
+
+/// Step one: `lambda` and `k1` from the files, the program from the model;
+/// returns `lambda` and `k1(y)`.
+fn step_one(c: &mut Checks, model: &Model, a: &Analysis, b: &Bound) -> Option<(Q, Vec<Poly>)> {
+    let (cert, k1_file, scaled, k1_degree) = (&b.cert, &b.k1_file, &b.scaled, b.k1_degree);
+    let outputs = &a.system.output_names;
+    let m = outputs.len();
     let lambda = c.run(
         "lambda in k1.json",
         rational(&k1_file["lambda"], "lambda in k1.json"),
@@ -569,7 +297,7 @@ fn run(
             json: k1_json,
             constraint: "sigma",
             from: "the model, k1, lambda and the multipliers",
-            multipliers: multipliers(&scaled, k1_degree, model.synthesis.multiplier_degree),
+            multipliers: multipliers(scaled, k1_degree, model.synthesis.multiplier_degree),
             base: base_k1,
         },
     );
@@ -600,8 +328,8 @@ fn run(
             }
         }),
     );
-    let k1 = scaling.field_from_scaled(&kz);
-    let k1_text = texts(&k1, &outputs);
+    let k1 = b.scaling.field_from_scaled(&kz);
+    let k1_text = texts(&k1, outputs);
     c.run(
         "k1.json's k1 is the certificate's",
         same("k1 of k1.json", &k1_file["k1"], &k1_text),
@@ -611,56 +339,73 @@ fn run(
         same("k1 of certificate.json", &cert["k1"], &k1_text),
     );
 
-    // The guide's containment in the safe set, and that it meets the target.
-    if let Some(g) = &a.guide {
-        let (psi_s, _) = normalise(&scaling.to_scaled(&a.psi));
-        let (g_s, _) = normalise(&scaling.to_scaled(g));
-        let dom_s: Vec<Poly> = a
-            .domain
-            .iter()
-            .map(|d| normalise(&scaling.to_scaled(d)).0)
-            .collect();
-        let eps = c.run(
-            "containment eps",
-            rational(&cert["containment_eps"], "containment eps").and_then(|e| {
-                if e.is_positive() && is_round(&e) {
-                    Ok(e)
-                } else {
-                    Err(format!(
-                        "the containment margin eps = {} is not a positive round number",
-                        q_to_string(&e)
-                    ))
-                }
-            }),
-        )?;
-        check_program(
-            c,
-            Program {
-                label: "containment",
-                json: &cert["containment_sos"],
-                constraint: "containment",
-                from: "the model, eps and the multipliers",
-                multipliers: containment_multipliers(&psi_s, &g_s, &dom_s),
-                base: &psi_s - &Poly::constant(m, eps),
-            },
-        )?;
-        let point: Step<Vec<Q>> = cert["guide_meets_target_at"]
-            .as_array()
-            .ok_or_else(|| {
-                "certificate.json gives no point where the guide meets the target".to_string()
-            })
-            .and_then(|p| p.iter().map(|q| rational(q, "the target point")).collect());
-        c.run(
-            "guide meets the target",
-            point.and_then(|p| {
-                (p.len() == m && g.eval(&p).is_positive() && a.phi.eval(&p).is_negative())
-                    .then_some(())
-                    .ok_or_else(|| "the stated point does not have psi_g > 0 and phi < 0: the guide is not shown to meet the target".to_string())
-            }),
-        );
-    }
+    Some((lambda, k1))
+}
 
-    // Step two: the backstepping, redone.
+/// The guide's containment in the safe set, and that it meets the target.
+fn containment(c: &mut Checks, a: &Analysis, g: &Poly, b: &Bound) -> Option<()> {
+    let (cert, scaling) = (&b.cert, &b.scaling);
+    let m = a.psi.nvars();
+    let (psi_s, _) = normalise(&scaling.to_scaled(&a.psi));
+    let (g_s, _) = normalise(&scaling.to_scaled(g));
+    let dom_s: Vec<Poly> = a
+        .domain
+        .iter()
+        .map(|d| normalise(&scaling.to_scaled(d)).0)
+        .collect();
+    let eps = c.run(
+        "containment eps",
+        rational(&cert["containment_eps"], "containment eps").and_then(|e| {
+            if e.is_positive() && is_round(&e) {
+                Ok(e)
+            } else {
+                Err(format!(
+                    "the containment margin eps = {} is not a positive round number",
+                    q_to_string(&e)
+                ))
+            }
+        }),
+    )?;
+    check_program(
+        c,
+        Program {
+            label: "containment",
+            json: &cert["containment_sos"],
+            constraint: "containment",
+            from: "the model, eps and the multipliers",
+            multipliers: containment_multipliers(&psi_s, &g_s, &dom_s),
+            base: &psi_s - &Poly::constant(m, eps),
+        },
+    )?;
+    let point: Step<Vec<Q>> = cert["guide_meets_target_at"]
+        .as_array()
+        .ok_or_else(|| {
+            "certificate.json gives no point where the guide meets the target".to_string()
+        })
+        .and_then(|p| p.iter().map(|q| rational(q, "the target point")).collect());
+    c.run(
+        "guide meets the target",
+        point.and_then(|p| {
+            (p.len() == m && g.eval(&p).is_positive() && a.phi.eval(&p).is_negative())
+                .then_some(())
+                .ok_or_else(|| "the stated point does not have psi_g > 0 and phi < 0: the guide is not shown to meet the target".to_string())
+        }),
+    );
+    Some(())
+}
+
+/// Step two: the backstepping redone with the model's gains, its identity,
+/// `Psi` and the virtual controls.
+fn step_two(
+    c: &mut Checks,
+    model: &Model,
+    (mut cas, analysis): (Cas, Analysis),
+    bound: &Bound,
+    lambda: Q,
+    k1: Vec<Poly>,
+) -> Option<Rebuilt> {
+    let (cert, k1_file) = (&bound.cert, &bound.k1_file);
+    let a = &analysis;
     let gamma = &a.system.gamma;
     let mu = c.run(
         "mu",
@@ -681,7 +426,7 @@ fn run(
     let kappa = c.run("kappa in k1.json", kappa)?;
     let design = Design {
         chains: Chains::new(&gamma.iter().map(|&g| g as usize).collect::<Vec<_>>()),
-        psi: guiding,
+        psi: bound.guiding.clone(),
         k1,
         lambda: lambda.clone(),
         mu,
@@ -703,7 +448,6 @@ fn run(
             &backstepping_json(&design, &b),
         ),
     );
-    let mut cas = cas;
     let controller = build_controller(&mut cas, &analysis, &b);
     c.run(
         "Psi(x)",
@@ -750,17 +494,5 @@ fn identity(d: &Design, b: &Backstepping) -> Step<()> {
         Some(e) => Err(format!(
             "the certificate identity of method section 4 fails at eta monomial {e:?}"
         )),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn round_numbers_are_one_digit_times_a_power_of_ten() {
-        let q = |s| q_parse(s).unwrap();
-        assert!(is_round(&q("1/50000")) && is_round(&q("3/10")) && is_round(&q("20")));
-        assert!(!is_round(&q("1/3")) && !is_round(&q("11")) && !is_round(&q("0")));
     }
 }
