@@ -1,8 +1,9 @@
 //! What `rasp synth` writes: `k1.json`, `certificate.json`, `report.json`
 //! and `report.md`, built from a [`Synthesis`] (no file I/O here).
 
-use crate::k1::K1Verdict;
+use crate::k1::{K1Verdict, ScaledSets};
 use crate::pipeline::Synthesis;
+use crate::scaling::Scaling;
 use rasp_backstep::{Backstepping, Design};
 use rasp_dsl::Model;
 use rasp_poly::{Poly, Q, q_to_string};
@@ -54,26 +55,13 @@ pub fn certificate_json(s: &mut Synthesis, model: &Model, source: &str) -> Value
     let outputs = s.analysis.system.output_names.clone();
     let mut v = json!({ "certified": s.certified, "outputs": outputs });
     v["model"] = json!({ "name": model.name, "source": source, "digest": model_digest(model) });
-    v["sets"] = json!({
-        "psi": poly_text(&s.analysis.psi, &outputs),
-        "phi": poly_text(&s.analysis.phi, &outputs),
-        "domain": s.analysis.domain.iter().map(|d| poly_text(d, &outputs)).collect::<Vec<_>>(),
-    });
+    v["sets"] = sets_json(&s.analysis);
     v["system"] = system_json(&s.cas, &s.analysis.system);
     if let Some(r) = &s.reason {
         v["reason"] = Value::String(r.clone());
     }
     if let Some(k1) = &s.k1 {
-        let z: Vec<String> = (1..=outputs.len()).map(|i| format!("z{i}")).collect();
-        v["scaling"] = json!({
-            "meaning": "y = centre + half * z; psi_scaled(z) = psi(y) / psi_factor, phi_scaled(z) = phi(y) / phi_factor",
-            "centre": k1_scaling(s).0,
-            "half": k1_scaling(s).1,
-            "psi_factor": q_to_string(&k1.scaled.psi_factor),
-            "phi_factor": q_to_string(&k1.scaled.phi_factor),
-            "psi_scaled": poly_text(&k1.scaled.psi, &z),
-            "phi_scaled": poly_text(&k1.scaled.phi, &z),
-        });
+        v["scaling"] = scaling_json(&s.scaling, &k1.scaled);
         v["lambda"] = Value::String(q_to_string(&k1.lambda));
         v["k1"] = json!(
             k1.k1
@@ -146,11 +134,30 @@ pub fn model_digest(model: &Model) -> String {
     format!("sha256:{hex}")
 }
 
-fn k1_scaling(s: &Synthesis) -> (Vec<String>, Vec<String>) {
-    (
-        s.scaling.centre.iter().map(q_to_string).collect(),
-        s.scaling.half.iter().map(q_to_string).collect(),
-    )
+/// `psi`, `phi` and the domain facts, as text in the outputs.
+pub fn sets_json(a: &rasp_cas::Analysis) -> Value {
+    let outputs = &a.system.output_names;
+    json!({
+        "psi": poly_text(&a.psi, outputs),
+        "phi": poly_text(&a.phi, outputs),
+        "domain": a.domain.iter().map(|d| poly_text(d, outputs)).collect::<Vec<_>>(),
+    })
+}
+
+/// The change of variables and the scaled sets the k1 certificate speaks about.
+pub fn scaling_json(scaling: &Scaling, scaled: &ScaledSets) -> Value {
+    let z: Vec<String> = (1..=scaling.centre.len())
+        .map(|i| format!("z{i}"))
+        .collect();
+    json!({
+        "meaning": "y = centre + half * z; psi_scaled(z) = psi(y) / psi_factor, phi_scaled(z) = phi(y) / phi_factor",
+        "centre": scaling.centre.iter().map(q_to_string).collect::<Vec<_>>(),
+        "half": scaling.half.iter().map(q_to_string).collect::<Vec<_>>(),
+        "psi_factor": q_to_string(&scaled.psi_factor),
+        "phi_factor": q_to_string(&scaled.phi_factor),
+        "psi_scaled": poly_text(&scaled.psi, &z),
+        "phi_scaled": poly_text(&scaled.phi, &z),
+    })
 }
 
 /// `report.json`: every verdict, number and stage time of the run.

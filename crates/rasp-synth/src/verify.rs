@@ -15,7 +15,9 @@ use crate::k1::{K1Problem, ScaledSets, multipliers, scale_sets};
 use crate::pipeline::{
     DEFAULT_K1_DEGREE, DEFAULT_MU, build_controller, gains, kappa_of, region_of,
 };
-use crate::report::{backstepping_json, model_digest, poly_text, system_json};
+use crate::report::{
+    backstepping_json, model_digest, poly_text, scaling_json, sets_json, system_json,
+};
 use crate::scaling::{Scaling, normalise};
 use num_traits::{One, Signed};
 use rasp_backstep::{Backstepping, Chains, Design, backstep};
@@ -165,7 +167,12 @@ fn binding(
         "certificate says certified",
         (cert["certified"] == Value::Bool(true))
             .then_some(())
-            .ok_or_else(|| "certificate.json does not say the synthesis was certified".to_string()),
+            .ok_or_else(|| "certificate.json does not say the synthesis was certified".to_string())
+            .and_then(|_| {
+                (k1_file["certified"] == Value::Bool(true))
+                    .then_some(())
+                    .ok_or_else(|| "k1.json does not say its k1 is certified".to_string())
+            }),
     )?;
     c.run(
         "model digest",
@@ -187,25 +194,34 @@ fn binding(
         ),
     );
     let a = analysis;
-    let sets = serde_json::json!({
-        "psi": poly_text(&a.psi, &outputs),
-        "phi": poly_text(&a.phi, &outputs),
-        "domain": a.domain.iter().map(|d| poly_text(d, &outputs)).collect::<Vec<_>>(),
-    });
     c.run(
         "psi, phi and the domain facts",
-        same("the sets", &cert["sets"], &sets),
+        same("the sets", &cert["sets"], &sets_json(a)),
+    );
+    c.run(
+        "outputs",
+        same(
+            "the outputs",
+            &cert["outputs"],
+            &Value::from(outputs.clone()),
+        )
+        .and_then(|_| {
+            same(
+                "the outputs of k1.json",
+                &k1_file["outputs"],
+                &cert["outputs"],
+            )
+        }),
     );
     let guiding = a.guide.clone().unwrap_or_else(|| a.psi.clone());
+    let guide = a
+        .guide
+        .as_ref()
+        .map_or(Value::Null, |g| Value::from(poly_text(g, &outputs)));
     c.run(
         "guide",
-        same(
-            "the guide",
-            &cert["guide"],
-            &a.guide
-                .as_ref()
-                .map_or(Value::Null, |g| Value::from(poly_text(g, &outputs))),
-        ),
+        same("the guide", &cert["guide"], &guide)
+            .and_then(|_| same("the guide of k1.json", &k1_file["guide"], &guide)),
     )?;
     let (_, lo, hi) = region_of(model, m);
     let scaling = Scaling::from_box(&lo, &hi);
@@ -219,21 +235,14 @@ fn binding(
         multiplier_degree: model.synthesis.multiplier_degree,
     };
     let scaled: ScaledSets = scale_sets(&problem);
-    let z: Vec<String> = (1..=m).map(|i| format!("z{i}")).collect();
-    let scaling_json = serde_json::json!({
-        "centre": scaling.centre.iter().map(q_to_string).collect::<Vec<_>>(),
-        "half": scaling.half.iter().map(q_to_string).collect::<Vec<_>>(),
-        "psi_factor": q_to_string(&scaled.psi_factor),
-        "phi_factor": q_to_string(&scaled.phi_factor),
-        "psi_scaled": poly_text(&scaled.psi, &z),
-        "phi_scaled": poly_text(&scaled.phi, &z),
-    });
-    let mut file_scaling = cert["scaling"].clone();
-    if let Some(o) = file_scaling.as_object_mut() {
-        o.remove("meaning");
-    }
-    c.run("scaling", same("the scaling", &file_scaling, &scaling_json));
-
+    c.run(
+        "scaling",
+        same(
+            "the scaling",
+            &cert["scaling"],
+            &scaling_json(&scaling, &scaled),
+        ),
+    );
     Some(Bound {
         cert,
         k1_file,
