@@ -479,23 +479,40 @@ fn step_two(
 }
 
 /// `D Psi - lambda Psi = (grad psi . k1 - lambda psi) + sum (lambda/2 - kappa) e^2 / mu`
-/// as polynomials in eta, with `D Psi` as the backstepping computed it.
+/// as polynomials in eta. `D` is applied here (not taken from the
+/// backstepping): `D eta^i_l = eta^i_{l+1}`, `D eta^i_gamma = v_i`, with the
+/// errors `e^i_l = eta^i_{l+1} - k^i_l` rebuilt from the virtual controls.
 fn identity(d: &Design, b: &Backstepping) -> Step<()> {
-    let n = d.chains.nvars();
-    let outputs = d.chains.output_vars();
+    let chains = &d.chains;
+    let n = chains.nvars();
+    let eta = |i: usize, l: usize| Poly::var(n, chains.var(i, l));
+    let total_derivative = |p: &Poly| {
+        let mut out = Poly::zero(n);
+        for i in 0..chains.len() {
+            let g = chains.gamma(i);
+            for l in 1..=g {
+                let next = if l < g { eta(i, l + 1) } else { b.v[i].clone() };
+                out += &p.deriv(chains.var(i, l)) * &next;
+            }
+        }
+        out
+    };
+    let lhs = total_derivative(&b.certificate) - b.certificate.scale(&d.lambda);
+    let outputs = chains.output_vars();
     let lift = |p: &Poly| p.remap(n, &outputs);
     let mut rhs = -lift(&d.psi).scale(&d.lambda);
     for (g, k) in d.psi.gradient().iter().zip(&d.k1) {
         rhs += &lift(g) * &lift(k);
     }
     let half = &d.lambda / Q::from_integer(2.into());
-    for (i, errs) in b.errors.iter().enumerate() {
-        for (l, e) in errs.iter().enumerate() {
+    for (i, ks) in b.k.iter().enumerate() {
+        for (l, k) in ks.iter().enumerate() {
+            let e = eta(i, l + 2) - k;
             let w = (&half - &d.kappa[i][l]) / &d.mu[i][l];
-            rhs += (e * e).scale(&w);
+            rhs += (&e * &e).scale(&w);
         }
     }
-    match first_difference(&b.certificate_rate, &rhs) {
+    match first_difference(&lhs, &rhs) {
         None if !d.kappa.iter().flatten().any(|k| *k > half) => Ok(()),
         None => Err(
             "a kappa exceeds lambda/2, so the certificate's extra term is not nonnegative".into(),
@@ -503,5 +520,43 @@ fn identity(d: &Design, b: &Backstepping) -> Step<()> {
         Some(e) => Err(format!(
             "the certificate identity of method section 4 fails at eta monomial {e:?}"
         )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rasp_poly::q_parse;
+
+    fn design() -> Design {
+        let q = |s| q_parse(s).unwrap();
+        let y = Poly::var(1, 0);
+        Design {
+            chains: Chains::new(&[3]),
+            psi: Poly::one(1) - y.pow(2),
+            k1: vec![-y.pow(3)],
+            lambda: q("1/5"),
+            mu: vec![vec![q("1"), q("2")]],
+            kappa: vec![vec![q("-1/2"), q("1/10")]],
+        }
+    }
+
+    #[test]
+    fn the_identity_holds_for_a_backstepped_design_and_fails_for_an_edited_one() {
+        let d = design();
+        let mut b = backstep(&d).unwrap();
+        assert_eq!(identity(&d, &b), Ok(()));
+        b.v[0] += Poly::var(3, 0);
+        let e = identity(&d, &b).unwrap_err();
+        assert!(e.contains("identity of method section 4 fails"), "{e}");
+    }
+
+    #[test]
+    fn the_identity_check_sees_a_changed_kappa() {
+        let mut d = design();
+        let b = backstep(&d).unwrap();
+        // The same polynomials with a larger kappa: the extra term's weight changes.
+        d.kappa[0][1] = q_parse("1/5").unwrap();
+        assert!(identity(&d, &b).is_err());
     }
 }
