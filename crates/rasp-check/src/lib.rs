@@ -9,7 +9,8 @@
 //!
 //! **Checked:** the format tag; every rational (`p` or `p/q`, `q != 0`);
 //! every index (variables, Gram entries) in range; every monomial of the
-//! right length; no duplicate monomial in a basis or a polynomial; every
+//! right length, its exponents at most [`MAX_EXPONENT`] (so no sum of two
+//! wraps around); no duplicate monomial in a basis or a polynomial; every
 //! Gram matrix square, of the basis's size, symmetric and positive
 //! semidefinite by an exact LDL^T (a zero pivot needs a zero row); each SOS
 //! constraint's affine polynomial `known + sum value(var) * poly`, evaluated
@@ -182,13 +183,23 @@ pub fn rational(v: &Value, at: &str) -> Result<Q, CheckError> {
     }
 }
 
+/// The largest exponent read: sums of two never overflow `u32`, so the
+/// product of two basis monomials is never computed wrong.
+pub const MAX_EXPONENT: u32 = 1 << 20;
+
 fn monomial(v: &Value, nvars: usize, at: &str) -> Result<Vec<u32>, CheckError> {
     let e = array(v, at)?
         .iter()
         .map(|x| {
             x.as_u64()
                 .and_then(|n| u32::try_from(n).ok())
-                .ok_or_else(|| bad(at, "exponent is not a small nonnegative integer"))
+                .filter(|n| *n <= MAX_EXPONENT)
+                .ok_or_else(|| {
+                    bad(
+                        at,
+                        format!("exponent is not an integer from 0 to {MAX_EXPONENT}"),
+                    )
+                })
         })
         .collect::<Result<Vec<u32>, _>>()?;
     if e.len() != nvars {

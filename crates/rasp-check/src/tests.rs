@@ -219,3 +219,12 @@ fn format_and_missing_fields_are_checked() {
     }));
     assert!(m.contains("missing field \"sos_constraints\""), "{m}");
 }
+
+#[test]
+fn huge_exponents_are_rejected_before_they_can_wrap() {
+    // x^(2^31) squared would wrap to x^0 in u32 arithmetic.
+    let m = message(with(|v| {
+        v["sos_constraints"][0]["basis"] = json!([[0], [2147483648u64]])
+    }));
+    assert!(m.contains("exponent is not an integer from 0 to"), "{m}");
+}
