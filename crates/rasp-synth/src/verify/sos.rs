@@ -8,6 +8,7 @@ use rasp_poly::{Poly, Q, monomials};
 use rasp_sos::{CertValue, Certificate};
 use serde_json::Value;
 
+/// `m^T G m`, exactly.
 fn gram_poly(nvars: usize, basis: &[Vec<u32>], g: &[Vec<Q>]) -> Poly {
     let terms = basis.iter().enumerate().flat_map(|(i, mi)| {
         basis.iter().enumerate().map(move |(j, mj)| {
@@ -36,12 +37,17 @@ pub(super) fn first_difference(a: &Poly, b: &Poly) -> Option<Vec<u32>> {
 /// One SOS program of the certificate: its JSON, the multipliers the rule
 /// asks for, and the constraint polynomial without the multiplier terms.
 pub(super) struct Program<'a> {
+    /// `k1` or `containment`, for the check names and sentences.
     pub label: &'a str,
+    /// The certificate object as read from `certificate.json`.
     pub json: &'a Value,
+    /// The name of its one SOS constraint.
     pub constraint: &'a str,
     /// What the constraint is rebuilt from, for the failure sentence.
     pub from: &'a str,
+    /// Name, the polynomial multiplied, and degree of each multiplier.
     pub multipliers: Vec<(String, &'a Poly, u32)>,
+    /// The constraint polynomial before the multiplier terms are subtracted.
     pub base: Poly,
 }
 
