@@ -206,6 +206,19 @@ fn layout_and_comments_do_not_change_the_digest_but_a_coefficient_does() {
     assert!(text.contains("model digest"), "{text}");
 }
 
+#[test]
+fn a_model_that_leaves_the_degree_of_k1_open_verifies() {
+    let tmp = tempfile::tempdir().unwrap();
+    let source = std::fs::read_to_string(root().join("examples/mixed13.rasp")).unwrap();
+    let model = tmp.path().join("open.rasp");
+    std::fs::write(&model, source.replace("k1_degree = 3", "")).unwrap();
+    let (model, out) = (model.to_str().unwrap(), tmp.path().join("out"));
+    let (code, text) = rasp(&["synth", model, "-o", out.to_str().unwrap(), "--no-simulate"]);
+    assert_eq!(code, 0, "{text}");
+    let (code, text) = verify(model, &out);
+    assert_eq!(code, 0, "{text}");
+}
+
 /// Each class of forgery, applied to a copy of the stored certificate of
 /// `example`; `expect` is part of the sentence that must name the failure.
 struct Tamper {

@@ -132,7 +132,6 @@ struct Bound {
     guiding: Poly,
     scaling: Scaling,
     scaled: ScaledSets,
-    k1_degree: u32,
 }
 
 fn run(
@@ -225,13 +224,13 @@ fn binding(
     )?;
     let (_, lo, hi) = region_of(model, m);
     let scaling = Scaling::from_box(&lo, &hi);
-    let k1_degree = model.synthesis.k1_degree.unwrap_or(DEFAULT_K1_DEGREE);
+    // The scaling does not depend on the degree of k1.
     let problem = K1Problem {
         psi: guiding.clone(),
         phi: a.phi.clone(),
         domain: a.domain.clone(),
         scaling: scaling.clone(),
-        k1_degree,
+        k1_degree: DEFAULT_K1_DEGREE,
         multiplier_degree: model.synthesis.multiplier_degree,
     };
     let scaled: ScaledSets = scale_sets(&problem);
@@ -249,14 +248,34 @@ fn binding(
         guiding,
         scaling,
         scaled,
-        k1_degree,
     })
+}
+
+/// The degree of `k1`: the model's, or (when the model leaves it open) the
+/// one of `1..=DEFAULT_K1_DEGREE` whose coefficients the certificate has,
+/// the highest monomial present and the next one absent.
+fn k1_degree(cert: &Certificate, m: usize, given: Option<u32>) -> Step<u32> {
+    let top = |d: u32| {
+        let mut e = vec![0; m];
+        e[0] = d;
+        cert.value_of(&format!("k1{e:?}")).is_some()
+    };
+    let candidates: Vec<u32> = given.map_or_else(|| (1..=DEFAULT_K1_DEGREE).collect(), |d| vec![d]);
+    candidates
+        .iter()
+        .copied()
+        .find(|&d| top(d) && !top(d + 1))
+        .ok_or_else(|| {
+            format!(
+                "the k1 certificate's coefficients are not those of a k1 of degree {candidates:?}"
+            )
+        })
 }
 
 /// Step one: `lambda` and `k1` from the files, the program from the model;
 /// returns `lambda` and `k1(y)`.
 fn step_one(c: &mut Checks, model: &Model, a: &Analysis, b: &Bound) -> Option<(Q, Vec<Poly>)> {
-    let (cert, k1_file, scaled, k1_degree) = (&b.cert, &b.k1_file, &b.scaled, b.k1_degree);
+    let (cert, k1_file, scaled) = (&b.cert, &b.k1_file, &b.scaled);
     let outputs = &a.system.output_names;
     let m = outputs.len();
     let lambda = c.run(
@@ -287,13 +306,13 @@ fn step_one(c: &mut Checks, model: &Model, a: &Analysis, b: &Bound) -> Option<(Q
     )?;
     let k1_json = &cert["k1_sos"];
     // k_z enters sigma as grad psi_s . k_z; its coefficients come from the file.
-    let kz = match serde_json::from_value::<Certificate>(k1_json.clone()) {
+    let (kz, k1_degree) = match serde_json::from_value::<Certificate>(k1_json.clone()) {
         Ok(k) if rasp_check::check_value(k1_json).is_ok() => c.run(
-            "k1 coefficients in the certificate",
-            k_scaled(&k, m, k1_degree),
+            "k1 degree and coefficients in the certificate",
+            k1_degree(&k, m, model.synthesis.k1_degree).and_then(|d| Ok((k_scaled(&k, m, d)?, d))),
         )?,
         // check_program reports why the certificate cannot be used.
-        _ => vec![Poly::zero(m); m],
+        _ => (vec![Poly::zero(m); m], 0),
     };
     let mut base_k1 = -scaled.psi.scale(&lambda);
     for (g, k) in scaled.psi.gradient().iter().zip(&kz) {
