@@ -175,7 +175,8 @@ pub fn report_json(s: &Synthesis, model_name: &str, source: &str, parse: Duratio
         "guiding_function": s.guiding_name,
         "obstructions": s.obstructions,
         "psi_obstructions": s.psi_obstructions,
-        "coverage": s.coverage,
+        // Coverage is of the certified set: an uncertified run has none.
+        "coverage": s.coverage.filter(|_| s.certified),
         "times_ms": {
             "parse": ms(parse), "cas": ms(t.cas), "obstruction": ms(t.obstruction), "guide": ms(t.guide),
             "sos_setup": ms(t.sos_setup), "sos_solve": ms(t.sos_solve), "certification": ms(t.certification),
@@ -228,6 +229,7 @@ pub fn report_json(s: &Synthesis, model_name: &str, source: &str, parse: Duratio
             "delta": k1.stats.delta,
             "basis_sizes": k1.stats.basis_sizes,
             "iterations": k1.stats.iterations,
+            "k1_degree": k1.stats.k1_degree,
         });
     }
     v["identity_check"] = Value::String(if s.backstep.is_some() {
