@@ -13,7 +13,10 @@ static int arm2_guided_all_finite(const double *v, int n)
 {
     int i;
     for (i = 0; i < n; ++i) {
-        if (!isfinite(v[i])) {
+        /* The exponent bits, not isfinite(), which -ffast-math folds away. */
+        union { double d; unsigned long long u; } bits;
+        bits.d = v[i];
+        if (((bits.u >> 52) & 0x7ffULL) == 0x7ffULL) {
             return 0;
         }
     }

@@ -30,6 +30,10 @@
  * arm2_searched_certificate(x) is the certificate Psi(x), positive on the
  * certified region; arm2_searched_eta(x, eta) writes the chain coordinates.
  * Both give NaN for a non-finite state.
+ * Compiler flags: tested with -O2 and with -O3 -ffast-math. Finiteness is
+ * tested on the bits of each double, so -ffast-math does not remove the
+ * non-finite status; it may reorder arithmetic and change the last bits of
+ * u.
  */
 #ifndef ARM2_SEARCHED_CONTROLLER_H
 #define ARM2_SEARCHED_CONTROLLER_H

@@ -35,6 +35,10 @@
  * pointmass3_certificate(x) is the certificate Psi(x), positive on the
  * certified region; pointmass3_eta(x, eta) writes the chain coordinates.
  * Both give NaN for a non-finite state.
+ * Compiler flags: tested with -O2 and with -O3 -ffast-math. Finiteness is
+ * tested on the bits of each double, so -ffast-math does not remove the
+ * non-finite status; it may reorder arithmetic and change the last bits of
+ * u.
  */
 #ifndef POINTMASS3_CONTROLLER_H
 #define POINTMASS3_CONTROLLER_H

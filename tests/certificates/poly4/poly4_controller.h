@@ -29,6 +29,10 @@
  * poly4_certificate(x) is the certificate Psi(x), positive on the certified
  * region; poly4_eta(x, eta) writes the chain coordinates. Both give NaN for
  * a non-finite state.
+ * Compiler flags: tested with -O2 and with -O3 -ffast-math. Finiteness is
+ * tested on the bits of each double, so -ffast-math does not remove the
+ * non-finite status; it may reorder arithmetic and change the last bits of
+ * u.
  */
 #ifndef POLY4_CONTROLLER_H
 #define POLY4_CONTROLLER_H
