@@ -11,6 +11,7 @@ mod load;
 mod output;
 mod spinner;
 mod synth;
+mod verify;
 
 use std::process::ExitCode;
 
@@ -26,5 +27,6 @@ fn main() -> ExitCode {
         cli::Command::Emit(args) => emit::run(&args),
         cli::Command::Simulate(args) => emit::simulate(&args),
         cli::Command::Bench(args) => bench::run(&args),
+        cli::Command::Verify(args) => verify::run(&args),
     }
 }

@@ -108,7 +108,7 @@ pub fn write_reports(run: &mut Run, outputs: &Outputs) -> std::io::Result<()> {
     if let Some(k1) = k1_json(&run.synthesis) {
         outputs.write("k1.json", pretty(&k1))?;
     }
-    let cert = certificate_json(&mut run.synthesis);
+    let cert = certificate_json(&mut run.synthesis, &run.loaded.model, &run.loaded.path);
     outputs.write("certificate.json", pretty(&cert))?;
     outputs.write("report.json", pretty(&run.report))?;
     outputs.write("report.md", report_md(&run.report))?;
