@@ -285,3 +285,19 @@ fn synth_json_prints_the_errors_of_an_invalid_model_as_check_does() {
     assert_eq!(s["errors"], c["errors"]);
     assert_eq!(s["errors"][0]["line"], 3, "{s}");
 }
+
+#[test]
+fn simulate_reports_the_range_of_states_outside_the_chains() {
+    let (code, stdout, err) = rasp(&[
+        "simulate",
+        "tests/systems/internal_certified.rasp",
+        "--samples",
+        "20",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let line = stdout
+        .lines()
+        .find(|l| l.contains("range of x3 (outside the chains)"))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(line.contains('['), "{line}");
+}

@@ -171,6 +171,9 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
         ] {
             println!("  {k:<24} {}", get(k));
         }
+        for (name, (lo, hi)) in outside_chains(&run, &summary) {
+            println!("  range of {name} (outside the chains) [{lo:.6e}, {hi:.6e}]");
+        }
         if let Some(dir) = &args.out {
             if ok || args.allow_uncertified {
                 println!("wrote plots and simulation.json to {}", dir.display());
@@ -185,6 +188,35 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
         eprintln!("NOT CLEAN: {}", summary_line(&summary));
     }
     ExitCode::from(if ok { EXIT_OK } else { EXIT_UNCERTIFIED })
+}
+
+/// The range along the trajectories of each state outside the chains: the
+/// internal dynamics the certificate says nothing about.
+fn outside_chains(
+    run: &crate::synth::Run,
+    summary: &rasp_sim::Summary,
+) -> Vec<(String, (f64, f64))> {
+    let a = &run.synthesis.analysis.system;
+    let outside: Vec<&String> = a
+        .warnings
+        .iter()
+        .flat_map(|w| match w {
+            rasp_cas::CasWarning::InternalDynamics { outside, .. } => outside.iter().collect(),
+            _ => Vec::new(),
+        })
+        .collect();
+    let names: Vec<String> = run
+        .loaded
+        .model
+        .states
+        .iter()
+        .map(|s| s.name.clone())
+        .collect();
+    names
+        .into_iter()
+        .zip(summary.state_ranges.iter().copied())
+        .filter(|(n, _)| outside.contains(&n))
+        .collect()
 }
 
 /// Says why there is no controller to emit or simulate.

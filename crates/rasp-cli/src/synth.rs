@@ -138,9 +138,18 @@ pub fn summary(run: &Run, dir: Option<&std::path::Path>) -> String {
         gamma.join(", "),
         s.analysis.system.det_a_text
     ));
-    for w in &s.analysis.system.warnings {
+    // Warnings that know their expression point at it, as `rasp check` does.
+    let warnings = &s.analysis.system.warnings;
+    for w in warnings.iter().filter(|w| w.span().is_none()) {
         out.push_str(&format!("warning: {w}\n"));
     }
+    let color = std::io::IsTerminal::is_terminal(&std::io::stdout())
+        && std::env::var_os("NO_COLOR").is_none();
+    out.push_str(&rasp_cas::warning_diagnostics(warnings).render(
+        &run.loaded.source,
+        &run.loaded.path,
+        color,
+    ));
     if let Some(k1) = &s.k1 {
         let detail = &run.report["sos"];
         let margin = k1

@@ -260,6 +260,16 @@ fn states(ex: &Example) -> Vec<Vec<f64>> {
     xs
 }
 
+/// The drivers' input: one line of hexadecimal bit patterns per state.
+fn hex_lines(xs: &[Vec<f64>]) -> String {
+    xs.iter()
+        .map(|x| {
+            let hex: Vec<String> = x.iter().map(|v| format!("{:016x}", v.to_bits())).collect();
+            hex.join(" ") + "\n"
+        })
+        .collect()
+}
+
 fn close(a: f64, b: f64, rel: f64) -> bool {
     (a.is_nan() && b.is_nan()) || a == b || (a - b).abs() <= rel * a.abs().max(b.abs())
 }
@@ -314,13 +324,7 @@ fn check(name: &str) {
     let dir = tempfile::tempdir().expect("temp dir");
     let (c_exe, rs_exe) = build(&ex, &law, dir.path());
     let xs = states(&ex);
-    let input: String = xs
-        .iter()
-        .map(|x| {
-            let hex: Vec<String> = x.iter().map(|v| format!("{:016x}", v.to_bits())).collect();
-            hex.join(" ") + "\n"
-        })
-        .collect();
+    let input = hex_lines(&xs);
     let (nu, neta) = (law.nu(), law.neta());
     let c_out = drive(&c_exe, &input, nu, neta);
     let rs_out = drive(&rs_exe, &input, nu, neta);
@@ -433,13 +437,7 @@ fn fast_math_check(name: &str) {
         "fast_math_driver",
     );
     let xs = states(&ex);
-    let input: String = xs
-        .iter()
-        .map(|x| {
-            let hex: Vec<String> = x.iter().map(|v| format!("{:016x}", v.to_bits())).collect();
-            hex.join(" ") + "\n"
-        })
-        .collect();
+    let input = hex_lines(&xs);
     let out = drive(&exe, &input, law.nu(), law.neta());
     let mut non_finite = 0;
     for (x, got) in xs.iter().zip(&out) {

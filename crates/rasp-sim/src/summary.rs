@@ -33,6 +33,9 @@ pub struct Summary {
     pub min_psi_margin: Option<f64>,
     /// Largest `|u_j|` seen.
     pub max_abs_u: f64,
+    /// Least and largest value of each state over every trajectory (empty
+    /// without trajectories): the range of states no chain controls.
+    pub state_ranges: Vec<(f64, f64)>,
     /// Accepted share of the sampled candidate states.
     pub acceptance_rate: f64,
     /// Candidate states drawn.
@@ -83,6 +86,16 @@ impl Summary {
                 .count(),
             min_psi_margin,
             max_abs_u: trajectories.iter().map(|t| t.max_abs_u).fold(0.0, f64::max),
+            state_ranges: trajectories
+                .iter()
+                .map(|t| t.state_range.clone())
+                .reduce(|a, b| {
+                    a.iter()
+                        .zip(&b)
+                        .map(|(p, q)| (p.0.min(q.0), p.1.max(q.1)))
+                        .collect()
+                })
+                .unwrap_or_default(),
             acceptance_rate: if attempts == 0 {
                 0.0
             } else {

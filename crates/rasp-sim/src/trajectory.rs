@@ -172,6 +172,8 @@ pub struct Trajectory {
     pub certificate_violation: Option<f64>,
     /// Largest `|u_j|` at the accepted points.
     pub max_abs_u: f64,
+    /// Least and largest value of each state at the accepted points.
+    pub state_range: Vec<(f64, f64)>,
     /// The sampled path, when it was stored.
     pub path: Option<Path>,
 }
@@ -211,6 +213,7 @@ struct Monitor<'a> {
     min_margin: Option<f64>,
     violation: Option<f64>,
     max_abs_u: f64,
+    state_range: Vec<(f64, f64)>,
 }
 
 impl Monitor<'_> {
@@ -273,6 +276,7 @@ pub fn simulate_one(
         min_margin: None,
         violation: None,
         max_abs_u: 0.0,
+        state_range: x0.iter().map(|&v| (v, v)).collect(),
     };
     let mut recorder = store_path.then(|| Recorder::new(nx, ny, cfg.max_path_points));
     let u_cell = RefCell::new(vec![0.0; nu]);
@@ -292,6 +296,7 @@ pub fn simulate_one(
             min_psi_margin: mon.min_margin,
             certificate_violation: mon.violation,
             max_abs_u: mon.max_abs_u,
+            state_range: mon.state_range.clone(),
             path: rec.map(|r| r.path),
         };
     let stop_outcome = |s: Stop| match s {
@@ -323,6 +328,9 @@ pub fn simulate_one(
     // The point just integrated to: certificate margin and input size there.
     let check_point = |mon: &mut Monitor, stepper: &Stepper, u: &[f64]| -> bool {
         mon.max_abs_u = u.iter().fold(mon.max_abs_u, |m, v| m.max(v.abs()));
+        for (r, &v) in mon.state_range.iter_mut().zip(stepper.x()) {
+            *r = (r.0.min(v), r.1.max(v));
+        }
         let (m, lp) = mon.margin(stepper.x(), stepper.xdot());
         mon.min_margin = Some(mon.min_margin.map_or(m, |old| old.min(m)));
         mon.violated(m, lp)
