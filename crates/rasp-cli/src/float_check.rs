@@ -16,7 +16,7 @@ const MAX_ADMISSIBLE: usize = 1_000;
 const SEED: u64 = 0x5EED_F10A7;
 
 /// Counts of one floating-point check.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Default, Serialize)]
 pub struct FloatCheck {
     /// Box states drawn.
     pub candidates: usize,
@@ -69,15 +69,7 @@ impl FloatCheck {
 /// law at those that lie in the certified set.
 pub fn check(closed: &Loop, cfg: &SimConfig) -> FloatCheck {
     let law = closed.law();
-    let mut c = FloatCheck {
-        candidates: 0,
-        psi_non_finite: 0,
-        certified_states: 0,
-        control_non_finite: 0,
-        control_singular: 0,
-        max_abs_u: 0.0,
-        first_bad_state: None,
-    };
+    let mut c = FloatCheck::default();
     let mut u = vec![0.0; closed.nu()];
     for i in 0..MAX_CANDIDATES {
         if c.certified_states == MAX_ADMISSIBLE {

@@ -12,6 +12,7 @@ use std::process::{Command, Stdio};
 use common::{Example, example, singular_state};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rasp_codegen::timing::C_STRICT_FLAGS;
 use rasp_codegen::{Lang, LoweredLaw, Status, write_lowered};
 
 /// Random states per example.
@@ -185,16 +186,6 @@ fn build_c(ex: &Example, id: &str, dir: &Path, flags: &[&str], exe: &str) -> std
     c_exe
 }
 
-/// The strict flags every generated C file must pass.
-const STRICT: [&str; 6] = [
-    "-std=c99",
-    "-Wall",
-    "-Wextra",
-    "-Wpedantic",
-    "-Werror",
-    "-O2",
-];
-
 /// Writes the sources and the drivers of `law` into `dir`.
 fn write_all(law: &LoweredLaw, dir: &Path) {
     let id = &law.info().ident;
@@ -208,7 +199,7 @@ fn write_all(law: &LoweredLaw, dir: &Path) {
 fn build(ex: &Example, law: &LoweredLaw, dir: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
     let id = &law.info().ident;
     write_all(law, dir);
-    let c_exe = build_c(ex, id, dir, &STRICT, "c_driver");
+    let c_exe = build_c(ex, id, dir, &C_STRICT_FLAGS, "c_driver");
     let rs_exe = dir.join("rust_driver");
     let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
     run(
