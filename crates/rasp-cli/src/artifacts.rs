@@ -11,8 +11,8 @@ use rasp_backstep::{Design, backstep};
 use rasp_codegen::{Certification, Lang, LoweredLaw, sources};
 use rasp_poly::Q;
 use rasp_sim::{
-    ClosedLoop, PlotOptions, SimConfig, SliceCertificate, Summary, plot_certificate,
-    plot_output_plane, plot_slices, simulate,
+    ClosedLoop, PlotOptions, Samples, SimConfig, SliceCertificate, Summary, plot_certificate,
+    plot_output_plane, plot_slices, simulate, simulate_from,
 };
 use serde_json::json;
 
@@ -166,8 +166,43 @@ pub fn simulate_and_plot(
     cfg: &SimConfig,
     outputs: Option<&Outputs>,
 ) -> std::io::Result<(Summary, serde_json::Value)> {
-    let result = simulate(closed, cfg).map_err(io)?;
+    simulate_and_plot_from(run, closed, cfg, outputs, None)
+}
+
+/// [`simulate_and_plot`] from given initial states (the certified level
+/// set's), counting the trajectories whose inputs leave the model's limits.
+pub fn simulate_and_plot_from(
+    run: &Run,
+    closed: &Loop,
+    cfg: &SimConfig,
+    outputs: Option<&Outputs>,
+    initial: Option<Vec<Vec<f64>>>,
+) -> std::io::Result<(Summary, serde_json::Value)> {
+    let from_level = initial.is_some();
+    let result = match initial {
+        Some(states) => {
+            let attempts = states.len();
+            simulate_from(closed, cfg, Samples { states, attempts }).map_err(io)?
+        }
+        None => simulate(closed, cfg).map_err(io)?,
+    };
     let mut summary = serde_json::to_value(&result.summary).map_err(io)?;
+    if from_level {
+        summary["initial_states"] =
+            json!("sampled uniformly from the certified level set S_c outside the target");
+    }
+    let limits = &run.loaded.model.input_limits;
+    if limits.iter().any(Option::is_some) {
+        let outside = |t: &rasp_sim::Trajectory| {
+            t.input_range.iter().zip(limits).any(|(r, l)| {
+                l.as_ref().is_some_and(|(lo, hi)| {
+                    r.0 < lo.to_f64().unwrap_or(f64::NAN) || r.1 > hi.to_f64().unwrap_or(f64::NAN)
+                })
+            })
+        };
+        summary["limit_violations"] =
+            json!(result.trajectories.iter().filter(|t| outside(t)).count());
+    }
     let Some(outputs) = outputs else {
         return Ok((result.summary, summary));
     };
@@ -340,8 +375,12 @@ pub fn write_artifacts(run: &mut Run, outputs: &Outputs, args: &SynthArgs) -> st
     let Some(closed) = prepare(run, cfg.as_ref()) else {
         return Ok(());
     };
+    let deployed = crate::deployment::wanted(run, args.deploy)
+        .then(|| crate::deployment::analyse(run, &closed, cfg.as_ref()))
+        .flatten();
     if let Some(cfg) = cfg.filter(|_| !args.no_simulate) {
-        let (summary, json) = simulate_and_plot(run, &closed, &cfg, Some(outputs))?;
+        let initial = deployed.as_ref().map(|d| d.initial_states(cfg.samples));
+        let (summary, json) = simulate_and_plot_from(run, &closed, &cfg, Some(outputs), initial)?;
         run.report["simulation"] = json;
         // No drawn state in the certified set is no evidence either way; the
         // report says so, and the proof stands.

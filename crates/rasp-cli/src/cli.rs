@@ -84,6 +84,10 @@ pub struct SynthArgs {
     /// (settings from the model's `search { degree = .. iterations = .. }`).
     #[arg(long)]
     pub search_guide: bool,
+    /// Prove input bounds and clearance from the singular set on a level set
+    /// of Psi (always done when the model declares input limits).
+    #[arg(long)]
+    pub deploy: bool,
 }
 
 /// Arguments of `rasp check`.

@@ -23,6 +23,7 @@ fn synth_args(file: &Path, allow_uncertified: bool) -> SynthArgs {
         samples: None,
         no_simulate: true,
         search_guide: false,
+        deploy: false,
     }
 }
 

@@ -5,6 +5,7 @@ mod bench;
 mod check;
 mod cli;
 mod closed_loop;
+mod deployment;
 mod emit;
 mod float_check;
 mod load;

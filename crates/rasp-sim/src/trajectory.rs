@@ -172,6 +172,8 @@ pub struct Trajectory {
     pub certificate_violation: Option<f64>,
     /// Largest `|u_j|` at the accepted points.
     pub max_abs_u: f64,
+    /// Least and largest value of each input at the accepted points.
+    pub input_range: Vec<(f64, f64)>,
     /// Least and largest value of each state at the accepted points.
     pub state_range: Vec<(f64, f64)>,
     /// The sampled path, when it was stored.
@@ -213,6 +215,7 @@ struct Monitor<'a> {
     min_margin: Option<f64>,
     violation: Option<f64>,
     max_abs_u: f64,
+    input_range: Vec<(f64, f64)>,
     state_range: Vec<(f64, f64)>,
 }
 
@@ -276,6 +279,7 @@ pub fn simulate_one(
         min_margin: None,
         violation: None,
         max_abs_u: 0.0,
+        input_range: Vec::new(),
         state_range: x0.iter().map(|&v| (v, v)).collect(),
     };
     let mut recorder = store_path.then(|| Recorder::new(nx, ny, cfg.max_path_points));
@@ -296,6 +300,7 @@ pub fn simulate_one(
             min_psi_margin: mon.min_margin,
             certificate_violation: mon.violation,
             max_abs_u: mon.max_abs_u,
+            input_range: mon.input_range.clone(),
             state_range: mon.state_range.clone(),
             path: rec.map(|r| r.path),
         };
@@ -328,6 +333,12 @@ pub fn simulate_one(
     // The point just integrated to: certificate margin and input size there.
     let check_point = |mon: &mut Monitor, stepper: &Stepper, u: &[f64]| -> bool {
         mon.max_abs_u = u.iter().fold(mon.max_abs_u, |m, v| m.max(v.abs()));
+        if mon.input_range.len() != u.len() {
+            mon.input_range = u.iter().map(|&v| (v, v)).collect();
+        }
+        for (r, &v) in mon.input_range.iter_mut().zip(u) {
+            *r = (r.0.min(v), r.1.max(v));
+        }
         for (r, &v) in mon.state_range.iter_mut().zip(stepper.x()) {
             *r = (r.0.min(v), r.1.max(v));
         }

@@ -1,0 +1,412 @@
+//! Branch and bound over the state box of a level set: proven bounds of
+//! each input and of `|det A(x)|` on `S_c \ Xr`, and decisions whether
+//! declared limits hold there.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::interval::Interval;
+use crate::problem::Problem;
+use crate::region::{Region, widest};
+use crate::solve::{solve, solve_f64};
+use crate::tape::CentredWork;
+
+/// Options of a search.
+#[derive(Clone, Copy, Debug)]
+pub struct SearchOptions {
+    /// Most boxes evaluated.
+    pub budget: usize,
+    /// Relative gap at which an objective counts as settled.
+    pub rtol: f64,
+}
+
+impl Default for SearchOptions {
+    fn default() -> Self {
+        SearchOptions {
+            budget: 200_000,
+            rtol: 0.02,
+        }
+    }
+}
+
+/// Proven bounds on a level set beside the extremes found at sampled states.
+#[derive(Clone, Debug)]
+pub struct Bounds {
+    /// Per input: proven `[min u_i, max u_i]`.
+    pub input_range: Vec<Interval>,
+    /// Per input: `[min, max]` of `u_i` at the feasible states evaluated.
+    pub input_sampled: Vec<Interval>,
+    /// Proven lower bound of `|det A(x)|` (zero when not proven positive).
+    pub det_lower: f64,
+    /// Smallest `|det A(x)|` at the feasible states evaluated.
+    pub det_sampled: f64,
+    /// Boxes evaluated.
+    pub boxes: usize,
+    /// Whether every objective reached its tolerance within the budget.
+    pub settled: bool,
+    /// Boxes that may meet the level set (for sampling it).
+    leaves: Vec<Vec<Interval>>,
+}
+
+impl Bounds {
+    /// Proven bound of `|u_i|`.
+    pub fn abs_bound(&self, i: usize) -> f64 {
+        self.input_range[i].mag()
+    }
+
+    /// Largest `|u_i|` at the feasible states evaluated.
+    pub fn abs_sampled(&self, i: usize) -> f64 {
+        self.input_sampled[i].mag()
+    }
+}
+
+/// Outcome of a decision whether limits hold on a level set.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Verdict {
+    /// Proven: every input within its limits and `A(x)` nonsingular.
+    Holds,
+    /// A state of the level set where a limit fails (or `A` is singular),
+    /// with the largest ratio `|u_i| / limit` found.
+    Fails {
+        /// The state.
+        state: Vec<f64>,
+        /// `max_i |u_i| / |limit_i|` at that state (infinite when singular).
+        ratio: f64,
+    },
+    /// Neither proven nor refuted within the budget.
+    Unknown,
+}
+
+/// One evaluated box.
+struct Evaluated {
+    b: Vec<Interval>,
+    /// Objective upper bounds: `u_i`, `-u_i` per input, then `-|det A|`.
+    upper: Vec<f64>,
+    key: f64,
+}
+
+impl PartialEq for Evaluated {
+    fn eq(&self, o: &Self) -> bool {
+        self.key == o.key
+    }
+}
+impl Eq for Evaluated {}
+impl PartialOrd for Evaluated {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Evaluated {
+    fn cmp(&self, o: &Self) -> Ordering {
+        self.key.total_cmp(&o.key)
+    }
+}
+
+/// Scratch buffers of the evaluations.
+#[derive(Default)]
+struct Work {
+    regs: Vec<Interval>,
+    centred: CentredWork,
+    out: Vec<Interval>,
+    fregs: Vec<f64>,
+    fout: Vec<f64>,
+}
+
+/// Interval facts about one box.
+struct BoxFacts {
+    u: Option<Vec<Interval>>,
+    det: Interval,
+}
+
+impl Problem {
+    /// Interval facts about a box, `None` when it provably misses `S_c \ Xr`.
+    fn facts(&self, b: &[Interval], r: &Region, w: &mut Work) -> Option<BoxFacts> {
+        // The natural enclosure is five times cheaper and often prunes.
+        self.tape.eval(b, &mut w.regs, &mut w.out);
+        if self.outside(&w.out, &r.eta, r.level) {
+            return None;
+        }
+        self.tape.eval_centred(b, &mut w.centred, &mut w.out);
+        if self.outside(&w.out, &r.eta, r.level) {
+            return None;
+        }
+        let m = self.nu;
+        if let Some(at) = self.u_at() {
+            let det = w.out[at + m];
+            let u = (!det.contains_zero()).then(|| w.out[at..at + m].to_vec());
+            return Some(BoxFacts { u, det });
+        }
+        let a = &w.out[self.a_at()..self.a_at() + m * m];
+        let rhs = &w.out[self.rhs_at()..self.rhs_at() + m];
+        let det = det_interval(a, m);
+        let u = if det.contains_zero() {
+            None
+        } else {
+            solve(a, rhs, m).map(|s| s.0)
+        };
+        Some(BoxFacts { u, det })
+    }
+
+    /// `u` and `det A` at a state of `S_c \ Xr`; `None` elsewhere (doubles).
+    fn at_point(&self, x: &[f64], r: &Region, w: &mut Work) -> Option<(Option<Vec<f64>>, f64)> {
+        self.tape.eval_f64(x, &mut w.fregs, &mut w.fout);
+        let o = &w.fout;
+        let inside = o[self.psi_at()] >= r.level.hi
+            && o[self.phi_at()] >= 0.0
+            && o[self.domain_at()..self.x_at()].iter().all(|d| *d >= 0.0);
+        if !inside {
+            return None;
+        }
+        let m = self.nu;
+        let a = &o[self.a_at()..self.a_at() + m * m];
+        let rhs = &o[self.rhs_at()..self.rhs_at() + m];
+        match solve_f64(a, rhs, m) {
+            Some((u, det)) => Some((Some(u), det.abs())),
+            None => Some((None, 0.0)),
+        }
+    }
+
+    /// Proven bounds of the inputs and of `|det A|` over `S_c \ Xr`.
+    pub fn bounds(&self, r: &Region, opt: SearchOptions) -> Bounds {
+        let m = self.nu;
+        let nobj = 2 * m + 1;
+        let mut w = Work::default();
+        let mut best = vec![f64::NEG_INFINITY; nobj];
+        let mut closed = vec![f64::NEG_INFINITY; nobj];
+        let mut leaves = Vec::new();
+        let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
+        let mut heap = BinaryHeap::new();
+        let mut boxes = 0;
+        let push = |p: &Problem,
+                    b: Vec<Interval>,
+                    best: &mut Vec<f64>,
+                    heap: &mut BinaryHeap<Evaluated>,
+                    w: &mut Work| {
+            let Some(f) = p.facts(&b, r, w) else {
+                return;
+            };
+            let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
+            if let Some((u, det)) = p.at_point(&mid, r, w) {
+                if let Some(u) = u {
+                    for (i, v) in u.iter().enumerate() {
+                        best[2 * i] = best[2 * i].max(*v);
+                        best[2 * i + 1] = best[2 * i + 1].max(-v);
+                    }
+                }
+                best[2 * m] = best[2 * m].max(-det);
+            }
+            let mut upper = vec![f64::INFINITY; nobj];
+            if let Some(u) = &f.u {
+                for (i, v) in u.iter().enumerate() {
+                    upper[2 * i] = v.hi;
+                    upper[2 * i + 1] = -v.lo;
+                }
+            }
+            upper[2 * m] = -f.det.mig();
+            heap.push(Evaluated {
+                key: gap(&upper, best),
+                upper,
+                b,
+            });
+        };
+        push(self, r.z.clone(), &mut best, &mut heap, &mut w);
+        let mut settled = true;
+        while let Some(e) = heap.pop() {
+            let open = (0..nobj).any(|k| !done(e.upper[k], best[k], opt.rtol));
+            if !open {
+                for k in 0..nobj {
+                    closed[k] = closed[k].max(e.upper[k]);
+                }
+                leaves.push(e.b);
+                continue;
+            }
+            if boxes >= opt.budget {
+                settled = false;
+                for k in 0..nobj {
+                    closed[k] = closed[k].max(e.upper[k]);
+                }
+                leaves.push(e.b);
+                continue;
+            }
+            boxes += 2;
+            let k = split_dim(&e.b, &widths);
+            let (lo, hi) = e.b[k].split();
+            for half in [lo, hi] {
+                let mut c = e.b.clone();
+                c[k] = half;
+                push(self, c, &mut best, &mut heap, &mut w);
+            }
+        }
+        let input_range = (0..m)
+            .map(|i| Interval::new(-closed[2 * i + 1], closed[2 * i]))
+            .collect();
+        let input_sampled = (0..m)
+            .map(|i| Interval::new(-best[2 * i + 1], best[2 * i]))
+            .collect();
+        Bounds {
+            input_range,
+            input_sampled,
+            det_lower: (-closed[2 * m]).max(0.0),
+            det_sampled: -best[2 * m],
+            boxes,
+            settled,
+            leaves,
+        }
+    }
+
+    /// Whether every input stays within its limit (`None`: only bounded)
+    /// and `A(x)` is nonsingular on `S_c \ Xr`.
+    pub fn decide(&self, r: &Region, limits: &[Option<Interval>], budget: usize) -> Verdict {
+        let mut w = Work::default();
+        let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
+        let mut stack = vec![r.z.clone()];
+        let mut spent = 0;
+        while let Some(b) = stack.pop() {
+            spent += 1;
+            if spent > budget {
+                return Verdict::Unknown;
+            }
+            let Some(f) = self.facts(&b, r, &mut w) else {
+                continue;
+            };
+            let ok = f.u.as_ref().is_some_and(|u| {
+                u.iter().zip(limits).all(|(v, l)| match l {
+                    Some(l) => l.lo <= v.lo && v.hi <= l.hi,
+                    None => v.is_bounded(),
+                })
+            });
+            if ok {
+                continue;
+            }
+            let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
+            if let Some((u, _)) = self.at_point(&mid, r, &mut w) {
+                let ratio = match u {
+                    None => f64::INFINITY,
+                    Some(u) => ratio(&u, limits),
+                };
+                if ratio > 1.0 {
+                    let state = w.fout[self.x_at()..self.x_at() + self.nx].to_vec();
+                    return Verdict::Fails { state, ratio };
+                }
+            }
+            let k = split_dim(&b, &widths);
+            let (lo, hi) = b[k].split();
+            for half in [lo, hi] {
+                let mut c = b.clone();
+                c[k] = half;
+                stack.push(c);
+            }
+        }
+        Verdict::Holds
+    }
+
+    /// `n` states drawn uniformly from `S_c \ Xr` (rejection within the
+    /// boxes the search kept, whose coordinates map to the states with
+    /// Jacobian one), seeded.
+    pub fn sample(&self, r: &Region, bounds: &Bounds, n: usize, seed: u64) -> Vec<Vec<f64>> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let vols: Vec<f64> = bounds
+            .leaves
+            .iter()
+            .map(|b| b.iter().map(|i| i.width().max(0.0)).product())
+            .collect();
+        let total: f64 = vols.iter().sum();
+        let mut out = Vec::with_capacity(n);
+        if !(total > 0.0 && total.is_finite()) {
+            return out;
+        }
+        let mut cum = Vec::with_capacity(vols.len());
+        let mut acc = 0.0;
+        for v in &vols {
+            acc += v;
+            cum.push(acc);
+        }
+        let mut w = Work::default();
+        let mut tries = 0usize;
+        while out.len() < n && tries < 200 * n.max(1) {
+            tries += 1;
+            let t = rng.r#gen::<f64>() * total;
+            let k = cum.partition_point(|&c| c < t).min(cum.len() - 1);
+            let x: Vec<f64> = bounds.leaves[k]
+                .iter()
+                .map(|i| i.lo + rng.r#gen::<f64>() * i.width())
+                .collect();
+            if self.at_point(&x, r, &mut w).is_some() {
+                out.push(w.fout[self.x_at()..self.x_at() + self.nx].to_vec());
+            }
+        }
+        out
+    }
+}
+
+/// `max_i |u_i| / |limit_i|` on the side `u_i` lies.
+pub(crate) fn ratio(u: &[f64], limits: &[Option<Interval>]) -> f64 {
+    u.iter()
+        .zip(limits)
+        .filter_map(|(v, l)| {
+            l.map(|l| {
+                let side = if *v >= 0.0 { l.hi } else { l.lo };
+                if side == 0.0 { f64::INFINITY } else { v / side }
+            })
+        })
+        .fold(0.0, f64::max)
+}
+
+fn done(upper: f64, best: f64, rtol: f64) -> bool {
+    upper <= best + rtol * best.abs() + 1e-12
+}
+
+/// Largest relative gap of the open objectives (the search order).
+fn gap(upper: &[f64], best: &[f64]) -> f64 {
+    upper
+        .iter()
+        .zip(best)
+        .map(|(u, b)| {
+            if !u.is_finite() {
+                f64::MAX
+            } else if !b.is_finite() {
+                f64::MAX / 2.0
+            } else {
+                (u - b) / (b.abs() + 1e-9)
+            }
+        })
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The side to split: the widest relative to the starting box.
+fn split_dim(b: &[Interval], widths: &[f64]) -> usize {
+    let rel: Vec<Interval> = b
+        .iter()
+        .zip(widths)
+        .map(|(i, w)| {
+            let r = if *w > 0.0 { i.width() / w } else { 0.0 };
+            Interval::new(0.0, r)
+        })
+        .collect();
+    widest(&rel).0
+}
+
+/// The determinant of an interval matrix by cofactors (up to 3 by 3), else
+/// by elimination.
+fn det_interval(a: &[Interval], n: usize) -> Interval {
+    let e = |i: usize, j: usize| a[i * n + j];
+    match n {
+        0 => Interval::point(1.0),
+        1 => e(0, 0),
+        2 => e(0, 0).mul(e(1, 1)).sub(e(0, 1).mul(e(1, 0))),
+        3 => {
+            let minor = |i0, j0, i1, j1| e(i0, j0).mul(e(i1, j1)).sub(e(i0, j1).mul(e(i1, j0)));
+            e(0, 0)
+                .mul(minor(1, 1, 2, 2))
+                .sub(e(0, 1).mul(minor(1, 0, 2, 2)))
+                .add(e(0, 2).mul(minor(1, 0, 2, 1)))
+        }
+        _ => {
+            let zero = vec![Interval::point(0.0); n];
+            solve(a, &zero, n).map_or(Interval::ENTIRE, |s| s.1)
+        }
+    }
+}

@@ -1,0 +1,163 @@
+//! The level `c` of the certificate: the smallest at which the declared
+//! input limits hold and `A(x)` is nonsingular on `S_c \ Xr`, found by
+//! bisection with proofs, and what is proven there.
+
+use num_bigint::BigInt;
+use num_traits::{One, ToPrimitive};
+use rasp_poly::Q;
+
+use crate::branch::{Bounds, SearchOptions, Verdict};
+use crate::error::BoundError;
+use crate::interval::Interval;
+use crate::problem::Problem;
+use crate::region::Region;
+
+/// Boxes each decision may evaluate.
+pub const DECISION_BUDGET: usize = 30_000;
+
+/// Bisection steps on the level.
+const BISECTIONS: usize = 10;
+
+/// Highest level tried, as a share of the largest value of `psi`.
+const TOP: f64 = 0.99;
+
+/// A certified level and what is proven on it.
+#[derive(Clone, Debug)]
+pub struct Level {
+    /// The level `c` (exact).
+    pub level: Q,
+    /// The enclosure of `S_c \ Xr`.
+    pub region: Region,
+    /// Proven bounds and sampled extremes.
+    pub bounds: Bounds,
+    /// Proven bound of the time to reach the target from `S_c`.
+    pub reach_time_bound: f64,
+    /// `None` when the limits hold; else the factor by which the best level
+    /// tried misses them (`max |u_i| / limit_i` at a state of that level).
+    pub miss: Option<f64>,
+}
+
+impl Problem {
+    /// Largest value of `psi` on its positive set outside the target
+    /// (proven upper bound).
+    fn psi_top(&self) -> Result<f64, BoundError> {
+        let tiny = Q::new(BigInt::one(), BigInt::from(10u64.pow(12)));
+        self.psi_max(&tiny)
+    }
+
+    /// The level to certify: the smallest found by bisection at which the
+    /// limits hold (without limits: at which the inputs are bounded), and
+    /// `A(x)` is proven nonsingular.
+    pub fn choose_level(&self, limits: &[Option<(Q, Q)>]) -> Result<Level, BoundError> {
+        let lim: Vec<Option<Interval>> = limits
+            .iter()
+            .map(|l| {
+                l.as_ref().map(|(lo, hi)| {
+                    // Inner enclosure: a proof against it holds for the exact limits.
+                    let (a, b) = (Interval::from_q(lo), Interval::from_q(hi));
+                    Interval::new(a.hi, b.lo)
+                })
+            })
+            .collect();
+        let top = self.psi_top()?;
+        let has_limits = lim.iter().any(|l| l.is_some());
+        // An empty level set holds every limit, vacuously; one that cannot
+        // be confined (it reaches the singular set of the chain map) fails.
+        let holds = |t: f64| -> Result<Verdict, BoundError> {
+            let c = round_up(t * top);
+            match self.region(&c) {
+                Ok(r) => Ok(self.decide(&r, &lim, DECISION_BUDGET)),
+                Err(BoundError::EmptyLevel) => Ok(Verdict::Holds),
+                Err(BoundError::NotSolvable { .. }) => Ok(Verdict::Unknown),
+                Err(e) => Err(e),
+            }
+        };
+        if !has_limits && holds(TOP)? != Verdict::Holds {
+            return Err(BoundError::NoClearLevel);
+        }
+        let level = {
+            match holds(TOP)? {
+                Verdict::Holds => {}
+                other => {
+                    let c = round_up(TOP * top);
+                    let mut l = self.level_at(&c)?;
+                    l.miss = Some(match other {
+                        Verdict::Fails { ratio, .. } => ratio,
+                        _ => miss_of(&l.bounds, &lim),
+                    });
+                    return Ok(l);
+                }
+            }
+            let (mut lo, mut hi) = (0.0, TOP);
+            for _ in 0..BISECTIONS {
+                let mid = 0.5 * (lo + hi);
+                if holds(mid)? == Verdict::Holds {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            round_up(hi * top)
+        };
+        let mut l = self.level_at(&level)?;
+        // The decision at this level proved every input within its limit,
+        // so the limit is itself a proven bound where the search's is looser.
+        for (r, lim) in l.bounds.input_range.iter_mut().zip(&lim) {
+            if let Some(lim) = lim {
+                *r = r.meet(*lim).unwrap_or(*lim);
+            }
+        }
+        Ok(l)
+    }
+
+    /// What is proven on `S_c` for a given level `c`.
+    pub fn level_at(&self, c: &Q) -> Result<Level, BoundError> {
+        let region = self.region(c)?;
+        let bounds = self.bounds(&region, SearchOptions::default());
+        let lambda = Interval::from_q(&self.lambda);
+        let t = Interval::point(region.psi_max)
+            .div(region.level)
+            .log()
+            .div(lambda);
+        Ok(Level {
+            level: c.clone(),
+            reach_time_bound: t.hi.max(0.0),
+            region,
+            bounds,
+            miss: None,
+        })
+    }
+}
+
+/// The factor by which proven bounds exceed the limits.
+fn miss_of(b: &Bounds, lim: &[Option<Interval>]) -> f64 {
+    b.input_range
+        .iter()
+        .zip(lim)
+        .filter_map(|(u, l)| l.map(|l| (u.hi / l.hi).max(u.lo / l.lo)))
+        .fold(0.0, f64::max)
+}
+
+/// `x > 0` rounded up to three significant digits, exactly.
+pub fn round_up(x: f64) -> Q {
+    let e = x.log10().floor() as i32 - 2;
+    let scale = |k: i32| -> Q {
+        let p = Q::from_integer(BigInt::from(10u32).pow(k.unsigned_abs()));
+        if k >= 0 { p } else { p.recip() }
+    };
+    let m = (x / 10f64.powi(e)).ceil();
+    let m = Q::from_integer(BigInt::from(m.to_i64().unwrap_or(1)));
+    m * scale(e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn levels_round_up_to_three_digits() {
+        assert_eq!(round_up(0.012345), Q::new(124.into(), 10000.into()));
+        assert_eq!(round_up(3.0), Q::from_integer(3.into()));
+        assert_eq!(round_up(1234.5), Q::from_integer(1240.into()));
+    }
+}

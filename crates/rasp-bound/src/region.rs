@@ -1,0 +1,411 @@
+//! A box that provably holds `S_c \ Xr`, the level set minus the target.
+//!
+//! Outputs: `Psi <= psi`, so `S_c` lies in `{psi >= c}` (and in the domain
+//! facts), bounded by a radius from the leading form of `psi` or of a domain
+//! fact, then tightened by subdivision. Chain coordinates: on `S_c`,
+//! `|e^i_l|^2 / (2 mu^i_l) <= psi(y) - c`, so `eta^i_{l+1}` lies in
+//! `k^i_l + [-r, r]`. States: a chain coordinate's range, one period for an
+//! angle, and for the rest a solve of the affine chain map over a
+//! subdivision of the other states.
+
+use rasp_poly::{Poly, Q};
+
+use crate::error::BoundError;
+use crate::interval::Interval;
+use crate::problem::{Problem, StateKind};
+use crate::solve::solve;
+use crate::tape::{CentredWork, poly_interval};
+
+/// The enclosure of one level set.
+#[derive(Clone, Debug)]
+pub struct Region {
+    /// The level `c`, enclosed.
+    pub level: Interval,
+    /// A proven upper bound of `psi` (hence of `Psi`) on the level set.
+    pub psi_max: f64,
+    /// Chain-coordinate ranges.
+    pub eta: Vec<Interval>,
+    /// State ranges.
+    pub x: Vec<Interval>,
+    /// The box of the search coordinates (the states, or the outputs and
+    /// the errors).
+    pub z: Vec<Interval>,
+}
+
+/// Most boxes any enclosure search evaluates.
+const SEARCH_BUDGET: usize = 60_000;
+
+/// Subdivisions of the other states before a solve is trusted (finer
+/// pieces give tighter ranges).
+const MIN_SOLVE_DEPTH: usize = 4;
+
+/// Leaves kept when the output box is tightened.
+const OUTPUT_LEAVES: usize = 4096;
+
+impl Problem {
+    /// The enclosure of `S_c \ Xr` for the level `c > 0`.
+    pub fn region(&self, c: &Q) -> Result<Region, BoundError> {
+        let level = Interval::from_q(c);
+        let m = self.output_vars.len();
+        let radius = self.radius(level.lo)?;
+        let start = vec![Interval::new(-radius, radius); m];
+        let leaves = self.output_leaves(start, level);
+        if leaves.is_empty() {
+            return Err(BoundError::EmptyLevel);
+        }
+        let psi_max = leaves
+            .iter()
+            .map(|b| self.psi_over(b).hi)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let eta = self.eta_ranges(&leaves, level);
+        let x = self.state_ranges(&eta, level)?;
+        let z = if self.errors_coords {
+            self.error_box(&eta, psi_max, level)
+        } else {
+            x.clone()
+        };
+        Ok(Region {
+            level,
+            psi_max,
+            eta,
+            x,
+            z,
+        })
+    }
+
+    /// A proven upper bound of `psi` on `{psi >= c} \ Xr` within the domain.
+    pub fn psi_max(&self, c: &Q) -> Result<f64, BoundError> {
+        let level = Interval::from_q(c);
+        let radius = self.radius(level.lo)?;
+        let m = self.output_vars.len();
+        let leaves = self.output_leaves(vec![Interval::new(-radius, radius); m], level);
+        if leaves.is_empty() {
+            return Err(BoundError::EmptyLevel);
+        }
+        Ok(leaves
+            .iter()
+            .map(|b| self.psi_over(b).hi)
+            .fold(f64::NEG_INFINITY, f64::max))
+    }
+
+    /// `psi` over an output box (centred form).
+    fn psi_over(&self, b: &[Interval]) -> Interval {
+        let mut out = Vec::new();
+        self.sets
+            .eval_centred(b, &mut CentredWork::default(), &mut out);
+        out[0]
+    }
+
+    /// A radius `R` with `|y|_inf >= R` outside `{psi >= c} ∩ domain`.
+    fn radius(&self, c: f64) -> Result<f64, BoundError> {
+        let mut best: Option<f64> = coercive_radius(&self.psi, c);
+        for d in &self.domain {
+            if let Some(r) = coercive_radius(d, 0.0) {
+                best = Some(best.map_or(r, |b| b.min(r)));
+            }
+        }
+        best.ok_or(BoundError::Unbounded)
+    }
+
+    /// Subdivides the output box, keeping the boxes that may meet the level
+    /// set outside the target.
+    fn output_leaves(&self, start: Vec<Interval>, level: Interval) -> Vec<Vec<Interval>> {
+        let mut w = CentredWork::default();
+        let mut out = Vec::new();
+        let mut keep = |b: &[Interval]| {
+            self.sets.eval_centred(b, &mut w, &mut out);
+            out[0].hi >= level.lo && out[1..].iter().all(|v| v.hi >= 0.0)
+        };
+        let mut leaves = vec![start];
+        let mut spent = 0;
+        loop {
+            if leaves.len() * 2 > OUTPUT_LEAVES || spent > SEARCH_BUDGET {
+                return leaves;
+            }
+            let mut next = Vec::with_capacity(leaves.len() * 2);
+            for b in &leaves {
+                let (k, _) = widest(b);
+                let (l, r) = b[k].split();
+                for half in [l, r] {
+                    let mut c = b.clone();
+                    c[k] = half;
+                    spent += 1;
+                    if keep(&c) {
+                        next.push(c);
+                    }
+                }
+            }
+            if next.is_empty() {
+                return next;
+            }
+            leaves = next;
+        }
+    }
+
+    /// Ranges of the chain coordinates over the level set.
+    fn eta_ranges(&self, leaves: &[Vec<Interval>], level: Interval) -> Vec<Interval> {
+        let mut hull: Vec<Option<Interval>> = vec![None; self.neta];
+        let put = |h: &mut Vec<Option<Interval>>, j: usize, v: Interval| {
+            h[j] = Some(h[j].map_or(v, |o| o.hull(v)));
+        };
+        // Per leaf: the outputs from the leaf, the higher levels in order.
+        let mut per_leaf: Vec<Vec<Interval>> = Vec::with_capacity(leaves.len());
+        for leaf in leaves {
+            let mut e = vec![Interval::ENTIRE; self.neta];
+            for (i, &j) in self.output_vars.iter().enumerate() {
+                e[j] = leaf[i];
+                put(&mut hull, j, leaf[i]);
+            }
+            let slack = self.psi_over(leaf).sub(level);
+            for (i, l, k, mu) in &self.virtuals {
+                let two_mu = Interval::from_q(mu).mul(Interval::point(2.0));
+                let r = two_mu.mul(slack).hi.max(0.0);
+                let r = Interval::point(r).sqrt().hi;
+                let j = self.output_vars[*i] + l;
+                e[j] = poly_interval(k, &e).add(Interval::new(-r, r));
+            }
+            per_leaf.push(e);
+        }
+        for e in &per_leaf {
+            for (j, v) in e.iter().enumerate() {
+                put(&mut hull, j, *v);
+            }
+        }
+        hull.into_iter()
+            .map(|h| h.unwrap_or(Interval::ENTIRE))
+            .collect()
+    }
+
+    /// The outputs' ranges and `|e^i_l| <= sqrt(2 mu^i_l (psi_max - c))`,
+    /// in the order of the states.
+    fn error_box(&self, eta: &[Interval], psi_max: f64, level: Interval) -> Vec<Interval> {
+        let mut z = eta.to_vec();
+        let slack = Interval::point(psi_max).sub(level);
+        for (i, l, _, mu) in &self.virtuals {
+            let r = Interval::from_q(mu).mul(Interval::point(2.0)).mul(slack);
+            let r = Interval::point(r.hi.max(0.0)).sqrt().hi;
+            z[self.output_vars[*i] + l] = Interval::new(-r, r);
+        }
+        self.kinds
+            .iter()
+            .map(|k| match k {
+                StateKind::Chain(j) => z[*j],
+                _ => Interval::ENTIRE,
+            })
+            .collect()
+    }
+
+    /// Ranges of the states over the level set.
+    fn state_ranges(&self, eta: &[Interval], level: Interval) -> Result<Vec<Interval>, BoundError> {
+        let pi = Interval::pi().hi;
+        let mut x: Vec<Interval> = self
+            .kinds
+            .iter()
+            .map(|k| match k {
+                StateKind::Chain(j) => eta[*j],
+                StateKind::Angle => Interval::new(-pi, pi),
+                StateKind::Solved => Interval::ENTIRE,
+            })
+            .collect();
+        if self.solved.is_empty() {
+            return Ok(x);
+        }
+        let ranges = self.solve_states(&x, eta, level)?;
+        for (&k, r) in self.solved.iter().zip(ranges) {
+            x[k] = r;
+        }
+        Ok(x)
+    }
+
+    /// Solves the affine chain map for the solved states over a
+    /// subdivision of the others; the hull over the pieces that may meet
+    /// the level set.
+    fn solve_states(
+        &self,
+        x0: &[Interval],
+        eta: &[Interval],
+        level: Interval,
+    ) -> Result<Vec<Interval>, BoundError> {
+        let ns = self.solved.len();
+        let free: Vec<usize> = (0..self.nx).filter(|k| !self.solved.contains(k)).collect();
+        let mut stack = vec![(x0.to_vec(), 0usize)];
+        let mut hull: Option<Vec<Interval>> = None;
+        let (mut regs, mut out, mut lin) = (Vec::new(), Vec::new(), Vec::new());
+        let mut cw = CentredWork::default();
+        let mut spent = 0;
+        let widths: Vec<f64> = x0.iter().map(|i| i.width()).collect();
+        while let Some((b, depth)) = stack.pop() {
+            spent += 1;
+            if spent > SEARCH_BUDGET {
+                return Err(self.unsolved("the search budget ran out"));
+            }
+            self.tape.eval_centred(&b, &mut cw, &mut out);
+            if self.outside(&out, eta, level) {
+                continue;
+            }
+            self.linear.eval(&b, &mut regs, &mut lin);
+            let nr = self.rows.len();
+            let jac = &lin[..nr * ns];
+            let c = &lin[nr * ns..];
+            let rhs: Vec<Interval> = self
+                .rows
+                .iter()
+                .zip(c)
+                .map(|(&j, &cj)| eta[j].sub(cj))
+                .collect();
+            let sol = if ns == 1 {
+                // One state, several rows: each row with a nonzero slope confines it.
+                let mut s: Option<Interval> = None;
+                for (r, &j) in rhs.iter().zip(jac) {
+                    if !j.contains_zero() {
+                        let v = r.div(j);
+                        s = Some(match s {
+                            Some(o) => o.meet(v).unwrap_or(v),
+                            None => v,
+                        });
+                    }
+                }
+                s.map(|v| vec![v])
+            } else {
+                solve(jac, &rhs, ns).map(|(u, _)| u)
+            };
+            match sol {
+                Some(u) if depth >= MIN_SOLVE_DEPTH && u.iter().all(|v| v.is_bounded()) => {
+                    hull = Some(match hull {
+                        Some(h) => h.iter().zip(&u).map(|(a, b)| a.hull(*b)).collect(),
+                        None => u,
+                    });
+                }
+                _ if depth >= 24 => return Err(self.unsolved("the chain map is singular there")),
+                _ => {
+                    let k = free
+                        .iter()
+                        .copied()
+                        .max_by(|&p, &q| b_rel(&b, p, &widths).total_cmp(&b_rel(&b, q, &widths)))
+                        .ok_or_else(|| self.unsolved("no other state to subdivide"))?;
+                    let (l, r) = b[k].split();
+                    for half in [l, r] {
+                        let mut c = b.clone();
+                        c[k] = half;
+                        stack.push((c, depth + 1));
+                    }
+                }
+            }
+        }
+        hull.ok_or(BoundError::EmptyLevel)
+    }
+
+    fn unsolved(&self, why: &str) -> BoundError {
+        BoundError::NotSolvable {
+            states: self
+                .solved
+                .iter()
+                .map(|&k| self.state_names[k].clone())
+                .collect(),
+            why: why.into(),
+        }
+    }
+
+    /// Whether the tape's outputs over a box prove it misses `S_c \ Xr`.
+    pub(crate) fn outside(&self, out: &[Interval], eta: &[Interval], level: Interval) -> bool {
+        out[..self.neta]
+            .iter()
+            .zip(eta)
+            .any(|(v, e)| v.meet(*e).is_none())
+            || out[self.psi_at()].hi < level.lo
+            || out[self.psi_y_at()].hi < level.lo
+            || out[self.phi_at()].hi < 0.0
+            || out[self.domain_at()..self.x_at()]
+                .iter()
+                .any(|d| d.hi < 0.0)
+    }
+}
+
+fn b_rel(b: &[Interval], k: usize, widths: &[f64]) -> f64 {
+    if widths[k] > 0.0 && widths[k].is_finite() {
+        b[k].width() / widths[k]
+    } else {
+        0.0
+    }
+}
+
+/// Index and width of the widest side.
+pub(crate) fn widest(b: &[Interval]) -> (usize, f64) {
+    b.iter()
+        .enumerate()
+        .map(|(k, i)| (k, i.width()))
+        .fold((0, f64::NEG_INFINITY), |a, x| if x.1 > a.1 { x } else { a })
+}
+
+/// A radius `R >= 1` such that `p(y) < c` wherever `|y|_inf >= R`, when the
+/// leading form of `p` is negative on the unit sphere of the max norm.
+///
+/// With `y = t w`, `|w|_inf = 1`, `t >= 1`: `p(y) <= -m t^d + S t^(d-1)`,
+/// where `-m` bounds the leading form and `S` the other forms on the sphere;
+/// that is below `-|c| <= c` for `t > (S + |c|) / m`.
+pub fn coercive_radius(p: &Poly, c: f64) -> Option<f64> {
+    let d = p.degree()?;
+    if d == 0 {
+        return None;
+    }
+    let n = p.nvars();
+    let part = |k: u32| {
+        Poly::from_terms(
+            n,
+            p.terms()
+                .filter(|(e, _)| e.iter().sum::<u32>() == k)
+                .map(|(e, c)| (e.to_vec(), c.clone())),
+        )
+    };
+    let lead = part(d);
+    let rest: Vec<Poly> = (0..d).map(part).collect();
+    let mut m = f64::INFINITY;
+    let mut s = Interval::point(0.0);
+    for i in 0..n {
+        for side in [-1.0, 1.0] {
+            let mut face = vec![Interval::new(-1.0, 1.0); n];
+            face[i] = Interval::point(side);
+            m = m.min(face_min(&lead, face.clone())?);
+            for q in &rest {
+                s = s.add(Interval::point(poly_interval(q, &face).mag()));
+            }
+        }
+    }
+    let r = Interval::point(s.hi)
+        .add(Interval::point(c.abs()))
+        .div(Interval::point(m));
+    Some(r.hi.max(1.0) * (1.0 + 1e-9) + 1e-9)
+}
+
+/// A positive lower bound of `-p` on a face, by subdivision; `None` when
+/// `p` is not proven negative there.
+fn face_min(p: &Poly, face: Vec<Interval>) -> Option<f64> {
+    let mut stack = vec![(face, 0u32)];
+    let mut m = f64::INFINITY;
+    let mut spent = 0;
+    while let Some((b, depth)) = stack.pop() {
+        spent += 1;
+        if spent > SEARCH_BUDGET {
+            return None;
+        }
+        let lo = poly_interval(p, &b).neg().lo;
+        if lo > 0.0 {
+            m = m.min(lo);
+            continue;
+        }
+        if depth >= 14 {
+            return None;
+        }
+        let (k, w) = widest(&b);
+        if w <= 0.0 {
+            return None;
+        }
+        let (l, r) = b[k].split();
+        for half in [l, r] {
+            let mut c = b.clone();
+            c[k] = half;
+            stack.push((c, depth + 1));
+        }
+    }
+    Some(m)
+}

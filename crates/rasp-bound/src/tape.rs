@@ -1,0 +1,435 @@
+//! A straight-line program over the states, built from CAS expressions and
+//! exact polynomials, evaluated in intervals (for proofs) or in doubles (for
+//! sampling). Constants keep their exact rational enclosure: nothing is
+//! folded in floating point.
+
+use std::collections::HashMap;
+
+use rasp_cas::{Cas, Fun, Id, Node};
+use rasp_poly::{Poly, Q};
+
+use crate::interval::Interval;
+
+/// One instruction; operands name earlier instructions.
+#[derive(Clone, Copy, Debug)]
+enum Op {
+    Input(usize),
+    Const(Interval, f64),
+    Add(u32, u32),
+    Sub(u32, u32),
+    Mul(u32, u32),
+    Div(u32, u32),
+    Neg(u32),
+    Pow(u32, i64),
+    Func(Fun, u32),
+}
+
+/// A register of a [`Tape`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Slot(u32);
+
+/// A program under construction and, once outputs are chosen, evaluation.
+#[derive(Clone, Debug, Default)]
+pub struct Tape {
+    n_inputs: usize,
+    ops: Vec<Op>,
+    outputs: Vec<u32>,
+    memo: HashMap<Id, u32>,
+    /// Where state `k` lives, when not simply input `k`.
+    state_slots: Vec<Slot>,
+    /// Powers already computed, so that polynomials share them.
+    powers: HashMap<(u32, i64), Slot>,
+    /// Monomials already computed (by their variables' slots and powers).
+    monomials: HashMap<Vec<(u32, u32)>, Slot>,
+}
+
+impl Tape {
+    /// An empty program over `n_inputs` inputs.
+    pub fn new(n_inputs: usize) -> Tape {
+        Tape {
+            n_inputs,
+            ..Tape::default()
+        }
+    }
+
+    fn push(&mut self, op: Op) -> Slot {
+        self.ops.push(op);
+        Slot(self.ops.len() as u32 - 1)
+    }
+
+    /// Makes CAS expressions read state `k` from `slots[k]` (states that
+    /// are computed from the inputs rather than being inputs).
+    pub fn set_state_slots(&mut self, slots: Vec<Slot>) {
+        self.state_slots = slots;
+    }
+
+    /// A value known only to be real (a placeholder that proves nothing).
+    pub fn entire(&mut self) -> Slot {
+        self.push(Op::Const(Interval::ENTIRE, f64::NAN))
+    }
+
+    /// Input `k`.
+    pub fn input(&mut self, k: usize) -> Slot {
+        self.push(Op::Input(k))
+    }
+
+    /// An exact rational constant.
+    pub fn constant(&mut self, q: &Q) -> Slot {
+        let f = num_traits::ToPrimitive::to_f64(q).unwrap_or(f64::NAN);
+        self.push(Op::Const(Interval::from_q(q), f))
+    }
+
+    /// `a + b`.
+    pub fn add(&mut self, a: Slot, b: Slot) -> Slot {
+        self.push(Op::Add(a.0, b.0))
+    }
+
+    /// `a - b`.
+    pub fn sub(&mut self, a: Slot, b: Slot) -> Slot {
+        self.push(Op::Sub(a.0, b.0))
+    }
+
+    /// `a * b`.
+    pub fn mul(&mut self, a: Slot, b: Slot) -> Slot {
+        self.push(Op::Mul(a.0, b.0))
+    }
+
+    /// `a / b`.
+    pub fn div(&mut self, a: Slot, b: Slot) -> Slot {
+        self.push(Op::Div(a.0, b.0))
+    }
+
+    /// `a^k`.
+    pub fn pow(&mut self, a: Slot, k: i64) -> Slot {
+        if k == 1 {
+            return a;
+        }
+        if let Some(&s) = self.powers.get(&(a.0, k)) {
+            return s;
+        }
+        let s = self.push(Op::Pow(a.0, k));
+        self.powers.insert((a.0, k), s);
+        s
+    }
+
+    /// The monomial `prod vars[i]^e[i]`, built on the monomial with its
+    /// last factor removed, so that a polynomial's monomials share prefixes.
+    fn monomial(&mut self, factors: &[(u32, u32)]) -> Option<Slot> {
+        let (&(v, e), rest) = factors.split_last()?;
+        if let Some(&s) = self.monomials.get(factors) {
+            return Some(s);
+        }
+        let f = self.pow(Slot(v), e as i64);
+        let s = match self.monomial(rest) {
+            Some(r) => self.mul(r, f),
+            None => f,
+        };
+        self.monomials.insert(factors.to_vec(), s);
+        Some(s)
+    }
+
+    /// `c * a`, without a multiplication when `c = 1`.
+    fn scaled(&mut self, c: &Q, a: Slot) -> Slot {
+        if c == &Q::from_integer(1.into()) {
+            return a;
+        }
+        if c == &Q::from_integer((-1).into()) {
+            return self.push(Op::Neg(a.0));
+        }
+        let k = self.constant(c);
+        self.mul(k, a)
+    }
+
+    /// The CAS expression `root` with `states[k]` as input `k`.
+    pub fn cas(&mut self, cas: &Cas, root: Id, states: &[Id]) -> Slot {
+        for id in cas.reachable(&[root]) {
+            if self.memo.contains_key(&id) {
+                continue;
+            }
+            let s = self.cas_node(cas, id, states);
+            self.memo.insert(id, s.0);
+        }
+        Slot(self.memo[&root])
+    }
+
+    fn cas_node(&mut self, cas: &Cas, id: Id, states: &[Id]) -> Slot {
+        let at = |t: &Tape, c: &Id| Slot(t.memo[c]);
+        match cas.node(id) {
+            Node::Const(q) => self.constant(q),
+            Node::Pi => self.push(Op::Const(Interval::pi(), std::f64::consts::PI)),
+            Node::Undefined => self.push(Op::Const(Interval::ENTIRE, f64::NAN)),
+            Node::Sym(_) => match states.iter().position(|&s| s == id) {
+                Some(k) if !self.state_slots.is_empty() => self.state_slots[k],
+                Some(k) => self.input(k),
+                None => self.push(Op::Const(Interval::ENTIRE, f64::NAN)),
+            },
+            Node::Sum { constant, terms } => {
+                let mut acc =
+                    (!num_traits::Zero::is_zero(constant)).then(|| self.constant(constant));
+                for (c, t) in terms.iter() {
+                    let term = self.scaled(c, at(self, t));
+                    acc = Some(match acc {
+                        Some(a) => self.add(a, term),
+                        None => term,
+                    });
+                }
+                acc.unwrap_or_else(|| self.constant(constant))
+            }
+            Node::Prod { coeff, factors } => {
+                let (mut num, mut den) = (None::<Slot>, None::<Slot>);
+                for (b, e) in factors.iter() {
+                    let p = self.pow(at(self, b), e.abs());
+                    let side = if *e > 0 { &mut num } else { &mut den };
+                    *side = Some(match *side {
+                        Some(a) => self.mul(a, p),
+                        None => p,
+                    });
+                }
+                let num = num.unwrap_or_else(|| self.constant(&Q::from_integer(1.into())));
+                let q = match den {
+                    Some(d) => self.div(num, d),
+                    None => num,
+                };
+                self.scaled(coeff, q)
+            }
+            Node::Func(f, a) => self.push(Op::Func(*f, self.memo[a])),
+        }
+    }
+
+    /// The polynomial `p` in the values `vars`.
+    pub fn poly(&mut self, p: &Poly, vars: &[Slot]) -> Slot {
+        let mut acc = None;
+        for (exps, c) in p.terms() {
+            let factors: Vec<(u32, u32)> = exps
+                .iter()
+                .enumerate()
+                .filter(|(_, e)| **e > 0)
+                .map(|(i, &e)| (vars[i].0, e))
+                .collect();
+            let m = self.monomial(&factors);
+            let term = match m {
+                Some(m) => self.scaled(c, m),
+                None => self.constant(c),
+            };
+            acc = Some(match acc {
+                Some(a) => self.add(a, term),
+                None => term,
+            });
+        }
+        acc.unwrap_or_else(|| self.constant(&Q::from_integer(0.into())))
+    }
+
+    /// Number of instructions.
+    pub fn len(&self) -> usize {
+        self.ops.len()
+    }
+
+    /// Declares the outputs, in order.
+    pub fn set_outputs(&mut self, outs: &[Slot]) {
+        self.outputs = outs.iter().map(|s| s.0).collect();
+    }
+
+    /// Mean-value enclosures of the outputs over the box `x`, intersected
+    /// with the natural ones: `f(X) ⊆ f(m) + f'(X) (X - m)`, with `f'(X)`
+    /// by forward differentiation in intervals. Tighter on small boxes,
+    /// where the natural enclosure's dependency error dominates.
+    pub fn eval_centred(&self, x: &[Interval], w: &mut CentredWork, out: &mut Vec<Interval>) {
+        let n = self.n_inputs;
+        let mid: Vec<Interval> = x.iter().map(|i| Interval::point(i.mid())).collect();
+        self.eval(&mid, &mut w.regs, &mut w.at_mid);
+        // Registers: value then n partial derivatives, flattened.
+        let s = n + 1;
+        w.dual.clear();
+        w.dual.resize(self.ops.len() * s, Interval::point(0.0));
+        for (k, op) in self.ops.iter().enumerate() {
+            let (done, rest) = w.dual.split_at_mut(k * s);
+            let me = &mut rest[..s];
+            let arg = |r: u32| &done[r as usize * s..r as usize * s + s];
+            match *op {
+                Op::Input(i) => {
+                    me[0] = x[i];
+                    me[1 + i] = Interval::point(1.0);
+                }
+                Op::Const(c, _) => me[0] = c,
+                Op::Add(a, b) | Op::Sub(a, b) => {
+                    let (a, b) = (arg(a), arg(b));
+                    let add = matches!(op, Op::Add(..));
+                    for j in 0..s {
+                        me[j] = if add { a[j].add(b[j]) } else { a[j].sub(b[j]) };
+                    }
+                }
+                Op::Mul(a, b) => {
+                    let (a, b) = (arg(a), arg(b));
+                    me[0] = if std::ptr::eq(a, b) {
+                        a[0].sqr()
+                    } else {
+                        a[0].mul(b[0])
+                    };
+                    for j in 1..s {
+                        me[j] = a[j].mul(b[0]).add(a[0].mul(b[j]));
+                    }
+                }
+                Op::Div(a, b) => {
+                    let (a, b) = (arg(a), arg(b));
+                    let q = a[0].div(b[0]);
+                    me[0] = q;
+                    for j in 1..s {
+                        me[j] = a[j].sub(q.mul(b[j])).div(b[0]);
+                    }
+                }
+                Op::Neg(a) => {
+                    let a = arg(a);
+                    for j in 0..s {
+                        me[j] = a[j].neg();
+                    }
+                }
+                Op::Pow(a, e) => {
+                    let a = arg(a);
+                    me[0] = a[0].powi(e);
+                    let d = Interval::point(e as f64).mul(a[0].powi(e - 1));
+                    for j in 1..s {
+                        me[j] = d.mul(a[j]);
+                    }
+                }
+                Op::Func(f, a) => {
+                    let a = arg(a);
+                    let (v, d) = match f {
+                        Fun::Sin => (a[0].sin(), a[0].cos()),
+                        Fun::Cos => (a[0].cos(), a[0].sin().neg()),
+                        Fun::Exp => (a[0].exp(), a[0].exp()),
+                        Fun::Log => (a[0].log(), Interval::point(1.0).div(a[0])),
+                        Fun::Sqrt => {
+                            let r = a[0].sqrt();
+                            (r, Interval::point(0.5).div(r))
+                        }
+                    };
+                    me[0] = v;
+                    for j in 1..s {
+                        me[j] = d.mul(a[j]);
+                    }
+                }
+            }
+        }
+        out.clear();
+        for (o, &k) in self.outputs.iter().enumerate() {
+            let r = &w.dual[k as usize * s..k as usize * s + s];
+            let mut mv = w.at_mid[o];
+            for j in 0..n {
+                mv = mv.add(r[1 + j].mul(x[j].sub(mid[j])));
+            }
+            out.push(r[0].meet(mv).unwrap_or(r[0]));
+        }
+    }
+
+    /// Interval enclosures of the outputs over the box `x`.
+    pub fn eval(&self, x: &[Interval], regs: &mut Vec<Interval>, out: &mut Vec<Interval>) {
+        debug_assert_eq!(x.len(), self.n_inputs);
+        regs.clear();
+        for op in &self.ops {
+            let r = |k: u32| regs[k as usize];
+            let v = match *op {
+                Op::Input(k) => x[k],
+                Op::Const(i, _) => i,
+                Op::Add(a, b) => r(a).add(r(b)),
+                Op::Sub(a, b) => r(a).sub(r(b)),
+                Op::Mul(a, b) if a == b => r(a).sqr(),
+                Op::Mul(a, b) => r(a).mul(r(b)),
+                Op::Div(a, b) => r(a).div(r(b)),
+                Op::Neg(a) => r(a).neg(),
+                Op::Pow(a, k) => r(a).powi(k),
+                Op::Func(f, a) => match f {
+                    Fun::Sin => r(a).sin(),
+                    Fun::Cos => r(a).cos(),
+                    Fun::Exp => r(a).exp(),
+                    Fun::Log => r(a).log(),
+                    Fun::Sqrt => r(a).sqrt(),
+                },
+            };
+            regs.push(v);
+        }
+        out.clear();
+        out.extend(self.outputs.iter().map(|&k| regs[k as usize]));
+    }
+
+    /// The outputs in doubles at the point `x` (no rigour: for sampling).
+    pub fn eval_f64(&self, x: &[f64], regs: &mut Vec<f64>, out: &mut Vec<f64>) {
+        regs.clear();
+        for op in &self.ops {
+            let r = |k: u32| regs[k as usize];
+            let v = match *op {
+                Op::Input(k) => x[k],
+                Op::Const(_, f) => f,
+                Op::Add(a, b) => r(a) + r(b),
+                Op::Sub(a, b) => r(a) - r(b),
+                Op::Mul(a, b) => r(a) * r(b),
+                Op::Div(a, b) => r(a) / r(b),
+                Op::Neg(a) => -r(a),
+                Op::Pow(a, k) => r(a).powi(k as i32),
+                Op::Func(f, a) => match f {
+                    Fun::Sin => r(a).sin(),
+                    Fun::Cos => r(a).cos(),
+                    Fun::Exp => r(a).exp(),
+                    Fun::Log => r(a).ln(),
+                    Fun::Sqrt => r(a).sqrt(),
+                },
+            };
+            regs.push(v);
+        }
+        out.clear();
+        out.extend(self.outputs.iter().map(|&k| regs[k as usize]));
+    }
+}
+
+/// Buffers of [`Tape::eval_centred`].
+#[derive(Clone, Debug, Default)]
+pub struct CentredWork {
+    regs: Vec<Interval>,
+    at_mid: Vec<Interval>,
+    dual: Vec<Interval>,
+}
+
+/// Interval value of a polynomial at a box (for the small searches in the
+/// output space, where building a tape does not pay).
+pub fn poly_interval(p: &Poly, x: &[Interval]) -> Interval {
+    let mut acc = Interval::point(0.0);
+    for (exps, c) in p.terms() {
+        let mut m = Interval::from_q(c);
+        for (i, &e) in exps.iter().enumerate() {
+            if e > 0 {
+                m = m.mul(x[i].powi(e as i64));
+            }
+        }
+        acc = acc.add(m);
+    }
+    acc
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rasp_poly::Poly;
+
+    fn q(n: i64, d: i64) -> Q {
+        Q::new(n.into(), d.into())
+    }
+
+    #[test]
+    fn the_centred_form_is_tight_on_small_boxes_of_an_expanded_polynomial() {
+        // (y - 19/10)^4 expanded: the natural enclosure suffers from cancellation.
+        let y = Poly::var(1, 0);
+        let p = (&y - &Poly::constant(1, q(19, 10)))
+            .pow(4)
+            .scale(&q(300, 1));
+        let mut t = Tape::new(1);
+        let v = t.input(0);
+        let s = t.poly(&p, &[v]);
+        t.set_outputs(&[s]);
+        let b = [Interval::new(2.41, 2.4115)];
+        let (mut nat, mut cen) = (Vec::new(), Vec::new());
+        t.eval(&b, &mut Vec::new(), &mut nat);
+        t.eval_centred(&b, &mut CentredWork::default(), &mut cen);
+        let exact = 300.0 * (2.41f64 - 1.9).powi(4);
+        assert!(cen[0].lo <= exact && exact <= cen[0].hi, "{cen:?}");
+        assert!(cen[0].width() < 0.5, "centred {cen:?} natural {nat:?}");
+    }
+}

@@ -1,0 +1,199 @@
+//! The deployable certificate of a run (`synth --deploy`, or a model with
+//! input limits): the level `c` of `Psi`, the proven input bounds and
+//! singularity clearance on `S_c` beside the largest values at sampled
+//! states, the reach-time bound, and the share of `C_Psi` kept.
+
+use num_traits::ToPrimitive;
+use rasp_bound::{Level, Problem};
+use rasp_sim::{ClosedLoop, SimConfig, admissible, candidate};
+use serde_json::{Value, json};
+
+use crate::artifacts::revoke;
+use crate::closed_loop::Loop;
+use crate::synth::Run;
+
+/// States of `S_c` sampled for the largest input beside each bound.
+pub const SAMPLED_STATES: usize = 100_000;
+
+/// Seed of those samples.
+pub const SAMPLE_SEED: u64 = 20261216;
+
+/// Box states drawn for the share of `C_Psi` that `S_c` keeps.
+const COVERAGE_DRAWS: u64 = 200_000;
+
+/// What the generated code states about the level (issue 13).
+#[derive(Clone, Debug)]
+pub struct Deployed {
+    /// The proven level and bounds.
+    pub level: Level,
+    /// Per input: the declared limit, the proven bound of `|u_i|` and the
+    /// largest `|u_i|` at the sampled states (generated-code arithmetic).
+    pub inputs: Vec<(String, Option<(f64, f64)>, f64, f64)>,
+    /// States sampled uniformly from `S_c \ Xr`.
+    pub states: Vec<Vec<f64>>,
+}
+
+impl Deployed {
+    /// The first `n` sampled states of the level set, to simulate from.
+    pub fn initial_states(&self, n: usize) -> Vec<Vec<f64>> {
+        self.states.iter().take(n).cloned().collect()
+    }
+}
+
+/// Whether the run asks for the deployment analysis.
+pub fn wanted(run: &Run, flag: bool) -> bool {
+    flag || run.loaded.model.input_limits.iter().any(Option::is_some)
+}
+
+/// Chooses and proves the level; adds the report keys. A model whose
+/// limits no level meets, or whose level cannot be proven, loses its
+/// certificate (exit 3); without limits only the report says why.
+pub fn analyse(run: &mut Run, closed: &Loop, cfg: Option<&SimConfig>) -> Option<Deployed> {
+    if !run.synthesis.certified {
+        return None;
+    }
+    let limits = run.loaded.model.input_limits.clone();
+    let has_limits = limits.iter().any(Option::is_some);
+    let t0 = std::time::Instant::now();
+    let problem = match rasp_synth::deploy::bound_problem(&mut run.synthesis)? {
+        Ok(p) => p,
+        Err(e) => return fail(run, has_limits, e.to_string()),
+    };
+    let level = match problem.choose_level(&limits) {
+        Ok(l) => l,
+        Err(e) => return fail(run, has_limits, e.to_string()),
+    };
+    let states = problem.sample(&level.region, &level.bounds, SAMPLED_STATES, SAMPLE_SEED);
+    let sampled = sampled_max(closed, &states, problem.nu());
+    let seconds = t0.elapsed().as_secs_f64();
+    let lim_f: Vec<Option<(f64, f64)>> = limits
+        .iter()
+        .map(|l| {
+            l.as_ref().map(|(a, b)| {
+                (
+                    a.to_f64().unwrap_or(f64::NAN),
+                    b.to_f64().unwrap_or(f64::NAN),
+                )
+            })
+        })
+        .collect();
+    let inputs: Vec<(String, Option<(f64, f64)>, f64, f64)> = (0..problem.nu())
+        .map(|i| {
+            let s = sampled[i].max(level.bounds.abs_sampled(i));
+            (
+                problem.input_names()[i].clone(),
+                lim_f[i],
+                level.bounds.abs_bound(i),
+                s,
+            )
+        })
+        .collect();
+    let coverage = cfg.map(|c| coverage(closed, c, level.level.to_f64().unwrap_or(f64::NAN)));
+    run.report["deployment"] = report(&problem, &level, &inputs, coverage, states.len(), seconds);
+    // A sampled input above its proven bound would be a defect of the proof
+    // or of the generated arithmetic: never certify past it.
+    if let Some((name, _, bound, s)) = inputs.iter().find(|i| i.3 > i.2 * (1.0 + 1e-9)) {
+        revoke(
+            run,
+            format!(
+                "input {name} reaches {s:.6e} at a sampled state of S_c, above its proven bound {bound:.6e}"
+            ),
+        );
+        return None;
+    }
+    if let Some(miss) = level.miss {
+        revoke(
+            run,
+            format!(
+                "the input limits hold on no level of Psi: at the highest level tried, c = {}, the inputs exceed their limits by a factor of {miss:.3}",
+                rasp_poly::q_to_string(&level.level)
+            ),
+        );
+        return None;
+    }
+    Some(Deployed {
+        level,
+        inputs,
+        states,
+    })
+}
+
+fn fail(run: &mut Run, has_limits: bool, why: String) -> Option<Deployed> {
+    run.report["deployment"] = json!({ "error": why });
+    if has_limits {
+        revoke(run, format!("the input limits cannot be proven: {why}"));
+    }
+    None
+}
+
+/// Largest `|u_i|` of the generated law at the states (status 0 only).
+fn sampled_max(closed: &Loop, states: &[Vec<f64>], nu: usize) -> Vec<f64> {
+    let mut best = vec![0.0f64; nu];
+    let mut u = vec![0.0; nu];
+    for x in states {
+        if closed.law().control(x, &mut u) == rasp_codegen::Status::Ok {
+            for (b, v) in best.iter_mut().zip(&u) {
+                *b = b.max(v.abs());
+            }
+        }
+    }
+    best
+}
+
+/// Share of the sampled `C_Psi` states (of the simulation box, outside
+/// the target) that lie in `S_c`.
+fn coverage(closed: &Loop, cfg: &SimConfig, c: f64) -> Value {
+    let (mut in_c_psi, mut in_s_c) = (0u64, 0u64);
+    for i in 0..COVERAGE_DRAWS {
+        let x = candidate(&cfg.bounds, SAMPLE_SEED, i);
+        if admissible(closed, &x) {
+            in_c_psi += 1;
+            if closed.certificate(&x) >= c {
+                in_s_c += 1;
+            }
+        }
+    }
+    json!({
+        "share": if in_c_psi > 0 { Some(in_s_c as f64 / in_c_psi as f64) } else { None },
+        "c_psi_states": in_c_psi,
+        "box_draws": COVERAGE_DRAWS,
+    })
+}
+
+fn report(
+    p: &Problem,
+    l: &Level,
+    inputs: &[(String, Option<(f64, f64)>, f64, f64)],
+    coverage: Option<Value>,
+    sampled_states: usize,
+    seconds: f64,
+) -> Value {
+    let b = &l.bounds;
+    json!({
+        "level": rasp_poly::q_to_string(&l.level),
+        "level_f64": l.level.to_f64(),
+        "reach_time_bound": l.reach_time_bound,
+        "psi_max_bound": l.region.psi_max,
+        "input_bounds": inputs.iter().map(|(name, limit, bound, sampled)| json!({
+            "input": name,
+            "limit": limit.map(|(a, b)| [a, b]),
+            "bound": bound,
+            "sampled_max": sampled,
+            "ratio": bound / sampled,
+        })).collect::<Vec<_>>(),
+        "singularity_clearance": {
+            "quantity": "|det A(x)|",
+            "proven_lower_bound": b.det_lower,
+            "sampled_min": b.det_sampled,
+        },
+        "coverage_of_c_psi": coverage,
+        "state_box": p.state_names().iter().zip(&l.region.x).map(|(n, i)| json!({
+            "state": n, "range": [i.lo, i.hi],
+        })).collect::<Vec<_>>(),
+        "sampled_states": sampled_states,
+        "boxes": b.boxes,
+        "settled": b.settled,
+        "seconds": seconds,
+        "limits_met": l.miss.is_none(),
+    })
+}

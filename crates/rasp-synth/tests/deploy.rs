@@ -1,0 +1,145 @@
+//! Proven bounds on level sets against answers derived by hand.
+
+use num_traits::ToPrimitive;
+use rasp_poly::Q;
+use rasp_synth::deploy::bound_problem;
+use rasp_synth::{SynthConfig, synthesize};
+
+const DOUBLE_INTEGRATOR: &str = "model di
+state p, v
+input a
+der(p) = v
+der(v) = a
+output y = p
+safe psi = 1 - y^2
+target phi = y^2 - 1/100
+synthesis { mu = 1 k1_degree = 1 }
+";
+
+fn q(n: i64, d: i64) -> Q {
+    Q::new(n.into(), d.into())
+}
+
+/// The double integrator with a linear `k1(y) = k0 - k y`: in `(y, e)` with
+/// `e = v - k1(y)`, the input is affine, `u = (kappa - k) e + (k^2 - 2 mu) y
+/// - k k0`, and `S_c` is the ellipse `y^2 + e^2 / (2 mu) <= 1 - c`. So
+/// `sup |u| = |k k0| + sqrt(1 - c) sqrt(a^2 + 2 mu b^2)` with
+/// `a = k^2 - 2 mu`, `b = kappa - k`, attained at `y* = rho a / sqrt(..)`.
+#[test]
+fn the_double_integrator_input_bound_is_within_ten_percent_of_the_exact_supremum() {
+    let model = rasp_dsl::parse_model(DOUBLE_INTEGRATOR, "di.rasp").unwrap();
+    let mut s = synthesize(&model, &SynthConfig::default()).unwrap();
+    assert!(s.certified, "{:?}", s.reason);
+    let k1 = &s.k1.as_ref().unwrap().k1[0];
+    assert!(k1.degree().unwrap_or(0) <= 1);
+    let k0 = k1.coeff(&[0]).to_f64().unwrap();
+    let k = -k1.coeff(&[1]).to_f64().unwrap();
+    let d = s.design.clone().unwrap();
+    let (mu, kappa) = (
+        d.mu[0][0].to_f64().unwrap(),
+        d.kappa[0][0].to_f64().unwrap(),
+    );
+    let p = bound_problem(&mut s).unwrap().unwrap();
+    eprintln!(
+        "psi_max {:?} {:?}",
+        p.psi_max(&q(1, 1000000)),
+        p.region(&q(1, 1000000)).map(|r| (r.psi_max, r.z))
+    );
+    for c in [q(1, 10), q(1, 2), q(9, 10)] {
+        let rho = (1.0 - c.to_f64().unwrap()).sqrt();
+        let (a, b) = (k * k - 2.0 * mu, kappa - k);
+        let norm = (a * a + 2.0 * mu * b * b).sqrt();
+        let exact = (k * k0).abs() + rho * norm;
+        assert!(
+            (rho * a / norm).abs() > 0.1,
+            "the maximiser must lie outside the target"
+        );
+        let l = p.level_at(&c).unwrap();
+        let bound = l.bounds.abs_bound(0);
+        assert!(
+            bound >= exact,
+            "c = {c}: bound {bound} below the supremum {exact}"
+        );
+        assert!(
+            bound <= 1.1 * exact,
+            "c = {c}: bound {bound} above 1.1 x {exact}"
+        );
+        let sampled = l.bounds.abs_sampled(0);
+        assert!(sampled <= exact * (1.0 + 1e-9) && sampled >= 0.9 * exact);
+        // Outside the target psi <= 1 - 1/100, so the reach-time bound
+        // ln(M / c) / lambda holds with M = 99/100 (and within 1% of it).
+        let lambda = d.lambda.to_f64().unwrap();
+        let t = (0.99 / c.to_f64().unwrap()).ln() / lambda;
+        let tr = l.reach_time_bound;
+        assert!(
+            tr >= t && tr <= t * 1.01 + 1e-9,
+            "c = {c}: {tr} against {t}"
+        );
+        eprintln!(
+            "c = {c}: bound {bound:.6} exact {exact:.6} sampled {sampled:.6} boxes {} time {tr:.4} ({t:.4})",
+            l.bounds.boxes
+        );
+    }
+}
+
+fn example(name: &str) -> rasp_synth::Synthesis {
+    let path = format!("{}/../../examples/{name}.rasp", env!("CARGO_MANIFEST_DIR"));
+    let source = std::fs::read_to_string(&path).unwrap();
+    let model = rasp_dsl::parse_model(&source, &path).unwrap();
+    synthesize(&model, &SynthConfig::default()).unwrap()
+}
+
+#[test]
+fn probe() {
+    for name in std::env::var("PROBE")
+        .unwrap_or_default()
+        .split(',')
+        .filter(|s| !s.is_empty())
+    {
+        let mut s = example(name);
+        let limits = vec![None; s.analysis.system.inputs.len()];
+        let t0 = std::time::Instant::now();
+        let p = bound_problem(&mut s).unwrap().unwrap();
+        eprintln!("{name}: kinds {:?} tape {}", p.kinds(), p.tape_len());
+        if let Ok(c) = std::env::var("LEVEL") {
+            let c = rasp_poly::q_parse(&c).unwrap();
+            let t = std::time::Instant::now();
+            let r = p.region(&c).unwrap();
+            eprintln!("{name}: region {:.2?}", t.elapsed());
+            let t = std::time::Instant::now();
+            let lim: Vec<Option<rasp_bound::Interval>> = vec![None; p.nu()];
+            let v = p.decide(&r, &lim, rasp_bound::DECISION_BUDGET);
+            eprintln!("{name}: decide {:.2?} {v:?}", t.elapsed());
+            let t = std::time::Instant::now();
+            let b = p.bounds(&r, rasp_bound::SearchOptions::default());
+            eprintln!(
+                "{name}: bounds {:.2?} {:?} {:?}",
+                t.elapsed(),
+                b.input_range,
+                b.input_sampled
+            );
+            continue;
+        }
+        let l = p.choose_level(&limits);
+        eprintln!("{name}: {:.2?}", t0.elapsed());
+        match l {
+            Ok(l) => {
+                eprintln!(
+                    "  level {} T {:.3} x {:?}",
+                    l.level, l.reach_time_bound, l.region.x
+                );
+                for i in 0..p.nu() {
+                    eprintln!(
+                        "  u{i}: bound {:?} sampled {:?}",
+                        l.bounds.input_range[i], l.bounds.input_sampled[i]
+                    );
+                }
+                eprintln!(
+                    "  det >= {:.4e} (sampled {:.4e}) boxes {} settled {}",
+                    l.bounds.det_lower, l.bounds.det_sampled, l.bounds.boxes, l.bounds.settled
+                );
+            }
+            Err(e) => eprintln!("  error {e}"),
+        }
+    }
+}
