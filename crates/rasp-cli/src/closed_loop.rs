@@ -147,7 +147,8 @@ impl ClosedLoop for Loop {
     }
     fn control(&self, x: &[f64], u: &mut [f64]) -> ControlStatus {
         match self.law.control(x, u) {
-            Status::Ok => ControlStatus::Ok,
+            // Outside the certified level set u is still the law's input.
+            Status::Ok | Status::Outside => ControlStatus::Ok,
             Status::Singular => ControlStatus::Singular,
             Status::NonFinite => ControlStatus::NonFinite,
         }

@@ -84,7 +84,7 @@ pub fn check(closed: &Loop, cfg: &SimConfig) -> FloatCheck {
         } else if admissible(closed, &x) {
             c.certified_states += 1;
             match law.control(&x, &mut u) {
-                Status::Ok => {
+                Status::Ok | Status::Outside => {
                     c.max_abs_u = u.iter().fold(c.max_abs_u, |m, v| m.max(v.abs()));
                 }
                 Status::Singular => c.control_singular += 1,

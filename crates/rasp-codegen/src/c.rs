@@ -103,14 +103,26 @@ fn header(law: &LoweredLaw, id: &str) -> String {
         "#define {id}_NETA {} /* chain coordinates */",
         law.neta()
     ));
+    if let Some(d) = &law.info().deployment {
+        f.line(format!(
+            "#define {id}_LEVEL {} /* certified set: Psi(x) >= this (c rounded down) */",
+            shortest(d.level_f64())
+        ));
+    }
     f.blank();
     f.line("#ifdef __cplusplus");
     f.line("extern \"C\" {");
     f.line("#endif");
     f.blank();
-    f.line(format!(
-        "/* u[{id}_NU] from x[{id}_NX]: returns 0 (ok), 1 (singular A(x)) or 2 (non-finite). */"
-    ));
+    if law.info().deployment.is_some() {
+        f.line(format!(
+            "/* u[{id}_NU] from x[{id}_NX]: returns 0 (ok), 1 (singular A(x)), 2 (non-finite) or 3 (outside the certified set, u still set). */"
+        ));
+    } else {
+        f.line(format!(
+            "/* u[{id}_NU] from x[{id}_NX]: returns 0 (ok), 1 (singular A(x)) or 2 (non-finite). */"
+        ));
+    }
     f.line(format!("int {id}_control(const double *x, double *u);"));
     f.blank();
     f.line("/* The certificate Psi(x); NaN for a non-finite state. */");
@@ -228,6 +240,17 @@ fn source(law: &LoweredLaw, id: &str) -> String {
             f.block(format!("for (i = 0; i < {nu}; ++i) {{"), "}", |f| {
                 f.line("u[i] = w[i];");
             });
+            if law.info().deployment.is_some() {
+                f.block("{", "}", |f| {
+                    f.line(format!("const double psi = {id}_certificate(x);"));
+                    f.block(format!("if (!{id}_all_finite(&psi, 1)) {{"), "}", |f| {
+                        f.line(format!("return {id}_fail(u, 2);"));
+                    });
+                    f.block(format!("if (psi < {id}_LEVEL) {{"), "}", |f| {
+                        f.line("return 3;");
+                    });
+                });
+            }
             f.line("return 0;");
         },
     );

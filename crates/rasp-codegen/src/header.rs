@@ -1,6 +1,7 @@
 //! The header comment every generated file starts with: what it is, where
 //! it came from, whether it is certified, and the order of every array.
 
+use crate::deployment::Deployment;
 use crate::law::Certification;
 use crate::lowered::LoweredLaw;
 use crate::render::{shortest, wrap};
@@ -77,11 +78,19 @@ pub(crate) fn header_lines(law: &LoweredLaw, file: &str, names: &FnNames) -> Vec
             "{}(x, u) sets u = A(x)^-1 (v(eta(x)) - alpha(x)) and returns ok (0); \
              singular (1) when the decoupling matrix A(x) has a pivot at most {} times \
              its largest entry; or non-finite (2) for a NaN or infinite state, \
-             intermediate value or result. Unless ok, u is set to zero.",
+             intermediate value or result. Unless ok{}, u is set to zero.",
             names.control,
-            shortest(law.config().pivot_tolerance)
+            shortest(law.config().pivot_tolerance),
+            if info.deployment.is_some() {
+                " or outside (3, below)"
+            } else {
+                ""
+            }
         ),
     );
+    if let Some(d) = &info.deployment {
+        deployment_lines(&mut out, d, names.control);
+    }
     para(
         &mut out,
         &format!(
@@ -101,6 +110,48 @@ pub(crate) fn header_lines(law: &LoweredLaw, file: &str, names: &FnNames) -> Vec
         );
     }
     out
+}
+
+/// What the deployment promises, and how the control function checks it.
+fn deployment_lines(out: &mut Vec<String>, d: &Deployment, control: &str) {
+    out.extend(wrap(
+        &format!(
+            "Certified set: Psi(x) >= c with c = {} exactly; the code compares with {} \
+             (c rounded down to a double). {control}(x, u) returns outside (3) when \
+             Psi(x) is below it: u is computed and set as for ok, but nothing is proven \
+             from that state. Singular (1) and non-finite (2), also for a non-finite \
+             Psi(x), take precedence and zero u.",
+            d.level,
+            shortest(d.level_f64())
+        ),
+        WIDTH,
+    ));
+    out.extend(wrap(
+        &format!(
+            "Proven from every state of the certified set: the target is reached within {} \
+             time units, and the inputs stay within these bounds:",
+            shortest(d.reach_time_bound)
+        ),
+        WIDTH,
+    ));
+    for (k, b) in d.input_bounds.iter().enumerate() {
+        let limit = match b.limit {
+            Some((lo, hi)) => format!("declared limit [{}, {}]", shortest(lo), shortest(hi)),
+            None => "no declared limit".to_string(),
+        };
+        out.push(format!(
+            "  |u[{k}]| = |{}| <= {} ({limit})",
+            clean(&b.input),
+            shortest(b.bound)
+        ));
+    }
+    out.push(match &d.clearance {
+        Some(c) => format!(
+            "Clearance from the singular set: {}.",
+            clean(c).trim_end_matches('.')
+        ),
+        None => "Clearance from the singular set: not stated.".to_string(),
+    });
 }
 
 fn numbered(array: &str, names: &[String]) -> Vec<String> {

@@ -14,6 +14,7 @@
 
 mod builder;
 mod c;
+mod deployment;
 mod error;
 mod fits;
 mod formatter;
@@ -30,6 +31,7 @@ mod solve;
 pub mod timing;
 mod write;
 
+pub use deployment::{Deployment, InputBound, q_to_f64_down};
 pub use error::CodegenError;
 pub use law::{Certification, ControlLaw, sanitise_ident};
 pub use lower::lower;

@@ -5,6 +5,7 @@ use rasp_cas::Id;
 use rasp_poly::Poly;
 
 use crate::builder::Builder;
+use crate::deployment::Deployment;
 use crate::error::CodegenError;
 use crate::law::{Certification, ControlLaw};
 use crate::lower::CasLowerer;
@@ -21,15 +22,19 @@ pub enum Status {
     Singular,
     /// A state, an intermediate result or the input is NaN or infinite (C: 2).
     NonFinite,
+    /// `u` holds the control input, but `Psi(x)` is below the deployment's
+    /// level, so the state is outside the certified set (C: 3).
+    Outside,
 }
 
 impl Status {
-    /// The C return code: 0, 1 or 2.
+    /// The C return code: 0, 1, 2 or 3.
     pub fn code(self) -> i32 {
         match self {
             Status::Ok => 0,
             Status::Singular => 1,
             Status::NonFinite => 2,
+            Status::Outside => 3,
         }
     }
 }
@@ -76,6 +81,9 @@ pub struct LawInfo {
     /// Short definitions of the chain coordinates in the states, where they
     /// fit on a line (`None` for long ones).
     pub eta_text: Vec<Option<String>>,
+    /// The certified level set and what is proven on it; when set, the
+    /// control function also checks `Psi(x)` against the level (status 3).
+    pub deployment: Option<Deployment>,
 }
 
 /// The control law as three programs over the states: the control program
@@ -84,6 +92,8 @@ pub struct LawInfo {
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoweredLaw {
     info: LawInfo,
+    /// The deployment's level rounded down, kept for the interpreter.
+    level: Option<f64>,
     config: Config,
     control: Program,
     certificate: Program,
@@ -176,9 +186,11 @@ impl LoweredLaw {
             chains: law.chains.clone(),
             eta_names: law.eta_names(),
             eta_text,
+            deployment: None,
         };
         Ok(LoweredLaw {
             info,
+            level: None,
             config,
             control,
             certificate,
@@ -195,6 +207,13 @@ impl LoweredLaw {
     /// lowering can withdraw it).
     pub fn set_certification(&mut self, certified: Certification) {
         self.info.certified = certified;
+    }
+
+    /// Sets (or clears) the certified level set the control function checks
+    /// and the headers state.
+    pub fn set_deployment(&mut self, d: Option<Deployment>) {
+        self.level = d.as_ref().map(Deployment::level_f64);
+        self.info.deployment = d;
     }
 
     /// The configuration it was lowered with.
@@ -233,8 +252,8 @@ impl LoweredLaw {
     }
 
     /// `u = A(x)^-1 (v(eta(x)) - alpha(x))`; `u` is zeroed unless the status
-    /// is `Ok`. A state or input slice of the wrong length counts as a
-    /// non-finite input.
+    /// is `Ok` or `Outside`. A state or input slice of the wrong length
+    /// counts as a non-finite input.
     pub fn control(&self, x: &[f64], u: &mut [f64]) -> Status {
         self.control_with(x, u, &mut Scratch::default())
     }
@@ -242,9 +261,20 @@ impl LoweredLaw {
     /// [`LoweredLaw::control`] with caller-provided buffers.
     pub fn control_with(&self, x: &[f64], u: &mut [f64], s: &mut Scratch) -> Status {
         let m = self.nu();
-        let status = self.control_status(x, u.len(), s);
+        let mut status = self.control_status(x, u.len(), s);
+        if status == Status::Ok
+            && let Some(level) = self.level
+        {
+            // The generated code calls its certificate function here.
+            let psi = self.certificate_with(x, s);
+            if !psi.is_finite() {
+                status = Status::NonFinite;
+            } else if psi < level {
+                status = Status::Outside;
+            }
+        }
         match status {
-            Status::Ok => u.copy_from_slice(&s.w[..m]),
+            Status::Ok | Status::Outside => u.copy_from_slice(&s.w[..m]),
             _ => u.fill(0.0),
         }
         status
@@ -274,11 +304,16 @@ impl LoweredLaw {
 
     /// `Psi(x)`; NaN for a non-finite state or a slice of the wrong length.
     pub fn certificate(&self, x: &[f64]) -> f64 {
+        self.certificate_with(x, &mut Scratch::default())
+    }
+
+    /// [`LoweredLaw::certificate`] with caller-provided buffers.
+    pub fn certificate_with(&self, x: &[f64], s: &mut Scratch) -> f64 {
         if x.len() != self.nx() || !all_finite(x) {
             return f64::NAN;
         }
         let mut out = [0.0];
-        match self.certificate.eval(x, &mut out, &mut Vec::new()) {
+        match self.certificate.eval(x, &mut out, &mut s.regs) {
             Ok(()) => out[0],
             Err(_) => f64::NAN,
         }

@@ -66,6 +66,7 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
     let info = law.info();
     let id = &info.ident;
     let m = law.nu();
+    let deployed = info.deployment.is_some();
     let mut f = Formatter::new();
     let names = FnNames {
         control: "control",
@@ -97,6 +98,14 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
         shortest(law.config().pivot_tolerance)
     ));
     f.blank();
+    if let Some(d) = &info.deployment {
+        f.line("/// The certified set is `Psi(x) >= LEVEL` (the exact level rounded down).");
+        f.line(format!(
+            "pub const LEVEL: f64 = {};",
+            shortest(d.level_f64())
+        ));
+        f.blank();
+    }
     f.line("/// Outcome of [`control`].");
     f.line("#[derive(Clone, Copy, Debug, PartialEq, Eq)]");
     f.block("pub enum Status {", "}", |f| {
@@ -106,13 +115,30 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
         f.line("Singular,");
         f.line("/// A state, an intermediate value or the input is NaN or infinite.");
         f.line("NonFinite,");
+        if deployed {
+            f.line("/// `u` holds the control input, but Psi(x) is below `LEVEL`: the state");
+            f.line("/// is outside the certified set.");
+            f.line("Outside,");
+        }
     });
     f.blank();
 
     let p = law.control_program();
     let pl = plan(p);
-    f.line("/// `u = A(x)^-1 (v(eta(x)) - alpha(x))`; `u` is zeroed unless the status is `Ok`.");
-    let xname = if reads_state(p) { "x" } else { "_x" };
+    if deployed {
+        f.line(
+            "/// `u = A(x)^-1 (v(eta(x)) - alpha(x))`; `u` is zeroed unless the status is `Ok` or `Outside`.",
+        );
+    } else {
+        f.line(
+            "/// `u = A(x)^-1 (v(eta(x)) - alpha(x))`; `u` is zeroed unless the status is `Ok`.",
+        );
+    }
+    let xname = if reads_state(p) || deployed {
+        "x"
+    } else {
+        "_x"
+    };
     f.block(
         format!("pub fn control({xname}: &[f64; NX], u: &mut [f64; NU]) -> Status {{"),
         "}",
@@ -137,10 +163,26 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
                 f.line(format!("b[{k}] = {};", expr(e)));
             }
             f.line("let status = finish(&mut a, &mut b, u);");
-            f.block("if status != Status::Ok {", "}", |f| {
-                f.line("*u = [0.0; NU];");
-            });
-            f.line("status");
+            if deployed {
+                f.block("if status != Status::Ok {", "}", |f| {
+                    f.line("*u = [0.0; NU];");
+                    f.line("return status;");
+                });
+                f.line("let psi = certificate(x);");
+                f.block("if !psi.is_finite() {", "}", |f| {
+                    f.line("*u = [0.0; NU];");
+                    f.line("return Status::NonFinite;");
+                });
+                f.block("if psi < LEVEL {", "}", |f| {
+                    f.line("return Status::Outside;");
+                });
+                f.line("Status::Ok");
+            } else {
+                f.block("if status != Status::Ok {", "}", |f| {
+                    f.line("*u = [0.0; NU];");
+                });
+                f.line("status");
+            }
         },
     );
     f.blank();

@@ -192,7 +192,15 @@ fn write_all(law: &LoweredLaw, dir: &Path) {
     write_lowered(law, Lang::C, dir).expect("C written");
     write_lowered(law, Lang::Rust, dir).expect("Rust written");
     std::fs::write(dir.join("main.c"), C_DRIVER.replace("NAME", id)).expect("driver");
-    std::fs::write(dir.join("main.rs"), RUST_DRIVER.replace("NAME", id)).expect("driver");
+    let mut rust_driver = RUST_DRIVER.replace("NAME", id);
+    if law.info().deployment.is_some() {
+        // The generated Status has the extra variant only with a deployment.
+        rust_driver = rust_driver.replace(
+            "Status::NonFinite => 2,",
+            "Status::NonFinite => 2,\n            Status::Outside => 3,",
+        );
+    }
+    std::fs::write(dir.join("main.rs"), rust_driver).expect("driver");
 }
 
 /// Builds both drivers for `ex` in `dir`; returns (C, Rust) executables.
@@ -469,4 +477,84 @@ fn dubins_compiles_and_matches() {
 #[test]
 fn arm2_compiles_and_matches() {
     check("arm2");
+}
+
+/// A deployment at a level between the sampled values of `Psi`: the
+/// generated C and Rust return status 3 below it, with `u` computed and
+/// equal to the interpreter's (bit for bit) and to the law without a
+/// deployment; non-finite and singular states keep status 2 and 1.
+fn deployment_check(name: &str) {
+    use rasp_codegen::{Deployment, InputBound, f64_to_q};
+    let ex = example(name);
+    let plain = LoweredLaw::new(&ex.law()).expect("lowers");
+    let xs = states(&ex);
+    // The level: the median of Psi over the finite sampled states.
+    let mut psis: Vec<f64> = xs
+        .iter()
+        .map(|x| plain.certificate(x))
+        .filter(|p| p.is_finite())
+        .collect();
+    psis.sort_by(f64::total_cmp);
+    let median = psis[psis.len() / 2];
+    // A level that is not a double, so the rounding down matters.
+    let level = f64_to_q(median).expect("finite") + rasp_poly::Q::new(1.into(), 3.into());
+    let level_f64 = rasp_codegen::q_to_f64_down(&level);
+    assert!(f64_to_q(level_f64).expect("finite") <= level);
+    let mut law = plain.clone();
+    law.set_deployment(Some(Deployment {
+        level,
+        reach_time_bound: 12.5,
+        input_bounds: law
+            .info()
+            .inputs
+            .iter()
+            .map(|i| InputBound {
+                input: i.clone(),
+                limit: Some((-4.0, 4.0)),
+                bound: 3.5,
+            })
+            .collect(),
+        clearance: Some("|det A(x)| >= 0.031".into()),
+    }));
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (c_exe, rs_exe) = build(&ex, &law, dir.path());
+    let input = hex_lines(&xs);
+    let (nu, neta) = (law.nu(), law.neta());
+    let c_out = drive(&c_exe, &input, nu, neta);
+    let rs_out = drive(&rs_exe, &input, nu, neta);
+    let mut counts = [0usize; 4];
+    for (k, x) in xs.iter().enumerate() {
+        let mine = interpret(&law, x);
+        let without = interpret(&plain, x);
+        for (lang, got) in [("C", &c_out[k]), ("Rust", &rs_out[k])] {
+            assert!(
+                identical(got, &mine),
+                "{name} {lang} at {x:?}: {got:?} vs interpreter {mine:?}"
+            );
+        }
+        counts[mine.status as usize] += 1;
+        match mine.status {
+            3 => {
+                assert!(mine.psi < level_f64, "{name} at {x:?}");
+                assert_eq!(without.status, 0, "{name} at {x:?}");
+                assert_eq!(mine.u, without.u, "{name}: u is still computed");
+                assert!(mine.u.iter().any(|&v| v != 0.0), "{name} at {x:?}");
+            }
+            0 => {
+                assert!(mine.psi >= level_f64, "{name} at {x:?}");
+                assert_eq!(mine.u, without.u, "{name} at {x:?}");
+            }
+            s => assert_eq!(s, without.status, "{name}: 1 and 2 take precedence"),
+        }
+    }
+    eprintln!("{name} with a deployment: statuses 0..3 {counts:?}");
+    assert!(counts[0] > 100 && counts[3] > 100, "{name}: {counts:?}");
+    assert!(counts[1] > 0 && counts[2] == 6, "{name}: {counts:?}");
+}
+
+#[test]
+fn outside_the_certified_set_is_status_3() {
+    for name in ["poly4", "dubins"] {
+        deployment_check(name);
+    }
 }

@@ -177,3 +177,43 @@ fn interpreter_treats_wrong_lengths_as_non_finite() {
     assert_eq!(law.control(&[0.1, 0.2, 0.3, 0.4], &mut u), Status::Ok);
     assert!(u.iter().all(|v| v.is_finite() && *v != 0.0));
 }
+
+#[test]
+fn snapshot_of_a_header_with_a_deployment() {
+    use rasp_codegen::{Deployment, InputBound, emit_c_lowered, emit_rust_lowered};
+    let ex = example("poly4");
+    let mut law = LoweredLaw::new(&ex.law()).expect("lowers");
+    let (h_plain, c_plain) = emit_c_lowered(&law);
+    law.set_deployment(Some(Deployment {
+        level: rasp_poly::Q::new(1.into(), 10.into()),
+        reach_time_bound: 115.13,
+        input_bounds: vec![
+            InputBound {
+                input: "u1".into(),
+                limit: Some((-4.0, 4.0)),
+                bound: 3.25,
+            },
+            InputBound {
+                input: "u2".into(),
+                limit: None,
+                bound: 12.0,
+            },
+        ],
+        clearance: Some("|det A(x)| >= 0.031".into()),
+    }));
+    let (h, c) = emit_c_lowered(&law);
+    let rs = emit_rust_lowered(&law);
+    assert_ne!(h, h_plain);
+    assert_ne!(c, c_plain);
+    assert!(
+        h.contains("#define poly4_LEVEL 0.09999999999999999 "),
+        "{h}"
+    );
+    settings().bind(|| {
+        insta::assert_snapshot!("poly4_deployed_controller.h", h);
+        insta::assert_snapshot!("poly4_deployed_controller.rs", rs);
+    });
+    // Clearing it gives back the text of a law that never had one.
+    law.set_deployment(None);
+    assert_eq!(emit_c_lowered(&law), (h_plain, c_plain));
+}
