@@ -7,6 +7,7 @@
 
 use std::collections::HashMap;
 
+use crate::precision::Precision;
 use crate::program::{BinOp, Func, Inst, Program, Reg};
 
 /// Hashable identity of an instruction (constants by their bits).
@@ -22,6 +23,7 @@ enum Key {
 /// An instruction list under construction.
 #[derive(Clone, Debug)]
 pub struct Builder {
+    precision: Precision,
     n_inputs: usize,
     insts: Vec<Inst>,
     memo: HashMap<Key, Reg>,
@@ -30,7 +32,14 @@ pub struct Builder {
 impl Builder {
     /// An empty program reading `n_inputs` inputs.
     pub fn new(n_inputs: usize) -> Builder {
+        Builder::with_precision(n_inputs, Precision::Double)
+    }
+
+    /// An empty program computing in `precision`: constants and folded
+    /// values are rounded to it.
+    pub fn with_precision(n_inputs: usize, precision: Precision) -> Builder {
         Builder {
+            precision,
             n_inputs,
             insts: Vec::new(),
             memo: HashMap::new(),
@@ -76,9 +85,16 @@ impl Builder {
         self.push(Key::Input(k), Inst::Input(k))
     }
 
-    /// A constant.
+    /// A constant, rounded to the program's precision.
     pub fn constant(&mut self, c: f64) -> Reg {
+        let c = self.precision.round(c);
         self.push(Key::Const(c.to_bits()), Inst::Const(c))
+    }
+
+    /// The exact rational `q` rounded once to the program's precision.
+    pub fn constant_q(&mut self, q: &rasp_poly::Q) -> Reg {
+        let c = self.precision.of_q(q);
+        self.constant(c)
     }
 
     /// `-a`.
@@ -95,7 +111,7 @@ impl Builder {
     /// `f(a)`, folded for constant arguments.
     pub fn call(&mut self, f: Func, a: Reg) -> Reg {
         if let Some(c) = self.const_of(a) {
-            return self.constant(f.apply(c));
+            return self.constant(self.precision.call(f, c));
         }
         self.push(Key::Call(f, a), Inst::Call(f, a))
     }
@@ -124,7 +140,7 @@ impl Builder {
     pub fn bin(&mut self, op: BinOp, a: Reg, b: Reg) -> Reg {
         let (ca, cb) = (self.const_of(a), self.const_of(b));
         if let (Some(x), Some(y)) = (ca, cb) {
-            return self.constant(op.apply(x, y));
+            return self.constant(self.precision.bin(op, x, y));
         }
         match op {
             BinOp::Add | BinOp::Sub => {
@@ -231,6 +247,7 @@ impl Builder {
             insts.push(renamed);
         }
         Program {
+            precision: self.precision,
             n_inputs: self.n_inputs,
             insts,
             outputs: outputs.iter().map(|r| map[r.index()]).collect(),

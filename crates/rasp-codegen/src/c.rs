@@ -3,21 +3,26 @@
 use crate::formatter::Formatter;
 use crate::header::{FnNames, header_lines};
 use crate::lowered::LoweredLaw;
+use crate::precision::Precision;
 use crate::program::{Func, Program};
 use crate::render::{Expr, Plan, Prec, Syntax, plan, shortest, text};
 
-struct C;
+struct C(Precision);
 
 impl Syntax for C {
     fn literal(&self, c: f64) -> (String, Prec) {
         if c.is_nan() {
             return ("NAN".into(), Prec::Postfix);
         }
+        let huge = match self.0 {
+            Precision::Double => "HUGE_VAL",
+            Precision::Single => "HUGE_VALF",
+        };
         if c.is_infinite() {
             return if c > 0.0 {
-                ("HUGE_VAL".into(), Prec::Postfix)
+                (huge.into(), Prec::Postfix)
             } else {
-                ("-HUGE_VAL".into(), Prec::Unary)
+                (format!("-{huge}"), Prec::Unary)
             };
         }
         let p = if c.is_sign_negative() {
@@ -25,7 +30,7 @@ impl Syntax for C {
         } else {
             Prec::Postfix
         };
-        (shortest(c), p)
+        (literal(c, self.0), p)
     }
 
     fn call(&self, f: Func, arg: (String, Prec), _literal: bool) -> String {
@@ -36,12 +41,23 @@ impl Syntax for C {
             Func::Log => "log",
             Func::Sqrt => "sqrt",
         };
-        format!("{name}({})", arg.0)
+        match self.0 {
+            Precision::Double => format!("{name}({})", arg.0),
+            Precision::Single => format!("{name}f({})", arg.0),
+        }
     }
 }
 
-fn expr(e: &Expr) -> String {
-    text(e, &C).0
+/// A finite constant as a C literal of the precision (`0.1` or `0.1f`).
+fn literal(c: f64, p: Precision) -> String {
+    match p {
+        Precision::Double => shortest(c),
+        Precision::Single => format!("{:?}f", c as f32),
+    }
+}
+
+fn expr(e: &Expr, p: Precision) -> String {
+    text(e, &C(p)).0
 }
 
 /// Writes a block comment from plain lines.
@@ -57,10 +73,11 @@ fn comment(f: &mut Formatter, lines: &[String]) {
     f.line(" */");
 }
 
-/// The temporaries of `plan` as `const double` declarations.
-fn temps(f: &mut Formatter, plan: &Plan) {
+/// The temporaries of `plan` as `const double` (or `float`) declarations.
+fn temps(f: &mut Formatter, plan: &Plan, p: Precision) {
+    let fl = p.c_type();
     for (k, e) in plan.temps.iter().enumerate() {
-        f.line(format!("const double t{k} = {};", expr(e)));
+        f.line(format!("const {fl} t{k} = {};", expr(e, p)));
     }
 }
 
@@ -83,6 +100,8 @@ pub(crate) fn emit(law: &LoweredLaw) -> (String, String) {
 }
 
 fn header(law: &LoweredLaw, id: &str) -> String {
+    let prec = law.config().precision;
+    let fl = prec.c_type();
     let mut f = Formatter::new();
     let guard = format!("{}_CONTROLLER_H", id.to_ascii_uppercase());
     let names = FnNames {
@@ -106,7 +125,7 @@ fn header(law: &LoweredLaw, id: &str) -> String {
     if let Some(d) = &law.info().deployment {
         f.line(format!(
             "#define {id}_LEVEL {} /* certified set: Psi(x) >= this (c rounded down) */",
-            shortest(d.level_f64())
+            literal(d.level_in(prec), prec)
         ));
     }
     f.blank();
@@ -123,15 +142,15 @@ fn header(law: &LoweredLaw, id: &str) -> String {
             "/* u[{id}_NU] from x[{id}_NX]: returns 0 (ok), 1 (singular A(x)) or 2 (non-finite). */"
         ));
     }
-    f.line(format!("int {id}_control(const double *x, double *u);"));
+    f.line(format!("int {id}_control(const {fl} *x, {fl} *u);"));
     f.blank();
     f.line("/* The certificate Psi(x); NaN for a non-finite state. */");
-    f.line(format!("double {id}_certificate(const double *x);"));
+    f.line(format!("{fl} {id}_certificate(const {fl} *x);"));
     f.blank();
     f.line(format!(
         "/* eta[{id}_NETA] from x[{id}_NX]; NaN for a non-finite state. */"
     ));
-    f.line(format!("void {id}_eta(const double *x, double *eta);"));
+    f.line(format!("void {id}_eta(const {fl} *x, {fl} *eta);"));
     f.blank();
     f.line("#ifdef __cplusplus");
     f.line("}");
@@ -142,6 +161,8 @@ fn header(law: &LoweredLaw, id: &str) -> String {
 }
 
 fn source(law: &LoweredLaw, id: &str) -> String {
+    let prec = law.config().precision;
+    let fl = prec.c_type();
     let info = law.info();
     let nu = format!("{id}_NU");
     let mut f = Formatter::new();
@@ -162,12 +183,12 @@ fn source(law: &LoweredLaw, id: &str) -> String {
     f.line("/* Relative pivot threshold of the solve. */");
     f.line(format!(
         "#define {id}_PIVOT_TOL {}",
-        shortest(law.config().pivot_tolerance)
+        literal(prec.round(law.config().pivot_tolerance), prec)
     ));
     f.blank();
 
     f.block(
-        format!("static int {id}_all_finite(const double *v, int n)\n{{"),
+        format!("static int {id}_all_finite(const {fl} *v, int n)\n{{"),
         "}",
         |f| {
             f.line("int i;");
@@ -176,29 +197,40 @@ fn source(law: &LoweredLaw, id: &str) -> String {
                 // infinity and fold isfinite() to 1; the exponent bits
                 // cannot be assumed away.
                 f.line("/* The exponent bits, not isfinite(), which -ffast-math folds away. */");
-                f.line("union { double d; unsigned long long u; } bits;");
-                f.line("bits.d = v[i];");
-                f.block("if (((bits.u >> 52) & 0x7ffULL) == 0x7ffULL) {", "}", |f| {
-                    f.line("return 0;")
-                });
+                match prec {
+                    Precision::Double => {
+                        f.line("union { double d; unsigned long long u; } bits;");
+                        f.line("bits.d = v[i];");
+                        f.block("if (((bits.u >> 52) & 0x7ffULL) == 0x7ffULL) {", "}", |f| {
+                            f.line("return 0;")
+                        });
+                    }
+                    Precision::Single => {
+                        f.line("union { float d; unsigned int u; } bits;");
+                        f.line("bits.d = v[i];");
+                        f.block("if (((bits.u >> 23) & 0xffU) == 0xffU) {", "}", |f| {
+                            f.line("return 0;")
+                        });
+                    }
+                }
             });
             f.line("return 1;");
         },
     );
     f.blank();
     f.block(
-        format!("static int {id}_fail(double *u, int status)\n{{"),
+        format!("static int {id}_fail({fl} *u, int status)\n{{"),
         "}",
         |f| {
             f.line("int i;");
             f.block(format!("for (i = 0; i < {nu}; ++i) {{"), "}", |f| {
-                f.line("u[i] = 0.0;");
+                f.line(format!("u[i] = {};", literal(0.0, prec)));
             });
             f.line("return status;");
         },
     );
     f.blank();
-    solve(&mut f, id);
+    solve(&mut f, id, prec);
     f.blank();
 
     // The control law.
@@ -206,25 +238,25 @@ fn source(law: &LoweredLaw, id: &str) -> String {
     let pl = plan(p);
     let m = law.nu();
     f.block(
-        format!("int {id}_control(const double *x, double *u)\n{{"),
+        format!("int {id}_control(const {fl} *x, {fl} *u)\n{{"),
         "}",
         |f| {
-            f.line(format!("double a[{nu} * {nu}];"));
-            f.line(format!("double b[{nu}];"));
-            f.line(format!("double w[{nu}];"));
+            f.line(format!("{fl} a[{nu} * {nu}];"));
+            f.line(format!("{fl} b[{nu}];"));
+            f.line(format!("{fl} w[{nu}];"));
             f.line("int i;");
             f.block(format!("if (!{id}_all_finite(x, {id}_NX)) {{"), "}", |f| {
                 f.line(format!("return {id}_fail(u, 2);"));
             });
             mark_used(f, p);
-            temps(f, &pl);
+            temps(f, &pl, prec);
             f.line("/* decoupling matrix A(x), row-major */");
             for (k, e) in pl.outputs[..m * m].iter().enumerate() {
-                f.line(format!("a[{k}] = {};", expr(e)));
+                f.line(format!("a[{k}] = {};", expr(e, prec)));
             }
             f.line("/* v(eta(x)) - alpha(x) */");
             for (k, e) in pl.outputs[m * m..].iter().enumerate() {
-                f.line(format!("b[{k}] = {};", expr(e)));
+                f.line(format!("b[{k}] = {};", expr(e, prec)));
             }
             f.block(
                 format!("if (!{id}_all_finite(a, {nu} * {nu}) || !{id}_all_finite(b, {nu})) {{"),
@@ -242,7 +274,7 @@ fn source(law: &LoweredLaw, id: &str) -> String {
             });
             if law.info().deployment.is_some() {
                 f.block("{", "}", |f| {
-                    f.line(format!("const double psi = {id}_certificate(x);"));
+                    f.line(format!("const {fl} psi = {id}_certificate(x);"));
                     f.block(format!("if (!{id}_all_finite(&psi, 1)) {{"), "}", |f| {
                         f.line(format!("return {id}_fail(u, 2);"));
                     });
@@ -259,15 +291,15 @@ fn source(law: &LoweredLaw, id: &str) -> String {
     let p = law.certificate_program();
     let pl = plan(p);
     f.block(
-        format!("double {id}_certificate(const double *x)\n{{"),
+        format!("{fl} {id}_certificate(const {fl} *x)\n{{"),
         "}",
         |f| {
             f.block(format!("if (!{id}_all_finite(x, {id}_NX)) {{"), "}", |f| {
                 f.line("return NAN;");
             });
             mark_used(f, p);
-            temps(f, &pl);
-            f.line(format!("return {};", expr(&pl.outputs[0])));
+            temps(f, &pl, prec);
+            f.line(format!("return {};", expr(&pl.outputs[0], prec)));
         },
     );
     f.blank();
@@ -275,7 +307,7 @@ fn source(law: &LoweredLaw, id: &str) -> String {
     let p = law.eta_program();
     let pl = plan(p);
     f.block(
-        format!("void {id}_eta(const double *x, double *eta)\n{{"),
+        format!("void {id}_eta(const {fl} *x, {fl} *eta)\n{{"),
         "}",
         |f| {
             f.block(format!("if (!{id}_all_finite(x, {id}_NX)) {{"), "}", |f| {
@@ -286,9 +318,9 @@ fn source(law: &LoweredLaw, id: &str) -> String {
                 f.line("return;");
             });
             mark_used(f, p);
-            temps(f, &pl);
+            temps(f, &pl, prec);
             for (k, (e, name)) in pl.outputs.iter().zip(&info.eta_names).enumerate() {
-                f.line(format!("eta[{k}] = {}; /* {name} */", expr(e)));
+                f.line(format!("eta[{k}] = {}; /* {name} */", expr(e, prec)));
             }
         },
     );
@@ -296,7 +328,12 @@ fn source(law: &LoweredLaw, id: &str) -> String {
 }
 
 /// The elimination, line for line the algorithm of `crate::solve`.
-fn solve(f: &mut Formatter, id: &str) {
+fn solve(f: &mut Formatter, id: &str, prec: Precision) {
+    let fl = prec.c_type();
+    let fabs = match prec {
+        Precision::Double => "fabs",
+        Precision::Single => "fabsf",
+    };
     let nu = format!("{id}_NU");
     let at = |r: &str, c: &str| format!("a[{r} * {nu} + {c}]");
     f.line("/*");
@@ -307,20 +344,20 @@ fn solve(f: &mut Formatter, id: &str) {
     ));
     f.line(" */");
     f.block(
-        format!("static int {id}_solve(double *a, double *b, double *w)\n{{"),
+        format!("static int {id}_solve({fl} *a, {fl} *b, {fl} *w)\n{{"),
         "}",
         |f| {
-            f.line("double scale = 0.0;");
+            f.line(format!("{fl} scale = {};", literal(0.0, prec)));
             f.line("int i, j, k;");
             f.block(format!("for (i = 0; i < {nu} * {nu}; ++i) {{"), "}", |f| {
-                f.line("const double e = fabs(a[i]);");
+                f.line(format!("const {fl} e = {fabs}(a[i]);"));
                 f.block("if (e > scale) {", "}", |f| f.line("scale = e;"));
             });
             f.block(format!("for (k = 0; k < {nu}; ++k) {{"), "}", |f| {
                 f.line("int p = k;");
-                f.line(format!("double best = fabs({});", at("k", "k")));
+                f.line(format!("{fl} best = {fabs}({});", at("k", "k")));
                 f.block(format!("for (i = k + 1; i < {nu}; ++i) {{"), "}", |f| {
-                    f.line(format!("const double e = fabs({});", at("i", "k")));
+                    f.line(format!("const {fl} e = {fabs}({});", at("i", "k")));
                     f.block("if (e > best) {", "}", |f| {
                         f.line("best = e;");
                         f.line("p = i;");
@@ -334,7 +371,7 @@ fn solve(f: &mut Formatter, id: &str) {
                     },
                 );
                 f.block("if (p != k) {", "}", |f| {
-                    f.line("double t;");
+                    f.line(format!("{fl} t;"));
                     f.block(format!("for (j = 0; j < {nu}; ++j) {{"), "}", |f| {
                         f.line(format!("t = {};", at("k", "j")));
                         f.line(format!("{} = {};", at("k", "j"), at("p", "j")));
@@ -346,7 +383,7 @@ fn solve(f: &mut Formatter, id: &str) {
                 });
                 f.block(format!("for (i = k + 1; i < {nu}; ++i) {{"), "}", |f| {
                     f.line(format!(
-                        "const double g = {} / {};",
+                        "const {fl} g = {} / {};",
                         at("i", "k"),
                         at("k", "k")
                     ));
@@ -357,7 +394,7 @@ fn solve(f: &mut Formatter, id: &str) {
                 });
             });
             f.block(format!("for (k = {nu} - 1; k >= 0; --k) {{"), "}", |f| {
-                f.line("double s = b[k];");
+                f.line(format!("{fl} s = b[k];"));
                 f.block(format!("for (j = k + 1; j < {nu}; ++j) {{"), "}", |f| {
                     f.line(format!("s -= {} * w[j];", at("k", "j")));
                 });

@@ -3,7 +3,8 @@
 
 use rasp_poly::Q;
 
-use crate::round::{f64_to_q, q_to_f64};
+use crate::precision::Precision;
+use crate::round::{f64_to_q, q_to_f32, q_to_f64};
 
 /// What a certificate promises on its level set, stated in the generated code.
 #[derive(Clone, Debug, PartialEq)]
@@ -33,6 +34,26 @@ impl Deployment {
     /// The level rounded down to a double: the check `Psi(x) < level_f64()` then implies that the computed `Psi(x)` is below the exact `c`.
     pub fn level_f64(&self) -> f64 {
         q_to_f64_down(&self.level)
+    }
+
+    /// The level rounded down to `precision` (a float for single), as an `f64`.
+    pub fn level_in(&self, precision: Precision) -> f64 {
+        match precision {
+            Precision::Double => self.level_f64(),
+            Precision::Single => f64::from(q_to_f32_down(&self.level)),
+        }
+    }
+}
+
+/// The largest `f32` at most `q` (`-inf` below the finite range).
+pub fn q_to_f32_down(q: &Q) -> f32 {
+    let r = q_to_f32(q);
+    if r == f32::INFINITY {
+        return f32::MAX;
+    }
+    match f64_to_q(f64::from(r)) {
+        Some(exact) if &exact > q => r.next_down(),
+        _ => r,
     }
 }
 
@@ -77,6 +98,12 @@ mod tests {
             // And it is the largest such double.
             let up = f64_to_q(r.next_up()).expect("finite");
             assert!(up > v, "{v}: {r:e} is not the largest double below");
+        }
+        for (n, d) in [(1, 3), (-1, 3), (1, 10), (-7, 10), (7, 1)] {
+            let v = q(n, d);
+            let r = q_to_f32_down(&v);
+            assert!(f64_to_q(f64::from(r)).expect("finite") <= v, "{v}");
+            assert!(f64_to_q(f64::from(r.next_up())).expect("finite") > v, "{v}");
         }
         let huge = Q::from_integer(BigInt::from(10).pow(400u32));
         assert_eq!(q_to_f64_down(&huge), f64::MAX);

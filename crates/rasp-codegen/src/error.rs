@@ -11,9 +11,11 @@ pub enum CodegenError {
     Undefined,
     /// An exact constant that has no finite (or no nonzero) `f64` value.
     #[error(
-        "the constant {value} in {part} does not fit a double (it rounds to {rounds_to}), so the generated code cannot compute the certified law"
+        "the constant {value} in {part} does not fit a {format} (it rounds to {rounds_to}), so the generated code cannot compute the certified law"
     )]
     ConstantOutOfRange {
+        /// `double` or `float`.
+        format: &'static str,
         /// Which piece of the law holds it.
         part: String,
         /// The constant, short.

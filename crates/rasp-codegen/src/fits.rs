@@ -9,10 +9,10 @@ use rasp_poly::{Poly, Q, q_to_string};
 
 use crate::error::CodegenError;
 use crate::law::ControlLaw;
-use crate::round::q_to_f64;
+use crate::precision::Precision;
 
 /// Checks every constant of `law`'s expressions and polynomials.
-pub fn check_constants(law: &ControlLaw) -> Result<(), CodegenError> {
+pub fn check_constants(law: &ControlLaw, precision: Precision) -> Result<(), CodegenError> {
     let a: Vec<Id> = law.a.iter().flatten().copied().collect();
     for (part, ids) in [
         ("the chain coordinates eta(x)", &law.eta[..]),
@@ -29,26 +29,27 @@ pub fn check_constants(law: &ControlLaw) -> Result<(), CodegenError> {
                 _ => Vec::new(),
             };
             for q in constants {
-                fits(part, q)?;
+                fits(part, q, precision)?;
             }
         }
     }
     for (i, v) in law.v.iter().enumerate() {
-        poly_fits(&format!("the top value v{}", i + 1), v)?;
+        poly_fits(&format!("the top value v{}", i + 1), v, precision)?;
     }
-    poly_fits("the certificate Psi", &law.certificate)
+    poly_fits("the certificate Psi", &law.certificate, precision)
 }
 
-fn poly_fits(part: &str, p: &Poly) -> Result<(), CodegenError> {
-    p.terms().try_for_each(|(_, c)| fits(part, c))
+fn poly_fits(part: &str, p: &Poly, precision: Precision) -> Result<(), CodegenError> {
+    p.terms().try_for_each(|(_, c)| fits(part, c, precision))
 }
 
-fn fits(part: &str, q: &Q) -> Result<(), CodegenError> {
-    let x = q_to_f64(q);
+fn fits(part: &str, q: &Q, precision: Precision) -> Result<(), CodegenError> {
+    let x = precision.of_q(q);
     if x.is_finite() && (x != 0.0 || q.is_zero()) {
         return Ok(());
     }
     Err(CodegenError::ConstantOutOfRange {
+        format: precision.c_type(),
         part: part.to_string(),
         value: short_text(q),
         rounds_to: if x.is_finite() { "0" } else { "infinity" },
@@ -74,15 +75,20 @@ mod tests {
     #[test]
     fn huge_and_tiny_constants_are_named() {
         let big = q_parse(&format!("1{}", "0".repeat(1000))).unwrap();
-        let err = fits("the drift alpha(x)", &big).unwrap_err();
+        let err = fits("the drift alpha(x)", &big, Precision::Double).unwrap_err();
         let text = err.to_string();
         assert!(text.contains("about 10^1000"), "{text}");
         assert!(text.contains("the drift alpha(x)"), "{text}");
         assert!(text.contains("infinity"), "{text}");
         let tiny = q_parse(&format!("1/1{}", "0".repeat(400))).unwrap();
-        let err = fits("v1", &tiny).unwrap_err();
+        let err = fits("v1", &tiny, Precision::Double).unwrap_err();
         assert!(err.to_string().contains("rounds to 0"), "{err}");
-        assert!(fits("x", &q_parse("-3/7").unwrap()).is_ok());
-        assert!(fits("x", &Q::zero()).is_ok());
+        assert!(fits("x", &q_parse("-3/7").unwrap(), Precision::Double).is_ok());
+        assert!(fits("x", &Q::zero(), Precision::Double).is_ok());
+        // 1e39 fits a double but not a float.
+        let e39 = q_parse("1e39").unwrap();
+        assert!(fits("x", &e39, Precision::Double).is_ok());
+        let err = fits("x", &e39, Precision::Single).unwrap_err();
+        assert!(err.to_string().contains("does not fit a float"), "{err}");
     }
 }

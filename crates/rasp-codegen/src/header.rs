@@ -4,7 +4,8 @@
 use crate::deployment::Deployment;
 use crate::law::Certification;
 use crate::lowered::LoweredLaw;
-use crate::render::{shortest, wrap};
+use crate::precision::Precision;
+use crate::render::{shortest, shortest_in, wrap};
 
 /// Width of wrapped prose in header comments.
 const WIDTH: usize = 74;
@@ -19,6 +20,7 @@ pub(crate) struct FnNames<'a> {
 /// The header as lines of plain text (no comment markers).
 pub(crate) fn header_lines(law: &LoweredLaw, file: &str, names: &FnNames) -> Vec<String> {
     let info = law.info();
+    let prec = law.config().precision;
     let mut out = Vec::new();
     let para = |out: &mut Vec<String>, text: &str| {
         out.extend(wrap(text, WIDTH));
@@ -80,7 +82,7 @@ pub(crate) fn header_lines(law: &LoweredLaw, file: &str, names: &FnNames) -> Vec
              its largest entry; or non-finite (2) for a NaN or infinite state, \
              intermediate value or result. Unless ok{}, u is set to zero.",
             names.control,
-            shortest(law.config().pivot_tolerance),
+            shortest_in(prec.round(law.config().pivot_tolerance), prec),
             if info.deployment.is_some() {
                 " or outside (3, below)"
             } else {
@@ -89,7 +91,7 @@ pub(crate) fn header_lines(law: &LoweredLaw, file: &str, names: &FnNames) -> Vec
         ),
     );
     if let Some(d) = &info.deployment {
-        deployment_lines(&mut out, d, names.control);
+        deployment_lines(&mut out, d, names.control, prec);
     }
     para(
         &mut out,
@@ -99,30 +101,43 @@ pub(crate) fn header_lines(law: &LoweredLaw, file: &str, names: &FnNames) -> Vec
             names.certificate, names.eta
         ),
     );
+    if prec == Precision::Single {
+        para(
+            &mut out,
+            "Single precision: every value is a float (f32) and every operation is \
+             rounded to float; each constant is the exact rational rounded once to the \
+             nearest float. The results differ from the double-precision law by \
+             rounding only.",
+        );
+    }
     // Only C compilers have a fast-math mode that can drop NaN checks.
     let is_c = file.ends_with(".c") || file.ends_with(".h");
     if is_c {
         para(
             &mut out,
-            "Compiler flags: tested with -O2 and with -O3 -ffast-math. Finiteness is \
-         tested on the bits of each double, so -ffast-math does not remove the \
+            &format!(
+                "Compiler flags: tested with -O2 and with -O3 -ffast-math. Finiteness is \
+         tested on the bits of each {}, so -ffast-math does not remove the \
          non-finite status; it may reorder arithmetic and change the last bits of u.",
+                prec.c_type()
+            ),
         );
     }
     out
 }
 
 /// What the deployment promises, and how the control function checks it.
-fn deployment_lines(out: &mut Vec<String>, d: &Deployment, control: &str) {
+fn deployment_lines(out: &mut Vec<String>, d: &Deployment, control: &str, prec: Precision) {
     out.extend(wrap(
         &format!(
             "Certified set: Psi(x) >= c with c = {} exactly; the code compares with {} \
-             (c rounded down to a double). {control}(x, u) returns outside (3) when \
+             (c rounded down to a {}). {control}(x, u) returns outside (3) when \
              Psi(x) is below it: u is computed and set as for ok, but nothing is proven \
              from that state. Singular (1) and non-finite (2), also for a non-finite \
              Psi(x), take precedence and zero u.",
             d.level,
-            shortest(d.level_f64())
+            shortest_in(d.level_in(prec), prec),
+            prec.c_type()
         ),
         WIDTH,
     ));

@@ -23,6 +23,7 @@ mod law;
 mod lower;
 mod lowered;
 mod polyeval;
+mod precision;
 mod program;
 mod render;
 mod round;
@@ -37,8 +38,9 @@ pub use law::{Certification, ControlLaw, sanitise_ident};
 pub use lower::lower;
 pub use lowered::{Config, LawInfo, LoweredLaw, Scratch, Status};
 pub use polyeval::PolyStrategy;
+pub use precision::Precision;
 pub use program::{BinOp, Func, Inst, OpCounts, Program, Reg};
-pub use round::{f64_to_q, q_to_f64};
+pub use round::{f64_to_q, q_to_f32, q_to_f64};
 pub use solve::PIVOT_TOLERANCE;
 pub use write::{Lang, sources, write_lowered, write_sources};
 

@@ -13,7 +13,6 @@ use rasp_poly::Q;
 use crate::builder::Builder;
 use crate::error::CodegenError;
 use crate::program::{Func, Program, Reg};
-use crate::round::q_to_f64;
 
 /// Lowers `roots` (expressions in the symbols `inputs`, input `k` being
 /// `inputs[k]`) into one program whose outputs are the roots, in order.
@@ -117,7 +116,7 @@ impl<'a> CasLowerer<'a> {
 
     fn node(&mut self, b: &mut Builder, id: Id) -> Result<Reg, CodegenError> {
         Ok(match self.cas.node(id) {
-            Node::Const(q) => b.constant(q_to_f64(q)),
+            Node::Const(q) => b.constant_q(q),
             Node::Pi => b.constant(std::f64::consts::PI),
             Node::Sym(_) => match self.inputs.get(&id) {
                 Some(&k) => b.input(k),
@@ -138,7 +137,7 @@ impl<'a> CasLowerer<'a> {
                     items.push(scaled(b, c, t));
                 }
                 if !constant.is_zero() {
-                    let k = b.constant(q_to_f64(&constant.abs()));
+                    let k = b.constant_q(&constant.abs());
                     items.push(Signed1 {
                         negative: constant.is_negative(),
                         reg: k,
@@ -194,7 +193,7 @@ pub(crate) fn scaled(b: &mut Builder, c: &Q, t: Reg) -> Signed1 {
     let reg = if mag.is_one() {
         t
     } else {
-        let k = b.constant(q_to_f64(&mag));
+        let k = b.constant_q(&mag);
         b.mul(k, t)
     };
     Signed1 { negative, reg }

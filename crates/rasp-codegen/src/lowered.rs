@@ -10,6 +10,7 @@ use crate::error::CodegenError;
 use crate::law::{Certification, ControlLaw};
 use crate::lower::CasLowerer;
 use crate::polyeval::{PolyStrategy, lower_polys};
+use crate::precision::Precision;
 use crate::program::{Program, Reg};
 use crate::solve::{PIVOT_TOLERANCE, solve};
 
@@ -46,6 +47,8 @@ pub struct Config {
     pub poly: PolyStrategy,
     /// Relative pivot threshold of the solve.
     pub pivot_tolerance: f64,
+    /// The floating-point type of the generated code and the interpreter.
+    pub precision: Precision,
 }
 
 impl Default for Config {
@@ -53,6 +56,7 @@ impl Default for Config {
         Config {
             poly: PolyStrategy::default(),
             pivot_tolerance: PIVOT_TOLERANCE,
+            precision: Precision::Double,
         }
     }
 }
@@ -120,7 +124,7 @@ impl LoweredLaw {
     /// Lowers `law`.
     pub fn with_config(law: &ControlLaw, config: Config) -> Result<LoweredLaw, CodegenError> {
         law.validate()?;
-        crate::fits::check_constants(law)?;
+        crate::fits::check_constants(law, config.precision)?;
         let tol = config.pivot_tolerance;
         if !(tol.is_finite() && (0.0..1.0).contains(&tol)) {
             return Err(CodegenError::PivotTolerance(tol));
@@ -131,7 +135,7 @@ impl LoweredLaw {
         // Control: eta, v(eta), A, alpha in one program so that they share
         // every common subexpression.
         let a_ids: Vec<Id> = law.a.iter().flatten().copied().collect();
-        let mut b = Builder::new(nx);
+        let mut b = Builder::with_precision(nx, config.precision);
         let mut low = CasLowerer::new(law.cas, &states);
         let all: Vec<Id> = law
             .eta
@@ -150,14 +154,14 @@ impl LoweredLaw {
         let outputs: Vec<Reg> = a.iter().chain(&rhs).copied().collect();
         let control = b.finish(&outputs);
 
-        let mut b = Builder::new(nx);
+        let mut b = Builder::with_precision(nx, config.precision);
         let mut low = CasLowerer::new(law.cas, &states);
         low.prepare(&law.eta);
         let eta = lower_all(&mut low, &mut b, &law.eta)?;
         let psi = lower_polys(&mut b, &[&law.certificate], &eta, config.poly);
         let certificate = b.finish(&psi);
 
-        let mut b = Builder::new(nx);
+        let mut b = Builder::with_precision(nx, config.precision);
         let mut low = CasLowerer::new(law.cas, &states);
         low.prepare(&law.eta);
         let eta = lower_all(&mut low, &mut b, &law.eta)?;
@@ -212,7 +216,8 @@ impl LoweredLaw {
     /// Sets (or clears) the certified level set the control function checks
     /// and the headers state.
     pub fn set_deployment(&mut self, d: Option<Deployment>) {
-        self.level = d.as_ref().map(Deployment::level_f64);
+        let precision = self.config.precision;
+        self.level = d.as_ref().map(|d| d.level_in(precision));
         self.info.deployment = d;
     }
 
@@ -282,7 +287,7 @@ impl LoweredLaw {
 
     fn control_status(&self, x: &[f64], u_len: usize, s: &mut Scratch) -> Status {
         let m = self.nu();
-        if x.len() != self.nx() || u_len != m || !all_finite(x) {
+        if x.len() != self.nx() || u_len != m || !self.state_finite(x) {
             return Status::NonFinite;
         }
         s.out.clear();
@@ -293,7 +298,8 @@ impl LoweredLaw {
         s.w.clear();
         s.w.resize(m, 0.0);
         let (a, b) = s.out.split_at_mut(m * m);
-        if !solve(a, b, m, self.config.pivot_tolerance, &mut s.w) {
+        let (tol, precision) = (self.config.pivot_tolerance, self.config.precision);
+        if !solve(a, b, m, tol, &mut s.w, precision) {
             return Status::Singular;
         }
         if !all_finite(&s.w) {
@@ -309,7 +315,7 @@ impl LoweredLaw {
 
     /// [`LoweredLaw::certificate`] with caller-provided buffers.
     pub fn certificate_with(&self, x: &[f64], s: &mut Scratch) -> f64 {
-        if x.len() != self.nx() || !all_finite(x) {
+        if x.len() != self.nx() || !self.state_finite(x) {
             return f64::NAN;
         }
         let mut out = [0.0];
@@ -321,13 +327,22 @@ impl LoweredLaw {
 
     /// `eta(x)` into `out`; all NaN for a non-finite state or wrong lengths.
     pub fn eta(&self, x: &[f64], out: &mut [f64]) {
-        if x.len() != self.nx() || !all_finite(x) {
+        if x.len() != self.nx() || !self.state_finite(x) {
             out.fill(f64::NAN);
             return;
         }
         if self.eta.eval(x, out, &mut Vec::new()).is_err() {
             out.fill(f64::NAN);
         }
+    }
+}
+
+impl LoweredLaw {
+    /// Whether every state is finite in the law's precision (a double
+    /// beyond the float range is infinite for single-precision code).
+    fn state_finite(&self, x: &[f64]) -> bool {
+        let p = self.config.precision;
+        x.iter().all(|&v| p.round(v).is_finite())
     }
 }
 

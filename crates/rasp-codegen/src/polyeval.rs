@@ -15,7 +15,6 @@ use rasp_poly::{Poly, Q};
 use crate::builder::Builder;
 use crate::lower::{Signed1, power, scaled, signed_sum};
 use crate::program::Reg;
-use crate::round::q_to_f64;
 
 /// How polynomials in eta are lowered.
 ///
@@ -127,7 +126,7 @@ impl<'v> MonomialTable<'v> {
         }
         if let Some(c) = constant {
             let neg = c < &Q::zero();
-            let k = b.constant(q_to_f64(&if neg { -c } else { c.clone() }));
+            let k = b.constant_q(&if neg { -c } else { c.clone() });
             items.push(Signed1 {
                 negative: neg,
                 reg: k,
@@ -154,7 +153,7 @@ fn horner_terms(b: &mut Builder, terms: &Terms, vars: &[Reg], var: usize) -> Reg
     if var >= vars.len() {
         // Only the constant term is left.
         let c: Q = terms.iter().map(|t| t.1.clone()).sum();
-        return b.constant(q_to_f64(&c));
+        return b.constant_q(&c);
     }
     let mut groups: BTreeMap<u32, Terms> = BTreeMap::new();
     for &(e, c) in terms {

@@ -1,6 +1,7 @@
 //! The flat SSA instruction list and its f64 interpreter.
 
 use crate::error::CodegenError;
+use crate::precision::Precision;
 
 /// A value of a [`Program`]: the index of the instruction that defines it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -31,6 +32,17 @@ pub enum Func {
 impl Func {
     /// Applies the function in f64 (the same libm calls the generated code makes).
     pub fn apply(self, x: f64) -> f64 {
+        match self {
+            Func::Sin => x.sin(),
+            Func::Cos => x.cos(),
+            Func::Exp => x.exp(),
+            Func::Log => x.ln(),
+            Func::Sqrt => x.sqrt(),
+        }
+    }
+
+    /// Applies the function in f32 (`sinf`, `cosf`, ... as the single-precision code).
+    pub fn apply_f32(self, x: f32) -> f32 {
         match self {
             Func::Sin => x.sin(),
             Func::Cos => x.cos(),
@@ -106,6 +118,7 @@ impl Inst {
 /// A straight-line program: inputs in, instructions in order, outputs out.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Program {
+    pub(crate) precision: Precision,
     pub(crate) n_inputs: usize,
     pub(crate) insts: Vec<Inst>,
     pub(crate) outputs: Vec<Reg>,
@@ -134,6 +147,11 @@ impl OpCounts {
 }
 
 impl Program {
+    /// The floating-point type it computes in.
+    pub fn precision(&self) -> Precision {
+        self.precision
+    }
+
     /// Number of inputs the program reads.
     pub fn n_inputs(&self) -> usize {
         self.n_inputs
@@ -213,6 +231,18 @@ impl Program {
         }
         scratch.clear();
         scratch.reserve(self.insts.len());
+        if self.precision == Precision::Single {
+            self.eval_single(inputs, scratch);
+        } else {
+            self.eval_double(inputs, scratch);
+        }
+        for (o, r) in outputs.iter_mut().zip(&self.outputs) {
+            *o = scratch[r.index()];
+        }
+        Ok(())
+    }
+
+    fn eval_double(&self, inputs: &[f64], scratch: &mut Vec<f64>) {
         for inst in &self.insts {
             let v = match *inst {
                 // Builders only emit inputs below n_inputs; NaN keeps a
@@ -225,9 +255,21 @@ impl Program {
             };
             scratch.push(v);
         }
-        for (o, r) in outputs.iter_mut().zip(&self.outputs) {
-            *o = scratch[r.index()];
+    }
+
+    /// Every value rounded to f32 as the single-precision code computes it
+    /// (inputs included; constants are already floats).
+    fn eval_single(&self, inputs: &[f64], scratch: &mut Vec<f64>) {
+        let p = Precision::Single;
+        for inst in &self.insts {
+            let v = match *inst {
+                Inst::Input(k) => p.round(inputs.get(k as usize).copied().unwrap_or(f64::NAN)),
+                Inst::Const(c) => c,
+                Inst::Neg(a) => -scratch[a.index()],
+                Inst::Bin(op, a, b) => p.bin(op, scratch[a.index()], scratch[b.index()]),
+                Inst::Call(f, a) => p.call(f, scratch[a.index()]),
+            };
+            scratch.push(v);
         }
-        Ok(())
     }
 }

@@ -158,6 +158,15 @@ pub(crate) fn shortest(c: f64) -> String {
     format!("{c:?}")
 }
 
+/// The shortest decimal that reads back as `c` in `precision` (`c` already
+/// rounded to it).
+pub(crate) fn shortest_in(c: f64, precision: crate::Precision) -> String {
+    match precision {
+        crate::Precision::Double => shortest(c),
+        crate::Precision::Single => format!("{:?}", c as f32),
+    }
+}
+
 /// The text of `e`, parenthesised only where precedence requires.
 pub(crate) fn text(e: &Expr, s: &impl Syntax) -> (String, Prec) {
     match e {

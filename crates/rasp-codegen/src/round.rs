@@ -19,6 +19,44 @@ const MAX_EXP: i64 = 1023;
 
 /// The double nearest to `q` (ties to even), `±inf` beyond the finite range.
 pub fn q_to_f64(q: &Q) -> f64 {
+    q_round(q, &DOUBLE)
+}
+
+/// The `f32` nearest to `q` (ties to even, rounded once from the exact
+/// value, not through `f64`), `±inf` beyond the finite range.
+pub fn q_to_f32(q: &Q) -> f32 {
+    // The value has at most 24 significant bits and a float exponent, so
+    // it is exact in f64 and the cast does not round.
+    q_round(q, &SINGLE) as f32
+}
+
+/// A binary floating-point format.
+struct Format {
+    /// Bits of the significand, counting the implicit leading one.
+    mantissa_bits: i64,
+    /// Exponent of the smallest normal number.
+    min_normal_exp: i64,
+    /// Exponent of the largest finite number's leading bit.
+    max_exp: i64,
+    /// The largest finite number.
+    max: f64,
+}
+
+const DOUBLE: Format = Format {
+    mantissa_bits: MANTISSA_BITS,
+    min_normal_exp: MIN_NORMAL_EXP,
+    max_exp: MAX_EXP,
+    max: f64::MAX,
+};
+
+const SINGLE: Format = Format {
+    mantissa_bits: 24,
+    min_normal_exp: -126,
+    max_exp: 127,
+    max: f32::MAX as f64,
+};
+
+fn q_round(q: &Q, format: &Format) -> f64 {
     let negative = q.numer().sign() == Sign::Minus;
     let n = q.numer().magnitude();
     let d = q.denom().magnitude();
@@ -27,13 +65,13 @@ pub fn q_to_f64(q: &Q) -> f64 {
         // like zero rather than dividing by it.
         0.0
     } else {
-        round_quotient(n, d)
+        round_quotient(n, d, format)
     };
     if negative { -magnitude } else { magnitude }
 }
 
-/// `n / d` for positive integers, correctly rounded.
-fn round_quotient(n: &BigUint, d: &BigUint) -> f64 {
+/// `n / d` for positive integers, correctly rounded to `format`.
+fn round_quotient(n: &BigUint, d: &BigUint, format: &Format) -> f64 {
     // n/d lies in [2^(k-1), 2^(k+1)); scaling by 2^(55-k) gives an integer
     // quotient of at least 55 bits: 53 kept, one rounding bit, one spare.
     let k = n.bits() as i64 - d.bits() as i64;
@@ -47,14 +85,14 @@ fn round_quotient(n: &BigUint, d: &BigUint) -> f64 {
     let bits = quot.bits() as i64;
     // The value is in [2^top, 2^(top+1)).
     let top = bits - 1 - s;
-    if top > MAX_EXP {
+    if top > format.max_exp {
         return f64::INFINITY;
     }
-    let keep = if top >= MIN_NORMAL_EXP {
-        MANTISSA_BITS
+    let keep = if top >= format.min_normal_exp {
+        format.mantissa_bits
     } else {
-        // Subnormal: the last kept bit has weight 2^-1074.
-        MANTISSA_BITS - (MIN_NORMAL_EXP - top)
+        // Subnormal: the last kept bit has the weight of the smallest one.
+        format.mantissa_bits - (format.min_normal_exp - top)
     };
     let drop = bits - keep;
     // drop >= 2 here: bits >= 55 and keep <= 53.
@@ -66,8 +104,8 @@ fn round_quotient(n: &BigUint, d: &BigUint) -> f64 {
     }
     let m = mantissa.to_u64().unwrap_or(u64::MAX) as f64;
     let value = scale_pow2(m, drop - s);
-    // Rounding up can carry into the exponent beyond the largest double.
-    if value.is_finite() {
+    // Rounding up can carry into the exponent beyond the largest number.
+    if value.is_finite() && value <= format.max {
         value
     } else {
         f64::INFINITY
@@ -193,6 +231,55 @@ mod tests {
                 assert_eq!(q_to_f64(&q).to_bits(), x.to_bits(), "{x:e}");
             }
         }
+    }
+
+    /// Single precision against the standard library's correctly rounded
+    /// decimal-to-f32 parser.
+    #[test]
+    fn single_precision_rounds_once() {
+        let mut rng = ChaCha8Rng::seed_from_u64(13);
+        let mut cases: Vec<String> = [
+            "0.1",
+            "-0.3",
+            "9.81",
+            "3.4028235e38",
+            "3.4028236e38",
+            "1e39",
+            "1.1754944e-38",
+            "1e-45",
+            "7e-46",
+            "1e-50",
+            "16777217",
+            "16777219",
+            "0.000000059604645",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        for _ in 0..2000 {
+            let digits: String = (0..rng.gen_range(1..30))
+                .map(|_| char::from(b'0' + rng.gen_range(0..10u8)))
+                .collect();
+            cases.push(format!("{digits}e{}", rng.gen_range(-60..40)));
+        }
+        for decimal in cases {
+            let q = q_parse(&decimal).expect("test input parses");
+            let want: f32 = decimal.parse().expect("std parses");
+            let got = q_to_f32(&q);
+            assert_eq!(
+                got.to_bits(),
+                want.to_bits(),
+                "{decimal}: got {got:e}, want {want:e}"
+            );
+        }
+        // 1 + 2^-24 + 2^-60 is just above the halfway point between two
+        // floats; through f64 it would first round to the halfway point and
+        // then to even (1).
+        let q = Q::one()
+            + Q::new(BigInt::one(), BigInt::one() << 24u32)
+            + Q::new(BigInt::one(), BigInt::one() << 60u32);
+        assert_eq!(q_to_f32(&q), 1.0 + f32::EPSILON);
+        assert_eq!(q_to_f64(&q) as f32, 1.0);
     }
 
     #[test]

@@ -3,21 +3,23 @@
 use crate::formatter::Formatter;
 use crate::header::{FnNames, header_lines};
 use crate::lowered::LoweredLaw;
+use crate::precision::Precision;
 use crate::program::{Func, Inst, Program};
-use crate::render::{Expr, Plan, Prec, Syntax, at_least, plan, shortest, text};
+use crate::render::{Expr, Plan, Prec, Syntax, at_least, plan, shortest_in, text};
 
-struct Rust;
+struct Rust(Precision);
 
 impl Syntax for Rust {
     fn literal(&self, c: f64) -> (String, Prec) {
+        let ty = self.0.rust_type();
         if c.is_nan() {
-            return ("f64::NAN".into(), Prec::Postfix);
+            return (format!("{ty}::NAN"), Prec::Postfix);
         }
         if c.is_infinite() {
             return if c > 0.0 {
-                ("f64::INFINITY".into(), Prec::Postfix)
+                (format!("{ty}::INFINITY"), Prec::Postfix)
             } else {
-                ("f64::NEG_INFINITY".into(), Prec::Postfix)
+                (format!("{ty}::NEG_INFINITY"), Prec::Postfix)
             };
         }
         let p = if c.is_sign_negative() {
@@ -25,7 +27,7 @@ impl Syntax for Rust {
         } else {
             Prec::Postfix
         };
-        (shortest(c), p)
+        (shortest_in(c, self.0), p)
     }
 
     fn call(&self, f: Func, arg: (String, Prec), literal: bool) -> String {
@@ -38,7 +40,7 @@ impl Syntax for Rust {
         };
         // A method on an unsuffixed literal does not type-check.
         let arg = if literal {
-            (format!("{}_f64", arg.0), arg.1)
+            (format!("{}_{}", arg.0, self.0.rust_type()), arg.1)
         } else {
             arg
         };
@@ -46,13 +48,13 @@ impl Syntax for Rust {
     }
 }
 
-fn expr(e: &Expr) -> String {
-    text(e, &Rust).0
+fn expr(e: &Expr, p: Precision) -> String {
+    text(e, &Rust(p)).0
 }
 
-fn temps(f: &mut Formatter, plan: &Plan) {
+fn temps(f: &mut Formatter, plan: &Plan, p: Precision) {
     for (k, e) in plan.temps.iter().enumerate() {
-        f.line(format!("let t{k} = {};", expr(e)));
+        f.line(format!("let t{k} = {};", expr(e, p)));
     }
 }
 
@@ -67,6 +69,8 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
     let id = &info.ident;
     let m = law.nu();
     let deployed = info.deployment.is_some();
+    let prec = law.config().precision;
+    let ty = prec.rust_type();
     let mut f = Formatter::new();
     let names = FnNames {
         control: "control",
@@ -81,7 +85,9 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
         });
     }
     f.blank();
-    f.line("// Coefficients are exact rationals rounded to the nearest f64; one that");
+    f.line(format!(
+        "// Coefficients are exact rationals rounded to the nearest {ty}; one that"
+    ));
     f.line("// happens to lie near a named constant such as PI is not that constant.");
     f.line("#![allow(clippy::approx_constant)]");
     f.blank();
@@ -94,15 +100,15 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
     f.blank();
     f.line("/// Relative pivot threshold of the solve.");
     f.line(format!(
-        "const PIVOT_TOL: f64 = {};",
-        shortest(law.config().pivot_tolerance)
+        "const PIVOT_TOL: {ty} = {};",
+        shortest_in(prec.round(law.config().pivot_tolerance), prec)
     ));
     f.blank();
     if let Some(d) = &info.deployment {
         f.line("/// The certified set is `Psi(x) >= LEVEL` (the exact level rounded down).");
         f.line(format!(
-            "pub const LEVEL: f64 = {};",
-            shortest(d.level_f64())
+            "pub const LEVEL: {ty} = {};",
+            shortest_in(d.level_in(prec), prec)
         ));
         f.blank();
     }
@@ -140,7 +146,7 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
         "_x"
     };
     f.block(
-        format!("pub fn control({xname}: &[f64; NX], u: &mut [f64; NU]) -> Status {{"),
+        format!("pub fn control({xname}: &[{ty}; NX], u: &mut [{ty}; NU]) -> Status {{"),
         "}",
         |f| {
             f.block(
@@ -151,16 +157,16 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
                     f.line("return Status::NonFinite;");
                 },
             );
-            temps(f, &pl);
+            temps(f, &pl, prec);
             f.line("// decoupling matrix A(x)");
             f.line("let mut a = [[0.0; NU]; NU];");
             for (k, e) in pl.outputs[..m * m].iter().enumerate() {
-                f.line(format!("a[{}][{}] = {};", k / m, k % m, expr(e)));
+                f.line(format!("a[{}][{}] = {};", k / m, k % m, expr(e, prec)));
             }
             f.line("// v(eta(x)) - alpha(x)");
             f.line("let mut b = [0.0; NU];");
             for (k, e) in pl.outputs[m * m..].iter().enumerate() {
-                f.line(format!("b[{k}] = {};", expr(e)));
+                f.line(format!("b[{k}] = {};", expr(e, prec)));
             }
             f.line("let status = finish(&mut a, &mut b, u);");
             if deployed {
@@ -188,7 +194,9 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
     f.blank();
     f.line("/// Checks, solves `a u = b` and checks again.");
     f.block(
-        "fn finish(a: &mut [[f64; NU]; NU], b: &mut [f64; NU], u: &mut [f64; NU]) -> Status {",
+        format!(
+            "fn finish(a: &mut [[{ty}; NU]; NU], b: &mut [{ty}; NU], u: &mut [{ty}; NU]) -> Status {{"
+        ),
         "}",
         |f| {
             f.block(
@@ -208,7 +216,7 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
         },
     );
     f.blank();
-    solve(&mut f);
+    solve(&mut f, ty);
     f.blank();
 
     let p = law.certificate_program();
@@ -216,18 +224,18 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
     let xname = if reads_state(p) { "x" } else { "_x" };
     f.line("/// The certificate `Psi(x)`; NaN for a non-finite state.");
     f.block(
-        format!("pub fn certificate({xname}: &[f64; NX]) -> f64 {{"),
+        format!("pub fn certificate({xname}: &[{ty}; NX]) -> {ty} {{"),
         "}",
         |f| {
             f.block(
                 format!("if !{xname}.iter().all(|v| v.is_finite()) {{"),
                 "}",
                 |f| {
-                    f.line("return f64::NAN;");
+                    f.line(format!("return {ty}::NAN;"));
                 },
             );
-            temps(f, &pl);
-            f.line(expr(&pl.outputs[0]));
+            temps(f, &pl, prec);
+            f.line(expr(&pl.outputs[0], prec));
         },
     );
     f.blank();
@@ -237,20 +245,20 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
     let xname = if reads_state(p) { "x" } else { "_x" };
     f.line("/// The chain coordinates `eta(x)`; NaN for a non-finite state.");
     f.block(
-        format!("pub fn eta({xname}: &[f64; NX], eta: &mut [f64; NETA]) {{"),
+        format!("pub fn eta({xname}: &[{ty}; NX], eta: &mut [{ty}; NETA]) {{"),
         "}",
         |f| {
             f.block(
                 format!("if !{xname}.iter().all(|v| v.is_finite()) {{"),
                 "}",
                 |f| {
-                    f.line("*eta = [f64::NAN; NETA];");
+                    f.line(format!("*eta = [{ty}::NAN; NETA];"));
                     f.line("return;");
                 },
             );
-            temps(f, &pl);
+            temps(f, &pl, prec);
             for (k, (e, name)) in pl.outputs.iter().zip(&info.eta_names).enumerate() {
-                f.line(format!("eta[{k}] = {}; // {name}", expr(e)));
+                f.line(format!("eta[{k}] = {}; // {name}", expr(e, prec)));
             }
         },
     );
@@ -258,7 +266,7 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
 }
 
 /// The elimination, line for line the algorithm of `crate::solve`.
-fn solve(f: &mut Formatter) {
+fn solve(f: &mut Formatter, ty: &str) {
     f.line("/// Solves `a w = b` by Gaussian elimination with partial pivoting,");
     f.line("/// overwriting `a` and `b`; `false` when a pivot is at most `PIVOT_TOL`");
     f.line("/// times the largest `|a_ij|` (A(x) singular for the controller).");
@@ -266,10 +274,12 @@ fn solve(f: &mut Formatter) {
     f.line("// more plainly than zipped iterators and matches the C version.");
     f.line("#[allow(clippy::needless_range_loop)]");
     f.block(
-        "fn solve(a: &mut [[f64; NU]; NU], b: &mut [f64; NU], w: &mut [f64; NU]) -> bool {",
+        format!(
+            "fn solve(a: &mut [[{ty}; NU]; NU], b: &mut [{ty}; NU], w: &mut [{ty}; NU]) -> bool {{"
+        ),
         "}",
         |f| {
-            f.line("let mut scale = 0.0_f64;");
+            f.line(format!("let mut scale = 0.0_{ty};"));
             f.block("for row in a.iter() {", "}", |f| {
                 f.block("for e in row {", "}", |f| {
                     f.line("let e = e.abs();");

@@ -5,10 +5,22 @@
 /// largest entry of `A(x)` makes the matrix singular for the controller.
 pub const PIVOT_TOLERANCE: f64 = 1e-12;
 
+use crate::precision::Precision;
+
 /// Solves `a w = b` in place (`a` row-major `m x m`) by Gaussian
 /// elimination with partial pivoting; `false` when a pivot is at most
 /// `tol * max |a_ij|`. Entries must be finite (checked by the caller).
-pub(crate) fn solve(a: &mut [f64], b: &mut [f64], m: usize, tol: f64, w: &mut [f64]) -> bool {
+/// Every operation is rounded to `precision`, as the generated code's.
+pub(crate) fn solve(
+    a: &mut [f64],
+    b: &mut [f64],
+    m: usize,
+    tol: f64,
+    w: &mut [f64],
+    precision: Precision,
+) -> bool {
+    let r = |x: f64| precision.round(x);
+    let tol = r(tol);
     let mut scale = 0.0f64;
     for e in a.iter() {
         let e = e.abs();
@@ -26,7 +38,7 @@ pub(crate) fn solve(a: &mut [f64], b: &mut [f64], m: usize, tol: f64, w: &mut [f
                 p = i;
             }
         }
-        if best <= tol * scale {
+        if best <= r(tol * scale) {
             return false;
         }
         if p != k {
@@ -36,19 +48,19 @@ pub(crate) fn solve(a: &mut [f64], b: &mut [f64], m: usize, tol: f64, w: &mut [f
             b.swap(k, p);
         }
         for i in k + 1..m {
-            let f = a[i * m + k] / a[k * m + k];
+            let f = r(a[i * m + k] / a[k * m + k]);
             for j in k + 1..m {
-                a[i * m + j] -= f * a[k * m + j];
+                a[i * m + j] = r(a[i * m + j] - r(f * a[k * m + j]));
             }
-            b[i] -= f * b[k];
+            b[i] = r(b[i] - r(f * b[k]));
         }
     }
     for k in (0..m).rev() {
         let mut s = b[k];
         for j in k + 1..m {
-            s -= a[k * m + j] * w[j];
+            s = r(s - r(a[k * m + j] * w[j]));
         }
-        w[k] = s / a[k * m + k];
+        w[k] = r(s / a[k * m + k]);
     }
     true
 }
@@ -61,7 +73,14 @@ mod tests {
     fn check(a: &[f64], b: &[f64], want: Option<&[f64]>) {
         let m = b.len();
         let (mut a2, mut b2, mut w) = (a.to_vec(), b.to_vec(), vec![0.0; m]);
-        let ok = solve(&mut a2, &mut b2, m, PIVOT_TOLERANCE, &mut w);
+        let ok = solve(
+            &mut a2,
+            &mut b2,
+            m,
+            PIVOT_TOLERANCE,
+            &mut w,
+            Precision::Double,
+        );
         match want {
             None => assert!(!ok, "{a:?} should be singular, got {w:?}"),
             Some(want) => {

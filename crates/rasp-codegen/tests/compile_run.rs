@@ -13,7 +13,7 @@ use common::{Example, example, singular_state};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rasp_codegen::timing::C_STRICT_FLAGS;
-use rasp_codegen::{Lang, LoweredLaw, Status, write_lowered};
+use rasp_codegen::{Config, Lang, LoweredLaw, Precision, Status, write_lowered};
 
 /// Random states per example.
 const SAMPLES: usize = 1000;
@@ -78,16 +78,19 @@ use std::io::{BufRead, Write};
 
 use NAME_controller::{NETA, NU, NX, Status};
 
+/// The generated code's floating-point type.
+type F = f64;
+
 fn main() {
     let stdin = std::io::stdin();
     let mut out = std::io::BufWriter::new(std::io::stdout());
     for line in stdin.lock().lines() {
         let line = line.expect("stdin");
-        let v: Vec<f64> = line
+        let v: Vec<F> = line
             .split_whitespace()
-            .map(|h| f64::from_bits(u64::from_str_radix(h, 16).expect("hex")))
+            .map(|h| f64::from_bits(u64::from_str_radix(h, 16).expect("hex")) as F)
             .collect();
-        let x: [f64; NX] = v.try_into().expect("NX values");
+        let x: [F; NX] = v.try_into().expect("NX values");
         let mut u = [0.0; NU];
         let code = match NAME_controller::control(&x, &mut u) {
             Status::Ok => 0,
@@ -99,7 +102,7 @@ fn main() {
         let psi = NAME_controller::certificate(&x);
         write!(out, "{code}").expect("stdout");
         for v in u.iter().chain([psi].iter()).chain(eta.iter()) {
-            write!(out, " {:016x}", v.to_bits()).expect("stdout");
+            write!(out, " {:016x}", f64::from(*v).to_bits()).expect("stdout");
         }
         writeln!(out).expect("stdout");
     }
@@ -191,8 +194,18 @@ fn write_all(law: &LoweredLaw, dir: &Path) {
     let id = &law.info().ident;
     write_lowered(law, Lang::C, dir).expect("C written");
     write_lowered(law, Lang::Rust, dir).expect("Rust written");
-    std::fs::write(dir.join("main.c"), C_DRIVER.replace("NAME", id)).expect("driver");
+    let mut c_driver = C_DRIVER.replace("NAME", id);
     let mut rust_driver = RUST_DRIVER.replace("NAME", id);
+    if law.config().precision == Precision::Single {
+        // The states are read as doubles and converted, as a caller would.
+        c_driver = c_driver.replace(
+            &format!("double x[{id}_NX], u[{id}_NU], eta[{id}_NETA];"),
+            &format!("float x[{id}_NX], u[{id}_NU], eta[{id}_NETA];"),
+        );
+        c_driver = c_driver.replace("x[i] = get(&p);", "x[i] = (float)get(&p);");
+        rust_driver = rust_driver.replace("type F = f64;", "type F = f32;");
+    }
+    std::fs::write(dir.join("main.c"), c_driver).expect("driver");
     if law.info().deployment.is_some() {
         // The generated Status has the extra variant only with a deployment.
         rust_driver = rust_driver.replace(
@@ -414,9 +427,13 @@ fn check(name: &str) {
 
 /// Under `-O3 -ffast-math` a compiler may assume no NaN or infinity exists;
 /// the generated C must still return the non-finite status (2) for them.
-fn fast_math_check(name: &str) {
+fn fast_math_check(name: &str, precision: Precision) {
     let ex = example(name);
-    let law = LoweredLaw::new(&ex.law()).expect("lowers");
+    let config = Config {
+        precision,
+        ..Config::default()
+    };
+    let law = LoweredLaw::with_config(&ex.law(), config).expect("lowers");
     let dir = tempfile::tempdir().expect("temp dir");
     write_all(&law, dir.path());
     let flags = [
@@ -448,8 +465,12 @@ fn fast_math_check(name: &str) {
             assert!(got.u.iter().all(|v| v.is_finite()), "{name} at {x:?}");
             let mine = interpret(&law, x);
             if mine.status == 0 {
+                let tol = match precision {
+                    Precision::Double => 1e-6,
+                    Precision::Single => 1e-2,
+                };
                 for (a, b) in got.u.iter().zip(&mine.u) {
-                    assert!(close(*a, *b, 1e-6), "{name} at {x:?}: {a} vs {b}");
+                    assert!(close(*a, *b, tol), "{name} at {x:?}: {a} vs {b}");
                 }
             }
         }
@@ -460,7 +481,9 @@ fn fast_math_check(name: &str) {
 #[test]
 fn fast_math_keeps_the_non_finite_status() {
     for name in ["poly4", "dubins"] {
-        fast_math_check(name);
+        for precision in [Precision::Double, Precision::Single] {
+            fast_math_check(name, precision);
+        }
     }
 }
 
@@ -556,5 +579,98 @@ fn deployment_check(name: &str) {
 fn outside_the_certified_set_is_status_3() {
     for name in ["poly4", "dubins"] {
         deployment_check(name);
+    }
+}
+
+/// Largest relative error of single- against double-precision `u` allowed
+/// at the sampled states of `{Psi > 0}` where `A(x)` has a condition number
+/// of at most `WELL_CONDITIONED` (the README states the same bound).
+const SINGLE_REL_ERROR_BOUND: f64 = 1e-4;
+
+/// Single precision: the generated `float` C and `f32` Rust compile under
+/// the strict flags, match the single-precision interpreter bit for bit at
+/// every state (statuses included), and stay within
+/// `SINGLE_REL_ERROR_BOUND` of the double-precision law on the candidate
+/// certified set.
+fn single_check(name: &str) {
+    let ex = example(name);
+    let double = LoweredLaw::new(&ex.law()).expect("lowers");
+    let config = Config {
+        precision: Precision::Single,
+        ..Config::default()
+    };
+    let single = LoweredLaw::with_config(&ex.law(), config).expect("lowers in single");
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (c_exe, rs_exe) = build(&ex, &single, dir.path());
+    let source =
+        std::fs::read_to_string(dir.path().join(format!("{name}_controller.c"))).expect("readable");
+    assert!(
+        !source.contains("double"),
+        "{name}: no double in single-precision C"
+    );
+    let xs = states(&ex);
+    let input = hex_lines(&xs);
+    let (nu, neta) = (single.nu(), single.neta());
+    let c_out = drive(&c_exe, &input, nu, neta);
+    let rs_out = drive(&rs_exe, &input, nu, neta);
+    let (mut compared, mut worst_u, mut worst_psi) = (0usize, 0.0f64, 0.0f64);
+    for (k, x) in xs.iter().enumerate() {
+        let mine = interpret(&single, x);
+        for (lang, got) in [("C", &c_out[k]), ("Rust", &rs_out[k])] {
+            assert!(
+                identical(got, &mine),
+                "{name} single {lang} at {x:?}: {got:?} vs interpreter {mine:?}"
+            );
+            for v in got.u.iter().chain([got.psi].iter()).chain(got.eta.iter()) {
+                assert_eq!(
+                    f64::from(*v as f32).to_bits(),
+                    v.to_bits(),
+                    "{name}: a float"
+                );
+            }
+        }
+        if x.iter().any(|v| !v.is_finite()) {
+            assert_eq!(mine.status, Status::NonFinite.code(), "{name} at {x:?}");
+            continue;
+        }
+        let want = interpret(&double, x);
+        let r = ex.reference(x);
+        // Psi against the size of its terms (it crosses zero).
+        let psi_err = (mine.psi - want.psi).abs() / r.psi_scale.max(f64::MIN_POSITIVE);
+        assert!(
+            psi_err <= SINGLE_REL_ERROR_BOUND,
+            "{name} Psi at {x:?}: {psi_err:e}"
+        );
+        worst_psi = worst_psi.max(psi_err);
+        if want.psi > 0.0 && want.status == 0 && r.cond <= WELL_CONDITIONED {
+            assert_eq!(mine.status, 0, "{name} at {x:?}: cond {:e}", r.cond);
+            let norm = want.u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let err = mine
+                .u
+                .iter()
+                .zip(&want.u)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            let rel = err / norm;
+            assert!(
+                rel <= SINGLE_REL_ERROR_BOUND,
+                "{name} u at {x:?}: single {:?} vs double {:?} (relative error {rel:e}, cond {:e})",
+                mine.u,
+                want.u,
+                r.cond
+            );
+            compared += 1;
+            worst_u = worst_u.max(rel);
+        }
+    }
+    eprintln!(
+        "{name} single vs double: {compared} states of Psi > 0 compared, largest relative error of u {worst_u:.3e}, of Psi (to its terms) {worst_psi:.3e}"
+    );
+    assert!(compared >= 50, "{name}: only {compared} states compared");
+}
+
+#[test]
+fn single_precision_compiles_and_stays_close_to_double() {
+    for name in ["poly4", "dubins", "arm2"] {
+        single_check(name);
     }
 }

@@ -217,3 +217,26 @@ fn snapshot_of_a_header_with_a_deployment() {
     law.set_deployment(None);
     assert_eq!(emit_c_lowered(&law), (h_plain, c_plain));
 }
+
+#[test]
+fn snapshots_of_single_precision_sources() {
+    use rasp_codegen::{Config, Precision, emit_c_lowered, emit_rust_lowered};
+    let ex = example("dubins");
+    let config = Config {
+        precision: Precision::Single,
+        ..Config::default()
+    };
+    let law = LoweredLaw::with_config(&ex.law(), config).expect("lowers");
+    let (h, c) = emit_c_lowered(&law);
+    let rs = emit_rust_lowered(&law);
+    assert!(
+        c.contains("sinf(") || c.contains("cosf("),
+        "float libm calls"
+    );
+    assert!(!rs.contains("f64"), "no f64 in single-precision Rust");
+    settings().bind(|| {
+        insta::assert_snapshot!("dubins_single_controller.h", h);
+        insta::assert_snapshot!("dubins_single_controller.c", c);
+        insta::assert_snapshot!("dubins_single_controller.rs", rs);
+    });
+}
