@@ -340,6 +340,7 @@ pub fn write_artifacts(run: &mut Run, outputs: &Outputs, args: &SynthArgs) -> st
     let Some(closed) = prepare(run, cfg.as_ref()) else {
         return Ok(());
     };
+    let cfg_all = cfg.clone();
     if let Some(cfg) = cfg.filter(|_| !args.no_simulate) {
         let (summary, json) = simulate_and_plot(run, &closed, &cfg, Some(outputs))?;
         run.report["simulation"] = json;
@@ -359,7 +360,11 @@ pub fn write_artifacts(run: &mut Run, outputs: &Outputs, args: &SynthArgs) -> st
         }
         run.simulation = Some(summary);
     }
-    let law = final_law(run, &closed);
+    let (law, single) =
+        crate::emit::law_in(run, &closed, cfg_all.as_ref(), args.precision).map_err(io)?;
+    if let Some(single) = single {
+        run.report["single_precision"] = json!(single);
+    }
     let files = write_sources(&law, outputs, &[Lang::C, Lang::Rust])?;
     run.report["generated"] = json!(files);
     run.report["ssa_instructions"] = json!(law.control_program().op_count());

@@ -84,6 +84,9 @@ pub struct SynthArgs {
     /// (settings from the model's `search { degree = .. iterations = .. }`).
     #[arg(long)]
     pub search_guide: bool,
+    /// Floating-point type of the generated C and Rust.
+    #[arg(long, value_enum, default_value_t = PrecisionArg::Double)]
+    pub precision: PrecisionArg,
 }
 
 /// Arguments of `rasp check`.
@@ -103,6 +106,18 @@ pub enum EmitLang {
     C,
     /// Rust: `NAME_controller.rs`.
     Rust,
+    /// Python: `NAME_casadi.py`, the same law built in CasADi SX.
+    Casadi,
+}
+
+/// Floating-point type of the generated C and Rust.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum PrecisionArg {
+    /// `double` and `f64`.
+    #[default]
+    Double,
+    /// `float` and `f32`, constants rounded once from the exact rationals.
+    Single,
 }
 
 /// Arguments of `rasp emit`.
@@ -119,6 +134,9 @@ pub struct EmitArgs {
     /// When nothing certifies, still emit a controller from the paper's form, marked NOT certified.
     #[arg(long)]
     pub allow_uncertified: bool,
+    /// Floating-point type of the generated C and Rust.
+    #[arg(long, value_enum, default_value_t = PrecisionArg::Double)]
+    pub precision: PrecisionArg,
 }
 
 /// Arguments of `rasp simulate`.

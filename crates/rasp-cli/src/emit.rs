@@ -4,11 +4,14 @@ use crate::artifacts::{
     DEFAULT_SEED, clean, final_law, prepare, sim_config, simulate_and_plot, summary_line,
     write_sources,
 };
-use crate::cli::{EmitArgs, EmitLang, SimulateArgs, SynthArgs};
+use crate::cli::{EmitArgs, EmitLang, PrecisionArg, SimulateArgs, SynthArgs};
+use crate::closed_loop::{Loop, control_law};
 use crate::load::{EXIT_OK, EXIT_UNCERTIFIED, EXIT_USAGE};
 use crate::output::{Outputs, check_target};
 use crate::synth::run_pipeline;
-use rasp_codegen::Lang;
+use rasp_codegen::{Config, Lang, LoweredLaw, Precision, Status};
+use rasp_sim::{ClosedLoop, SimConfig, admissible, candidate};
+use serde::Serialize;
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -23,6 +26,7 @@ fn synth_args(file: &Path, allow_uncertified: bool) -> SynthArgs {
         samples: None,
         no_simulate: true,
         search_guide: false,
+        precision: PrecisionArg::Double,
     }
 }
 
@@ -47,8 +51,9 @@ pub fn run(args: &EmitArgs) -> ExitCode {
         Err(code) => return ExitCode::from(code),
     };
     let lang = match args.lang {
-        EmitLang::C => Lang::C,
-        EmitLang::Rust => Lang::Rust,
+        EmitLang::C => Some(Lang::C),
+        EmitLang::Rust => Some(Lang::Rust),
+        EmitLang::Casadi => None,
     };
     let cfg = sim_config(&run, None, DEFAULT_SEED, 0);
     let Some(closed) = prepare(&mut run, cfg.as_ref()) else {
@@ -64,11 +69,29 @@ pub fn run(args: &EmitArgs) -> ExitCode {
         eprintln!("nothing written to {}", args.out.display());
         return ExitCode::from(EXIT_UNCERTIFIED);
     }
-    let law = final_law(&run, &closed);
     let result = (|| -> Result<Vec<String>, String> {
         let outputs = Outputs::new(&args.out).map_err(|e| e.to_string())?;
-        let files = write_sources(&law, &outputs, &[lang])
-            .map_err(|e| format!("cannot write {}: {e}", args.out.display()))?;
+        let cannot = |e: std::io::Error| format!("cannot write {}: {e}", args.out.display());
+        let files = match lang {
+            Some(lang) => {
+                let (law, single) = law_in(&run, &closed, cfg.as_ref(), args.precision)?;
+                if let Some(s) = single {
+                    println!("{}", s.line());
+                }
+                write_sources(&law, &outputs, &[lang]).map_err(cannot)?
+            }
+            None => {
+                let law = control_law(&run.synthesis, &run.loaded.model.name, &run.loaded.path)
+                    .ok_or("the run has no control law")?;
+                let mut law = law;
+                law.certified = final_law(&run, &closed).info().certified.clone();
+                let bounds = cfg.as_ref().map(|c| c.bounds.as_slice());
+                let name = format!("{}_casadi.py", law.ident());
+                let text = rasp_codegen::emit_casadi(&law, bounds);
+                outputs.write(&name, text).map_err(cannot)?;
+                vec![name]
+            }
+        };
         outputs.commit().map_err(|e| e.to_string())?;
         Ok(files)
     })();
@@ -225,4 +248,109 @@ fn no_controller(run: &crate::synth::Run) {
         "NOT CERTIFIED: {}",
         run.synthesis.reason.as_deref().unwrap_or("no controller")
     );
+}
+
+/// Single-precision code against the double-precision law, at the states of
+/// the certified set that the floating-point check also draws.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct SingleCheck {
+    /// Certified states compared (both precisions returned status 0).
+    pub states: usize,
+    /// Certified states where the two precisions returned different statuses.
+    pub status_differs: usize,
+    /// Largest `max_i |u32_i - u64_i| / max_i |u64_i|` over the compared states.
+    pub max_relative_error_u: f64,
+    /// Largest `|Psi32 - Psi64|` over the compared states, relative to the largest `|Psi64|` there.
+    pub max_relative_error_psi: f64,
+}
+
+impl SingleCheck {
+    /// The comparison in one line.
+    pub fn line(&self) -> String {
+        format!(
+            "single precision against double at {} states of the certified set: largest relative error of u {:.3e}, of Psi {:.3e} (relative to max |Psi|); statuses differ at {}",
+            self.states,
+            self.max_relative_error_u,
+            self.max_relative_error_psi,
+            self.status_differs
+        )
+    }
+}
+
+/// Box states drawn at most for the single-precision comparison.
+const SINGLE_CANDIDATES: u64 = 20_000;
+/// Certified states compared at most.
+const SINGLE_STATES: usize = 1_000;
+/// Seed of the comparison's draw (the floating-point check's seed).
+const SINGLE_SEED: u64 = 0x5EED_F10A7;
+
+/// The law to write in `precision`, with the run's verdict in its header;
+/// for single precision also its comparison with double (when the model
+/// has a simulation box to draw states from).
+pub fn law_in(
+    run: &crate::synth::Run,
+    closed: &Loop,
+    cfg: Option<&SimConfig>,
+    precision: PrecisionArg,
+) -> Result<(LoweredLaw, Option<SingleCheck>), String> {
+    let double = final_law(run, closed);
+    if precision == PrecisionArg::Double {
+        return Ok((double, None));
+    }
+    let law = control_law(&run.synthesis, &run.loaded.model.name, &run.loaded.path)
+        .ok_or("the run has no control law")?;
+    let config = Config {
+        precision: Precision::Single,
+        ..double.config().clone()
+    };
+    let mut single = LoweredLaw::with_config(&law, config)
+        .map_err(|e| format!("single-precision code generation failed: {e}"))?;
+    single.set_certification(double.info().certified.clone());
+    let check = cfg.map(|cfg| compare(closed, &double, &single, cfg));
+    Ok((single, check))
+}
+
+/// Evaluates both precisions at seeded certified states.
+fn compare(
+    closed: &Loop,
+    double: &LoweredLaw,
+    single: &LoweredLaw,
+    cfg: &SimConfig,
+) -> SingleCheck {
+    let mut c = SingleCheck::default();
+    let (mut u64s, mut u32s) = (vec![0.0; double.nu()], vec![0.0; double.nu()]);
+    let (mut psi_err, mut psi_max) = (0.0f64, 0.0f64);
+    for i in 0..SINGLE_CANDIDATES {
+        if c.states + c.status_differs == SINGLE_STATES {
+            break;
+        }
+        let x = candidate(&cfg.bounds, SINGLE_SEED, i);
+        if !admissible(closed as &dyn ClosedLoop, &x) {
+            continue;
+        }
+        let (s64, s32) = (double.control(&x, &mut u64s), single.control(&x, &mut u32s));
+        if s64 != s32 {
+            c.status_differs += 1;
+            continue;
+        }
+        if s64 != Status::Ok {
+            continue;
+        }
+        c.states += 1;
+        let norm = u64s.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let err = u64s
+            .iter()
+            .zip(&u32s)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        if norm > 0.0 {
+            c.max_relative_error_u = c.max_relative_error_u.max(err / norm);
+        }
+        let (p64, p32) = (double.certificate(&x), single.certificate(&x));
+        psi_err = psi_err.max((p64 - p32).abs());
+        psi_max = psi_max.max(p64.abs());
+    }
+    if psi_max > 0.0 {
+        c.max_relative_error_psi = psi_err / psi_max;
+    }
+    c
 }

@@ -230,7 +230,11 @@ fn source(law: &LoweredLaw, id: &str) -> String {
         },
     );
     f.blank();
-    solve(&mut f, id, prec);
+    if law.nu() == 2 {
+        solve2(&mut f, id, prec);
+    } else {
+        solve(&mut f, id, prec);
+    }
     f.blank();
 
     // The control law.
@@ -263,9 +267,16 @@ fn source(law: &LoweredLaw, id: &str) -> String {
                 "}",
                 |f| f.line(format!("return {id}_fail(u, 2);")),
             );
-            f.block(format!("if ({id}_solve(a, b, w) != 0) {{"), "}", |f| {
-                f.line(format!("return {id}_fail(u, 1);"));
-            });
+            if m == 2 {
+                f.line(format!("i = {id}_solve(a, b, w);"));
+                f.block("if (i != 0) {", "}", |f| {
+                    f.line(format!("return {id}_fail(u, i);"));
+                });
+            } else {
+                f.block(format!("if ({id}_solve(a, b, w) != 0) {{"), "}", |f| {
+                    f.line(format!("return {id}_fail(u, 1);"));
+                });
+            }
             f.block(format!("if (!{id}_all_finite(w, {nu})) {{"), "}", |f| {
                 f.line(format!("return {id}_fail(u, 2);"));
             });
@@ -325,6 +336,50 @@ fn source(law: &LoweredLaw, id: &str) -> String {
         },
     );
     f.finish()
+}
+
+/// Cramer's rule for a 2x2 matrix, line for line `crate::solve::solve2`.
+fn solve2(f: &mut Formatter, id: &str, prec: Precision) {
+    let fl = prec.c_type();
+    let fabs = match prec {
+        Precision::Double => "fabs",
+        Precision::Single => "fabsf",
+    };
+    f.line("/*");
+    f.line(" * Solves a w = b for the 2x2 matrix a (row-major) by Cramer's rule, with");
+    f.line(" * no data-dependent branch on the way. Returns 1 when |det a| is at most");
+    f.line(format!(
+        " * {id}_PIVOT_TOL times the square of the largest |a_ij| (A(x) singular for"
+    ));
+    f.line(" * the controller), 2 when det a overflows.");
+    f.line(" */");
+    f.block(
+        format!("static int {id}_solve(const {fl} *a, const {fl} *b, {fl} *w)\n{{"),
+        "}",
+        |f| {
+            f.line(format!("{fl} scale = {fabs}(a[0]);"));
+            f.line(format!("const {fl} e1 = {fabs}(a[1]);"));
+            f.line(format!("const {fl} e2 = {fabs}(a[2]);"));
+            f.line(format!("const {fl} e3 = {fabs}(a[3]);"));
+            f.line(format!("const {fl} det = a[0] * a[3] - a[1] * a[2];"));
+            for e in ["e1", "e2", "e3"] {
+                f.block(format!("if ({e} > scale) {{"), "}", |f| {
+                    f.line(format!("scale = {e};"));
+                });
+            }
+            f.block(format!("if (!{id}_all_finite(&det, 1)) {{"), "}", |f| {
+                f.line("return 2;");
+            });
+            f.block(
+                format!("if ({fabs}(det) <= {id}_PIVOT_TOL * scale * scale) {{"),
+                "}",
+                |f| f.line("return 1;"),
+            );
+            f.line("w[0] = (a[3] * b[0] - a[1] * b[1]) / det;");
+            f.line("w[1] = (a[0] * b[1] - a[2] * b[0]) / det;");
+            f.line("return 0;");
+        },
+    );
 }
 
 /// The elimination, line for line the algorithm of `crate::solve`.

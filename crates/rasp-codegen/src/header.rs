@@ -78,11 +78,21 @@ pub(crate) fn header_lines(law: &LoweredLaw, file: &str, names: &FnNames) -> Vec
         &mut out,
         &format!(
             "{}(x, u) sets u = A(x)^-1 (v(eta(x)) - alpha(x)) and returns ok (0); \
-             singular (1) when the decoupling matrix A(x) has a pivot at most {} times \
-             its largest entry; or non-finite (2) for a NaN or infinite state, \
+             singular (1) when the decoupling matrix A(x) {} {} times \
+             {}; or non-finite (2) for a NaN or infinite state, \
              intermediate value or result. Unless ok{}, u is set to zero.",
             names.control,
+            if info.inputs.len() == 2 {
+                "has a determinant of at most"
+            } else {
+                "has a pivot at most"
+            },
             shortest_in(prec.round(law.config().pivot_tolerance), prec),
+            if info.inputs.len() == 2 {
+                "the square of its largest entry"
+            } else {
+                "its largest entry"
+            },
             if info.deployment.is_some() {
                 " or outside (3, below)"
             } else {

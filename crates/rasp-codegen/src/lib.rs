@@ -14,6 +14,7 @@
 
 mod builder;
 mod c;
+mod casadi;
 mod deployment;
 mod error;
 mod fits;
@@ -32,6 +33,7 @@ mod solve;
 pub mod timing;
 mod write;
 
+pub use casadi::emit_casadi;
 pub use deployment::{Deployment, InputBound, q_to_f64_down};
 pub use error::CodegenError;
 pub use law::{Certification, ControlLaw, sanitise_ident};

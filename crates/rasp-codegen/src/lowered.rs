@@ -12,7 +12,7 @@ use crate::lower::CasLowerer;
 use crate::polyeval::{PolyStrategy, lower_polys};
 use crate::precision::Precision;
 use crate::program::{Program, Reg};
-use crate::solve::{PIVOT_TOLERANCE, solve};
+use crate::solve::{PIVOT_TOLERANCE, Solved, solve};
 
 /// Outcome of one evaluation of the control law (the C status codes).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -299,8 +299,10 @@ impl LoweredLaw {
         s.w.resize(m, 0.0);
         let (a, b) = s.out.split_at_mut(m * m);
         let (tol, precision) = (self.config.pivot_tolerance, self.config.precision);
-        if !solve(a, b, m, tol, &mut s.w, precision) {
-            return Status::Singular;
+        match solve(a, b, m, tol, &mut s.w, precision) {
+            Solved::Ok => {}
+            Solved::Singular => return Status::Singular,
+            Solved::NonFinite => return Status::NonFinite,
         }
         if !all_finite(&s.w) {
             return Status::NonFinite;

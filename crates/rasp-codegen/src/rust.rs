@@ -205,9 +205,16 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
                 |f| f.line("return Status::NonFinite;"),
             );
             f.line("let mut w = [0.0; NU];");
-            f.block("if !solve(a, b, &mut w) {", "}", |f| {
-                f.line("return Status::Singular;");
-            });
+            if m == 2 {
+                f.line("let solved = solve(a, b, &mut w);");
+                f.block("if solved != Status::Ok {", "}", |f| {
+                    f.line("return solved;");
+                });
+            } else {
+                f.block("if !solve(a, b, &mut w) {", "}", |f| {
+                    f.line("return Status::Singular;");
+                });
+            }
             f.block("if !w.iter().all(|v| v.is_finite()) {", "}", |f| {
                 f.line("return Status::NonFinite;");
             });
@@ -216,7 +223,11 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
         },
     );
     f.blank();
-    solve(&mut f, ty);
+    if m == 2 {
+        solve2(&mut f, ty);
+    } else {
+        solve(&mut f, ty);
+    }
     f.blank();
 
     let p = law.certificate_program();
@@ -263,6 +274,38 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
         },
     );
     f.finish()
+}
+
+/// Cramer's rule for a 2x2 matrix, line for line `crate::solve::solve2`.
+fn solve2(f: &mut Formatter, ty: &str) {
+    f.line("/// Solves `a w = b` for a 2x2 matrix by Cramer's rule, with no");
+    f.line("/// data-dependent branch on the way: `Singular` when `|det a|` is at most");
+    f.line("/// `PIVOT_TOL` times the square of the largest `|a_ij|`, `NonFinite` when");
+    f.line("/// `det a` overflows.");
+    f.block(
+        format!("fn solve(a: &[[{ty}; NU]; NU], b: &[{ty}; NU], w: &mut [{ty}; NU]) -> Status {{"),
+        "}",
+        |f| {
+            f.line("let mut scale = a[0][0].abs();");
+            f.line("let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];");
+            f.block(
+                "for e in [a[0][1].abs(), a[1][0].abs(), a[1][1].abs()] {",
+                "}",
+                |f| {
+                    f.block("if e > scale {", "}", |f| f.line("scale = e;"));
+                },
+            );
+            f.block("if !det.is_finite() {", "}", |f| {
+                f.line("return Status::NonFinite;");
+            });
+            f.block("if det.abs() <= PIVOT_TOL * scale * scale {", "}", |f| {
+                f.line("return Status::Singular;");
+            });
+            f.line("w[0] = (a[1][1] * b[0] - a[0][1] * b[1]) / det;");
+            f.line("w[1] = (a[0][0] * b[1] - a[1][0] * b[0]) / det;");
+            f.line("Status::Ok");
+        },
+    );
 }
 
 /// The elimination, line for line the algorithm of `crate::solve`.

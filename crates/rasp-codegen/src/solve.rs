@@ -1,5 +1,15 @@
 //! The `m x m` solve of the control law, in the exact operation order the
 //! generated C and Rust use (the printers write this same algorithm).
+//!
+//! For `m = 2` (every shipped example but one) the solve is Cramer's rule,
+//! straight-line: both numerators and the determinant are independent
+//! products, then two independent divisions, with no data-dependent
+//! branch. Gaussian elimination with partial pivoting needs three
+//! dependent divisions and a pivot comparison that the processor
+//! mispredicts on about half of all states; measured on poly4 it cost more
+//! than the rest of the law. For a 2x2 matrix `|det| / max|a_ij|^2` is
+//! within a factor 2 of `1 / cond(A)`, so the relative test on the
+//! determinant is the same kind of test as the relative pivot test.
 
 /// Default relative pivot threshold: a pivot no larger than this times the
 /// largest entry of `A(x)` makes the matrix singular for the controller.
@@ -7,11 +17,74 @@ pub const PIVOT_TOLERANCE: f64 = 1e-12;
 
 use crate::precision::Precision;
 
-/// Solves `a w = b` in place (`a` row-major `m x m`) by Gaussian
-/// elimination with partial pivoting; `false` when a pivot is at most
-/// `tol * max |a_ij|`. Entries must be finite (checked by the caller).
-/// Every operation is rounded to `precision`, as the generated code's.
+/// What the solve found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Solved {
+    /// `w` holds the solution (possibly non-finite, checked by the caller).
+    Ok,
+    /// The matrix is singular within the tolerance.
+    Singular,
+    /// The determinant of a 2x2 matrix overflowed.
+    NonFinite,
+}
+
+/// Solves `a w = b` (`a` row-major `m x m`): for `m = 2` by Cramer's rule
+/// ([`solve2`]), else by [`solve_lu`]. Entries must be finite (checked by
+/// the caller). Every operation is rounded to `precision`, as the
+/// generated code's.
 pub(crate) fn solve(
+    a: &mut [f64],
+    b: &mut [f64],
+    m: usize,
+    tol: f64,
+    w: &mut [f64],
+    precision: Precision,
+) -> Solved {
+    if m == 2 {
+        return solve2(a, b, tol, w, precision);
+    }
+    if solve_lu(a, b, m, tol, w, precision) {
+        Solved::Ok
+    } else {
+        Solved::Singular
+    }
+}
+
+/// Cramer's rule for `m = 2`: singular when `|det| <= (tol * s) * s` with
+/// `s = max |a_ij|`; a non-finite determinant is reported as such.
+pub(crate) fn solve2(
+    a: &[f64],
+    b: &[f64],
+    tol: f64,
+    w: &mut [f64],
+    precision: Precision,
+) -> Solved {
+    let r = |x: f64| precision.round(x);
+    let tol = r(tol);
+    let mut scale = a[0].abs();
+    for e in &a[1..4] {
+        let e = e.abs();
+        if e > scale {
+            scale = e;
+        }
+    }
+    let det = r(r(a[0] * a[3]) - r(a[1] * a[2]));
+    if !det.is_finite() {
+        return Solved::NonFinite;
+    }
+    if det.abs() <= r(r(tol * scale) * scale) {
+        return Solved::Singular;
+    }
+    let n0 = r(r(a[3] * b[0]) - r(a[1] * b[1]));
+    let n1 = r(r(a[0] * b[1]) - r(a[2] * b[0]));
+    w[0] = r(n0 / det);
+    w[1] = r(n1 / det);
+    Solved::Ok
+}
+
+/// Gaussian elimination with partial pivoting, in place; `false` when a
+/// pivot is at most `tol * max |a_ij|`.
+pub(crate) fn solve_lu(
     a: &mut [f64],
     b: &mut [f64],
     m: usize,
@@ -80,7 +153,26 @@ mod tests {
             PIVOT_TOLERANCE,
             &mut w,
             Precision::Double,
+        ) == Solved::Ok;
+        // Elimination solves every size, 2x2 included.
+        let (mut a3, mut b3, mut w3) = (a.to_vec(), b.to_vec(), vec![0.0; m]);
+        let lu = solve_lu(
+            &mut a3,
+            &mut b3,
+            m,
+            PIVOT_TOLERANCE,
+            &mut w3,
+            Precision::Double,
         );
+        assert_eq!(
+            ok, lu,
+            "{a:?}: Cramer and elimination disagree on singularity"
+        );
+        if ok {
+            for (g, e) in w.iter().zip(&w3) {
+                assert!((g - e).abs() <= 1e-14 * e.abs().max(1.0), "{w:?} vs {w3:?}");
+            }
+        }
         match want {
             None => assert!(!ok, "{a:?} should be singular, got {w:?}"),
             Some(want) => {
@@ -112,5 +204,19 @@ mod tests {
             Some(&[1.0, -2.0, 3.0]),
         );
         check(&[0.0; 4], &[0.0; 2], None);
+        // A determinant beyond the double range is non-finite, not singular.
+        let mut w = [0.0; 2];
+        let big = [1e200, 0.0, 0.0, 1e200];
+        assert_eq!(
+            solve(
+                &mut big.clone(),
+                &mut [1.0, 1.0],
+                2,
+                PIVOT_TOLERANCE,
+                &mut w,
+                Precision::Double
+            ),
+            Solved::NonFinite
+        );
     }
 }

@@ -1,0 +1,256 @@
+//! The same control law as a Python script building it in CasADi SX: the
+//! states, the chain coordinates `eta(x)`, the top values `v(eta)`, the
+//! decoupling matrix `A(x)`, the drift `alpha(x)`, the solve and `Psi`, so
+//! that a CasADi user can reuse the law (MPC, code generation) and the
+//! benchmark can compare CasADi's generated C with rasp's on the same law.
+//!
+//! The expressions are written from the CAS DAG (one Python variable per
+//! shared node) and the polynomials term by term, as a CasADi user would
+//! write them; integer powers are repeated products (CasADi prints `x**3`
+//! as a `pow` call), and every constant is the exact rational rounded to
+//! the nearest double.
+
+use rasp_cas::{Fun, Id, Node};
+use rasp_poly::{Poly, Q};
+
+use crate::formatter::Formatter;
+use crate::header::clean;
+use crate::law::ControlLaw;
+use crate::render::shortest;
+use crate::round::q_to_f64;
+
+/// A Python float literal for the exact rational `q`.
+fn number(q: &Q) -> String {
+    let v = q_to_f64(q);
+    if v.is_finite() {
+        shortest(v)
+    } else if v > 0.0 {
+        "float('inf')".into()
+    } else {
+        "-float('inf')".into()
+    }
+}
+
+/// `base` multiplied by itself `e` times (`e >= 1`), left to right.
+fn repeated(base: &str, e: u64) -> String {
+    vec![base; e as usize].join(" * ")
+}
+
+/// The Python variable of a CAS node.
+fn var(id: Id) -> String {
+    format!("n{}", id.0)
+}
+
+/// The right-hand side of the Python assignment of one CAS node.
+fn node_text(law: &ControlLaw, id: Id, states: &[(String, Id)]) -> String {
+    match law.cas.node(id) {
+        Node::Const(q) => format!("ca.SX({})", number(q)),
+        Node::Pi => "ca.SX(ca.pi)".into(),
+        Node::Sym(_) => match states.iter().position(|s| s.1 == id) {
+            Some(k) => format!("x[{k}]"),
+            None => "ca.SX.nan()".into(),
+        },
+        Node::Undefined => "ca.SX.nan()".into(),
+        Node::Func(f, a) => {
+            let name = match f {
+                Fun::Sin => "sin",
+                Fun::Cos => "cos",
+                Fun::Exp => "exp",
+                Fun::Log => "log",
+                Fun::Sqrt => "sqrt",
+            };
+            format!("ca.{name}({})", var(*a))
+        }
+        Node::Sum { constant, terms } => {
+            let mut parts: Vec<String> = Vec::new();
+            if constant != &Q::from_integer(0.into()) {
+                parts.push(number(constant));
+            }
+            for (c, t) in terms.iter() {
+                parts.push(scaled(c, &var(*t)));
+            }
+            if parts.is_empty() {
+                "ca.SX(0.0)".into()
+            } else {
+                parts.join(" + ")
+            }
+        }
+        Node::Prod { coeff, factors } => {
+            let num: Vec<String> = factors
+                .iter()
+                .filter(|f| f.1 > 0)
+                .map(|f| repeated(&var(f.0), f.1.unsigned_abs()))
+                .collect();
+            let den: Vec<String> = factors
+                .iter()
+                .filter(|f| f.1 < 0)
+                .map(|f| repeated(&var(f.0), f.1.unsigned_abs()))
+                .collect();
+            let mut text = if num.is_empty() {
+                "1.0".to_string()
+            } else {
+                num.join(" * ")
+            };
+            if !den.is_empty() {
+                text = format!("({text}) / ({})", den.join(" * "));
+            }
+            scaled(coeff, &text)
+        }
+    }
+}
+
+/// `c * (text)`, without the product for `c = 1`.
+fn scaled(c: &Q, text: &str) -> String {
+    if c == &Q::from_integer(1.into()) {
+        format!("({text})")
+    } else {
+        format!("{} * ({text})", number(c))
+    }
+}
+
+/// A polynomial over the names `eta[k]`, term by term.
+fn poly_text(p: &Poly) -> String {
+    let terms: Vec<String> = p
+        .terms()
+        .map(|(exps, c)| {
+            let factors: Vec<String> = exps
+                .iter()
+                .enumerate()
+                .filter(|e| *e.1 > 0)
+                .map(|(k, &e)| repeated(&format!("eta[{k}]"), u64::from(e)))
+                .collect();
+            if factors.is_empty() {
+                number(c)
+            } else {
+                format!("{} * {}", number(c), factors.join(" * "))
+            }
+        })
+        .collect();
+    if terms.is_empty() {
+        "ca.SX(0.0)".into()
+    } else {
+        terms.join(" + ")
+    }
+}
+
+/// The script `NAME_casadi.py`; `state_box` (one `(lo, hi)` per state) is
+/// written as `BOX` for users and the benchmark when the model has one.
+pub fn emit_casadi(law: &ControlLaw, state_box: Option<&[(f64, f64)]>) -> String {
+    let id = law.ident();
+    let m = law.nu();
+    let mut f = Formatter::new();
+    f.line(format!(
+        "# {id}_casadi.py: the reach-avoid control law of the model `{}` in CasADi SX.",
+        clean(&law.name)
+    ));
+    f.line(format!(
+        "# Generated by rasp from {}. Do not edit: change the model and generate the file again.",
+        clean(&law.source)
+    ));
+    match &law.certified {
+        crate::Certification::Certified { note } => {
+            f.line(format!(
+                "# Certified: {}.",
+                clean(note).trim_end_matches('.')
+            ));
+        }
+        crate::Certification::NotCertified { reason } => {
+            f.line(format!(
+                "# NOT certified: {}.",
+                clean(reason).trim_end_matches('.')
+            ));
+        }
+    }
+    f.line("#");
+    f.line("# u = A(x)^-1 (v(eta(x)) - alpha(x)) and the certificate Psi(eta(x)), the same");
+    f.line(format!(
+        "# law as {id}_controller.c (constants are the exact rationals rounded to doubles)."
+    ));
+    f.line("# build() returns the SX expressions; functions() wraps them in casadi.Function.");
+    f.line("# CasADi's solve has no singularity status: where A(x) is singular u is not finite.");
+    f.line("import casadi as ca");
+    f.blank();
+    let names: Vec<String> = law.states.iter().map(|s| format!("{:?}", s.0)).collect();
+    f.line(format!("STATES = [{}]", names.join(", ")));
+    let inputs: Vec<String> = law.inputs.iter().map(|s| format!("{s:?}")).collect();
+    f.line(format!("INPUTS = [{}]", inputs.join(", ")));
+    match state_box {
+        Some(b) => {
+            let parts: Vec<String> = b
+                .iter()
+                .map(|(lo, hi)| format!("({}, {})", shortest(*lo), shortest(*hi)))
+                .collect();
+            f.line(format!(
+                "# The model's simulation box, one (lo, hi) per state.\nBOX = [{}]",
+                parts.join(", ")
+            ));
+        }
+        None => f.line("BOX = None"),
+    }
+    f.blank();
+    f.blank();
+    f.line("def build():");
+    f.indent(|f| {
+        f.line("\"\"\"The law's SX expressions: x, eta, v, A, alpha, u, psi.\"\"\"");
+        f.line(format!("x = ca.SX.sym(\"x\", {})", law.nx()));
+        let a_ids: Vec<Id> = law.a.iter().flatten().copied().collect();
+        let roots: Vec<Id> = law
+            .eta
+            .iter()
+            .chain(&a_ids)
+            .chain(&law.alpha)
+            .copied()
+            .collect();
+        let mut nodes = law.cas.reachable(&roots);
+        // Children are interned before their parents.
+        nodes.sort();
+        for n in nodes {
+            f.line(format!("{} = {}", var(n), node_text(law, n, &law.states)));
+        }
+        let eta: Vec<String> = law.eta.iter().map(|&e| var(e)).collect();
+        f.line(format!("eta = ca.vertcat({})", eta.join(", ")));
+        let v: Vec<String> = law.v.iter().map(poly_text).collect();
+        f.line(format!("v = ca.vertcat({})", v.join(",\n        ")));
+        f.line(format!("A = ca.SX({m}, {m})"));
+        for (i, row) in law.a.iter().enumerate() {
+            for (j, &e) in row.iter().enumerate() {
+                f.line(format!("A[{i}, {j}] = {}", var(e)));
+            }
+        }
+        let alpha: Vec<String> = law.alpha.iter().map(|&e| var(e)).collect();
+        f.line(format!("alpha = ca.vertcat({})", alpha.join(", ")));
+        f.line("u = ca.solve(A, v - alpha)");
+        f.line(format!("psi = {}", poly_text(&law.certificate)));
+        f.line("return x, eta, v, A, alpha, u, psi");
+    });
+    f.blank();
+    f.blank();
+    f.line("def functions(cse=True):");
+    f.indent(|f| {
+        f.line("\"\"\"casadi.Function objects for u(x), Psi(x) and eta(x).\"\"\"");
+        f.line("x, eta, _v, _a, _alpha, u, psi = build()");
+        f.line("if cse:");
+        f.indent(|f| {
+            f.line("u, psi, eta = ca.cse(u), ca.cse(psi), ca.cse(eta)");
+        });
+        f.line(format!(
+            "control = ca.Function(\"{id}_control\", [x], [u], [\"x\"], [\"u\"])"
+        ));
+        f.line(format!(
+            "certificate = ca.Function(\"{id}_certificate\", [x], [psi], [\"x\"], [\"psi\"])"
+        ));
+        f.line(format!(
+            "eta_fn = ca.Function(\"{id}_eta\", [x], [eta], [\"x\"], [\"eta\"])"
+        ));
+        f.line("return control, certificate, eta_fn");
+    });
+    f.blank();
+    f.blank();
+    f.line("if __name__ == \"__main__\":");
+    f.indent(|f| {
+        f.line("control, certificate, _eta = functions()");
+        f.line("print(control)");
+        f.line("print(certificate)");
+    });
+    f.finish()
+}
