@@ -375,8 +375,12 @@ fn solve2(f: &mut Formatter, id: &str, prec: Precision) {
                 "}",
                 |f| f.line("return 1;"),
             );
-            f.line("w[0] = (a[3] * b[0] - a[1] * b[1]) / det;");
-            f.line("w[1] = (a[0] * b[1] - a[2] * b[0]) / det;");
+            f.block("{", "}", |f| {
+                f.line("/* One division, which can start before b is known. */");
+                f.line(format!("const {fl} inv = {} / det;", literal(1.0, prec)));
+                f.line("w[0] = (a[3] * b[0] - a[1] * b[1]) * inv;");
+                f.line("w[1] = (a[0] * b[1] - a[2] * b[0]) * inv;");
+            });
             f.line("return 0;");
         },
     );

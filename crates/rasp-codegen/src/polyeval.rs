@@ -30,6 +30,11 @@ pub enum PolyStrategy {
     Horner,
     /// A monomial table shared by all polynomials of the program.
     Table,
+    /// Multivariate Estrin: like Horner, variable by variable, but the
+    /// powers of each variable are combined as `lo(x) + x^h hi(x)` with
+    /// shared `x^2, x^4, ...`, so the dependency chains grow with the log
+    /// of the degree instead of the degree.
+    Estrin,
     /// Whichever of the two gives fewer instructions for the program.
     #[default]
     Fewest,
@@ -44,6 +49,13 @@ pub(crate) fn lower_polys(
 ) -> Vec<Reg> {
     match strategy {
         PolyStrategy::Horner => polys.iter().map(|p| horner(b, p, vars)).collect(),
+        PolyStrategy::Estrin => polys
+            .iter()
+            .map(|p| {
+                let terms: Terms = p.terms().collect();
+                estrin_terms(b, &terms, vars, 0)
+            })
+            .collect(),
         PolyStrategy::Table => {
             let mut table = MonomialTable::new(vars);
             polys.iter().map(|p| table.poly(b, p)).collect()
@@ -183,6 +195,51 @@ fn horner_terms(b: &mut Builder, terms: &Terms, vars: &[Reg], var: usize) -> Reg
     }
 }
 
+/// Multivariate Estrin over the variables from `var` on.
+fn estrin_terms(b: &mut Builder, terms: &Terms, vars: &[Reg], var: usize) -> Reg {
+    if terms.is_empty() {
+        return b.constant(0.0);
+    }
+    if var >= vars.len() {
+        let c: Q = terms.iter().map(|t| t.1.clone()).sum();
+        return b.constant_q(&c);
+    }
+    let mut groups: BTreeMap<u32, Terms> = BTreeMap::new();
+    for &(e, c) in terms {
+        groups.entry(e[var]).or_default().push((e, c));
+    }
+    let items: Vec<(u32, Reg)> = groups
+        .iter()
+        .map(|(&k, group)| (k, estrin_terms(b, group, vars, var + 1)))
+        .collect();
+    estrin_combine(b, &items, vars[var])
+}
+
+/// `sum q_k x^k` over `items` (powers ascending, at least one): the lowest
+/// power factored out, then `lo(x) + x^h hi(x)` with `h` the largest power
+/// of two not above the highest power.
+fn estrin_combine(b: &mut Builder, items: &[(u32, Reg)], x: Reg) -> Reg {
+    let low = items[0].0;
+    if low > 0 {
+        let shifted: Vec<(u32, Reg)> = items.iter().map(|&(k, q)| (k - low, q)).collect();
+        let r = estrin_combine(b, &shifted, x);
+        let xp = power(b, x, u64::from(low));
+        return b.mul(r, xp);
+    }
+    if items.len() == 1 {
+        return items[0].1;
+    }
+    let high = items[items.len() - 1].0;
+    let h = 1u32 << (31 - high.leading_zeros());
+    let split = items.partition_point(|&(k, _)| k < h);
+    let lo = estrin_combine(b, &items[..split], x);
+    let hi: Vec<(u32, Reg)> = items[split..].iter().map(|&(k, q)| (k - h, q)).collect();
+    let hi = estrin_combine(b, &hi, x);
+    let xh = power(b, x, u64::from(h));
+    let t = b.mul(xh, hi);
+    b.add(lo, t)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -233,7 +290,26 @@ mod tests {
         // Table: xy, y^2, y^3, x^2 y = (xy) x: 4; p: two scalings (-xy
         // needs none) and 3 sums; r: one sum, its monomials are known.
         check(&[p.clone(), r.clone()], PolyStrategy::Table, 10);
-        check(&[p, r], PolyStrategy::Fewest, 10);
+        check(&[p.clone(), r.clone()], PolyStrategy::Fewest, 10);
+        check(&[p, r], PolyStrategy::Estrin, 12);
+    }
+
+    #[test]
+    fn estrin_splits_at_powers_of_two() {
+        // 1 + 2x + 3x^2 + 4x^3 + 5x^4 + 6x^5 + 7x^6: Horner's chain is 12
+        // operations long; Estrin's (x^2, x^4 shared) is 5, for 14 operations
+        // instead of 12.
+        let p = Poly::from_terms(1, (0..7u32).map(|k| (vec![k], q(i64::from(k) + 1, 1))));
+        let mut b = Builder::new(1);
+        let x = b.input(0);
+        let r = lower_polys(&mut b, &[&p], &[x], PolyStrategy::Estrin);
+        let prog = b.finish(&r);
+        assert_eq!(prog.critical_path(), 5);
+        check(&[p.clone()], PolyStrategy::Estrin, 14);
+        let mut b = Builder::new(1);
+        let x = b.input(0);
+        let r = lower_polys(&mut b, &[&p], &[x], PolyStrategy::Horner);
+        assert_eq!(b.finish(&r).critical_path(), 12);
     }
 
     #[test]
@@ -242,5 +318,7 @@ mod tests {
         check(&[Poly::zero(2)], PolyStrategy::Table, 0);
         check(&[Poly::constant(2, q(-5, 3))], PolyStrategy::Table, 0);
         check(&[Poly::constant(2, q(-5, 3))], PolyStrategy::Horner, 0);
+        check(&[Poly::zero(2)], PolyStrategy::Estrin, 0);
+        check(&[Poly::constant(2, q(-5, 3))], PolyStrategy::Estrin, 0);
     }
 }

@@ -177,6 +177,27 @@ impl Program {
         self.insts.iter().filter(|i| i.is_operation()).count()
     }
 
+    /// Length of the longest chain of dependent operations, in operations
+    /// (a division or a function call counts as four): a lower bound on the
+    /// latency of the program, where the operation count bounds its
+    /// throughput.
+    pub fn critical_path(&self) -> usize {
+        let mut depth = vec![0usize; self.insts.len()];
+        for (k, inst) in self.insts.iter().enumerate() {
+            let own = match inst {
+                Inst::Input(_) | Inst::Const(_) => 0,
+                Inst::Bin(BinOp::Div, ..) | Inst::Call(..) => 4,
+                _ => 1,
+            };
+            depth[k] = own + inst.operands().map(|r| depth[r.index()]).max().unwrap_or(0);
+        }
+        self.outputs
+            .iter()
+            .map(|r| depth[r.index()])
+            .max()
+            .unwrap_or(0)
+    }
+
     /// Operation counts by kind.
     pub fn op_counts(&self) -> OpCounts {
         let mut c = OpCounts::default();

@@ -301,8 +301,10 @@ fn solve2(f: &mut Formatter, ty: &str) {
             f.block("if det.abs() <= PIVOT_TOL * scale * scale {", "}", |f| {
                 f.line("return Status::Singular;");
             });
-            f.line("w[0] = (a[1][1] * b[0] - a[0][1] * b[1]) / det;");
-            f.line("w[1] = (a[0][0] * b[1] - a[1][0] * b[0]) / det;");
+            f.line("// One division, which can start before b is known.");
+            f.line("let inv = 1.0 / det;");
+            f.line("w[0] = (a[1][1] * b[0] - a[0][1] * b[1]) * inv;");
+            f.line("w[1] = (a[0][0] * b[1] - a[1][0] * b[0]) * inv;");
             f.line("Status::Ok");
         },
     );

@@ -2,8 +2,9 @@
 //! generated C and Rust use (the printers write this same algorithm).
 //!
 //! For `m = 2` (every shipped example but one) the solve is Cramer's rule,
-//! straight-line: both numerators and the determinant are independent
-//! products, then two independent divisions, with no data-dependent
+//! straight-line: the determinant and both numerators are independent
+//! products, and the one division (the reciprocal of the determinant) can
+//! start before the right-hand side is known, with no data-dependent
 //! branch. Gaussian elimination with partial pivoting needs three
 //! dependent divisions and a pivot comparison that the processor
 //! mispredicts on about half of all states; measured on poly4 it cost more
@@ -75,10 +76,11 @@ pub(crate) fn solve2(
     if det.abs() <= r(r(tol * scale) * scale) {
         return Solved::Singular;
     }
-    let n0 = r(r(a[3] * b[0]) - r(a[1] * b[1]));
-    let n1 = r(r(a[0] * b[1]) - r(a[2] * b[0]));
-    w[0] = r(n0 / det);
-    w[1] = r(n1 / det);
+    // One division, which can start as soon as A(x) is known, while the
+    // right-hand side is still being computed.
+    let inv = r(1.0 / det);
+    w[0] = r(r(r(a[3] * b[0]) - r(a[1] * b[1])) * inv);
+    w[1] = r(r(r(a[0] * b[1]) - r(a[2] * b[0])) * inv);
     Solved::Ok
 }
 
