@@ -33,58 +33,38 @@ static int mixed13_fail(double *u, int status)
 }
 
 /*
- * Solves a w = b (a row-major) by Gaussian elimination with partial
- * pivoting, overwriting a and b. Returns 1 when a pivot is at most
- * mixed13_PIVOT_TOL times the largest |a_ij| (A(x) singular for the controller).
+ * Solves a w = b for the 2x2 matrix a (row-major) by Cramer's rule, with
+ * no data-dependent branch on the way. Returns 1 when |det a| is at most
+ * mixed13_PIVOT_TOL times the square of the largest |a_ij| (A(x) singular for
+ * the controller), 2 when det a overflows.
  */
-static int mixed13_solve(double *a, double *b, double *w)
+static int mixed13_solve(const double *a, const double *b, double *w)
 {
-    double scale = 0.0;
-    int i, j, k;
-    for (i = 0; i < mixed13_NU * mixed13_NU; ++i) {
-        const double e = fabs(a[i]);
-        if (e > scale) {
-            scale = e;
-        }
+    double scale = fabs(a[0]);
+    const double e1 = fabs(a[1]);
+    const double e2 = fabs(a[2]);
+    const double e3 = fabs(a[3]);
+    const double det = a[0] * a[3] - a[1] * a[2];
+    if (e1 > scale) {
+        scale = e1;
     }
-    for (k = 0; k < mixed13_NU; ++k) {
-        int p = k;
-        double best = fabs(a[k * mixed13_NU + k]);
-        for (i = k + 1; i < mixed13_NU; ++i) {
-            const double e = fabs(a[i * mixed13_NU + k]);
-            if (e > best) {
-                best = e;
-                p = i;
-            }
-        }
-        if (best <= mixed13_PIVOT_TOL * scale) {
-            return 1;
-        }
-        if (p != k) {
-            double t;
-            for (j = 0; j < mixed13_NU; ++j) {
-                t = a[k * mixed13_NU + j];
-                a[k * mixed13_NU + j] = a[p * mixed13_NU + j];
-                a[p * mixed13_NU + j] = t;
-            }
-            t = b[k];
-            b[k] = b[p];
-            b[p] = t;
-        }
-        for (i = k + 1; i < mixed13_NU; ++i) {
-            const double g = a[i * mixed13_NU + k] / a[k * mixed13_NU + k];
-            for (j = k + 1; j < mixed13_NU; ++j) {
-                a[i * mixed13_NU + j] -= g * a[k * mixed13_NU + j];
-            }
-            b[i] -= g * b[k];
-        }
+    if (e2 > scale) {
+        scale = e2;
     }
-    for (k = mixed13_NU - 1; k >= 0; --k) {
-        double s = b[k];
-        for (j = k + 1; j < mixed13_NU; ++j) {
-            s -= a[k * mixed13_NU + j] * w[j];
-        }
-        w[k] = s / a[k * mixed13_NU + k];
+    if (e3 > scale) {
+        scale = e3;
+    }
+    if (!mixed13_all_finite(&det, 1)) {
+        return 2;
+    }
+    if (fabs(det) <= mixed13_PIVOT_TOL * scale * scale) {
+        return 1;
+    }
+    {
+        /* One division, which can start before b is known. */
+        const double inv = 1.0 / det;
+        w[0] = (a[3] * b[0] - a[1] * b[1]) * inv;
+        w[1] = (a[0] * b[1] - a[2] * b[0]) * inv;
     }
     return 0;
 }
@@ -135,8 +115,9 @@ int mixed13_control(const double *x, double *u)
     if (!mixed13_all_finite(a, mixed13_NU * mixed13_NU) || !mixed13_all_finite(b, mixed13_NU)) {
         return mixed13_fail(u, 2);
     }
-    if (mixed13_solve(a, b, w) != 0) {
-        return mixed13_fail(u, 1);
+    i = mixed13_solve(a, b, w);
+    if (i != 0) {
+        return mixed13_fail(u, i);
     }
     if (!mixed13_all_finite(w, mixed13_NU)) {
         return mixed13_fail(u, 2);

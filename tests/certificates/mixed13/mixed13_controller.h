@@ -23,9 +23,10 @@
  *   eta[3] = eta2_3 = x4
  *
  * mixed13_control(x, u) sets u = A(x)^-1 (v(eta(x)) - alpha(x)) and returns
- * ok (0); singular (1) when the decoupling matrix A(x) has a pivot at most
- * 1e-12 times its largest entry; or non-finite (2) for a NaN or infinite
- * state, intermediate value or result. Unless ok, u is set to zero.
+ * ok (0); singular (1) when the decoupling matrix A(x) has a determinant of
+ * at most 1e-12 times the square of its largest entry; or non-finite (2) for
+ * a NaN or infinite state, intermediate value or result. Unless ok, u is set
+ * to zero.
  * mixed13_certificate(x) is the certificate Psi(x), positive on the
  * certified region; mixed13_eta(x, eta) writes the chain coordinates. Both
  * give NaN for a non-finite state.

@@ -22,9 +22,10 @@
 //!   eta[3] = eta2_3 = x4
 //!
 //! control(x, u) sets u = A(x)^-1 (v(eta(x)) - alpha(x)) and returns ok (0);
-//! singular (1) when the decoupling matrix A(x) has a pivot at most 1e-12
-//! times its largest entry; or non-finite (2) for a NaN or infinite state,
-//! intermediate value or result. Unless ok, u is set to zero.
+//! singular (1) when the decoupling matrix A(x) has a determinant of at most
+//! 1e-12 times the square of its largest entry; or non-finite (2) for a NaN
+//! or infinite state, intermediate value or result. Unless ok, u is set to
+//! zero.
 //! certificate(x) is the certificate Psi(x), positive on the certified
 //! region; eta(x, eta) writes the chain coordinates. Both give NaN for a
 //! non-finite state.
@@ -109,8 +110,9 @@ fn finish(a: &mut [[f64; NU]; NU], b: &mut [f64; NU], u: &mut [f64; NU]) -> Stat
         return Status::NonFinite;
     }
     let mut w = [0.0; NU];
-    if !solve(a, b, &mut w) {
-        return Status::Singular;
+    let solved = solve(a, b, &mut w);
+    if solved != Status::Ok {
+        return solved;
     }
     if !w.iter().all(|v| v.is_finite()) {
         return Status::NonFinite;
@@ -119,55 +121,29 @@ fn finish(a: &mut [[f64; NU]; NU], b: &mut [f64; NU], u: &mut [f64; NU]) -> Stat
     Status::Ok
 }
 
-/// Solves `a w = b` by Gaussian elimination with partial pivoting,
-/// overwriting `a` and `b`; `false` when a pivot is at most `PIVOT_TOL`
-/// times the largest `|a_ij|` (A(x) singular for the controller).
-// The same row and column numbers index `a`, `b` and `w`, which reads
-// more plainly than zipped iterators and matches the C version.
-#[allow(clippy::needless_range_loop)]
-fn solve(a: &mut [[f64; NU]; NU], b: &mut [f64; NU], w: &mut [f64; NU]) -> bool {
-    let mut scale = 0.0_f64;
-    for row in a.iter() {
-        for e in row {
-            let e = e.abs();
-            if e > scale {
-                scale = e;
-            }
+/// Solves `a w = b` for a 2x2 matrix by Cramer's rule, with no
+/// data-dependent branch on the way: `Singular` when `|det a|` is at most
+/// `PIVOT_TOL` times the square of the largest `|a_ij|`, `NonFinite` when
+/// `det a` overflows.
+fn solve(a: &[[f64; NU]; NU], b: &[f64; NU], w: &mut [f64; NU]) -> Status {
+    let mut scale = a[0][0].abs();
+    let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+    for e in [a[0][1].abs(), a[1][0].abs(), a[1][1].abs()] {
+        if e > scale {
+            scale = e;
         }
     }
-    for k in 0..NU {
-        let mut p = k;
-        let mut best = a[k][k].abs();
-        for i in k + 1..NU {
-            let e = a[i][k].abs();
-            if e > best {
-                best = e;
-                p = i;
-            }
-        }
-        if best <= PIVOT_TOL * scale {
-            return false;
-        }
-        if p != k {
-            a.swap(k, p);
-            b.swap(k, p);
-        }
-        for i in k + 1..NU {
-            let g = a[i][k] / a[k][k];
-            for j in k + 1..NU {
-                a[i][j] -= g * a[k][j];
-            }
-            b[i] -= g * b[k];
-        }
+    if !det.is_finite() {
+        return Status::NonFinite;
     }
-    for k in (0..NU).rev() {
-        let mut s = b[k];
-        for j in k + 1..NU {
-            s -= a[k][j] * w[j];
-        }
-        w[k] = s / a[k][k];
+    if det.abs() <= PIVOT_TOL * scale * scale {
+        return Status::Singular;
     }
-    true
+    // One division, which can start before b is known.
+    let inv = 1.0 / det;
+    w[0] = (a[1][1] * b[0] - a[0][1] * b[1]) * inv;
+    w[1] = (a[0][0] * b[1] - a[1][0] * b[0]) * inv;
+    Status::Ok
 }
 
 /// The certificate `Psi(x)`; NaN for a non-finite state.
