@@ -240,3 +240,108 @@ fn snapshots_of_single_precision_sources() {
         insta::assert_snapshot!("dubins_single_controller.rs", rs);
     });
 }
+
+/// The CasADi script is valid Python (when `python3` exists) and, when
+/// CasADi is installed, computes the interpreter's `u` and `Psi` at
+/// sampled states; without them the test says so and checks the text only.
+#[test]
+fn casadi_script_builds_the_same_law() {
+    use std::process::Command;
+    let python = Command::new("python3").arg("--version").output();
+    if !python.map(|o| o.status.success()).unwrap_or(false) {
+        eprintln!("python3 not found: the CasADi script's syntax is not checked");
+        return;
+    }
+    let has_casadi = Command::new("python3")
+        .args(["-c", "import casadi"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    for (name, _) in EXAMPLES {
+        let ex = example(name);
+        let law = ex.law();
+        let bx = ex.state_box();
+        let script = rasp_codegen::emit_casadi(&law, Some(&bx));
+        assert!(script.contains("ca.solve(A, v - alpha)"), "{name}");
+        let dir = tempfile::tempdir().expect("temp dir");
+        let path = dir.path().join(format!("{name}_casadi.py"));
+        std::fs::write(&path, &script).expect("written");
+        let out = Command::new("python3")
+            .args(["-c", "import ast, sys; ast.parse(open(sys.argv[1]).read())"])
+            .arg(&path)
+            .output()
+            .expect("python3 runs");
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        if !has_casadi {
+            eprintln!("casadi not installed: {name}'s script is checked for syntax only");
+            continue;
+        }
+        let lowered = LoweredLaw::new(&law).expect("lowers");
+        // States on a grid of the box, away from its corners.
+        let states: Vec<Vec<f64>> = (1..8)
+            .map(|k| {
+                bx.iter()
+                    .enumerate()
+                    .map(|(i, &(lo, hi))| lo + (hi - lo) * (((k * (i + 3)) % 8) as f64 + 0.5) / 8.0)
+                    .collect()
+            })
+            .collect();
+        let listed: Vec<String> = states
+            .iter()
+            .map(|x| {
+                format!(
+                    "[{}]",
+                    x.iter()
+                        .map(|v| format!("{v:?}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })
+            .collect();
+        let driver = format!(
+            "import sys\nsys.path.insert(0, {dir:?})\nimport {name}_casadi as law\ncontrol, certificate, _ = law.functions()\nfor x in [{states}]:\n    u = control(x).full().ravel()\n    print(' '.join(repr(float(v)) for v in u), repr(float(certificate(x))))\n",
+            dir = dir.path().display().to_string(),
+            states = listed.join(", ")
+        );
+        let out = Command::new("python3")
+            .args(["-c", &driver])
+            .output()
+            .expect("python3 runs");
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8(out.stdout).expect("utf-8");
+        let mut compared = 0;
+        for (x, line) in states.iter().zip(text.lines()) {
+            let vals: Vec<f64> = line
+                .split_whitespace()
+                .map(|v| v.parse().expect("a number"))
+                .collect();
+            let mut u = vec![0.0; lowered.nu()];
+            let psi = lowered.certificate(x);
+            let r = ex.reference(x);
+            assert!(
+                (vals[lowered.nu()] - psi).abs() <= 1e-9 * r.psi_scale.max(1e-300),
+                "{name} Psi at {x:?}: {} vs {psi}",
+                vals[lowered.nu()]
+            );
+            if lowered.control(x, &mut u) == rasp_codegen::Status::Ok && r.cond < 1e6 {
+                let norm = u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for (a, b) in vals.iter().zip(&u) {
+                    assert!(
+                        (a - b).abs() <= 1e-9 * norm,
+                        "{name} u at {x:?}: {a} vs {b}"
+                    );
+                }
+                compared += 1;
+            }
+        }
+        assert!(compared >= 3, "{name}: only {compared} states compared");
+    }
+}
