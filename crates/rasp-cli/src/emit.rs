@@ -301,7 +301,7 @@ pub fn law_in(
         .ok_or("the run has no control law")?;
     let config = Config {
         precision: Precision::Single,
-        ..double.config().clone()
+        ..*double.config()
     };
     let mut single = LoweredLaw::with_config(&law, config)
         .map_err(|e| format!("single-precision code generation failed: {e}"))?;

@@ -305,7 +305,7 @@ mod tests {
         let r = lower_polys(&mut b, &[&p], &[x], PolyStrategy::Estrin);
         let prog = b.finish(&r);
         assert_eq!(prog.critical_path(), 5);
-        check(&[p.clone()], PolyStrategy::Estrin, 14);
+        check(std::slice::from_ref(&p), PolyStrategy::Estrin, 14);
         let mut b = Builder::new(1);
         let x = b.input(0);
         let r = lower_polys(&mut b, &[&p], &[x], PolyStrategy::Horner);
