@@ -104,6 +104,11 @@ pub fn write_sources(
     Ok(names)
 }
 
+/// The simulation's count of trajectories whose inputs left the limits.
+fn json_violations(sim: &serde_json::Value) -> u64 {
+    sim["limit_violations"].as_u64().unwrap_or(0)
+}
+
 /// Whether every trajectory reached the target, with no safe-set exit, no
 /// singular stop, no non-finite state, no time-out and the certificate intact.
 pub fn clean(summary: &Summary) -> bool {
@@ -378,6 +383,7 @@ pub fn write_artifacts(run: &mut Run, outputs: &Outputs, args: &SynthArgs) -> st
     let deployed = crate::deployment::wanted(run, args.deploy)
         .then(|| crate::deployment::analyse(run, &closed, cfg.as_ref()))
         .flatten();
+    let cfg_all = cfg.clone();
     if let Some(cfg) = cfg.filter(|_| !args.no_simulate) {
         let initial = deployed.as_ref().map(|d| d.initial_states(cfg.samples));
         let (summary, json) = simulate_and_plot_from(run, &closed, &cfg, Some(outputs), initial)?;
@@ -396,9 +402,22 @@ pub fn write_artifacts(run: &mut Run, outputs: &Outputs, args: &SynthArgs) -> st
                 ),
             );
         }
+        if json_violations(&run.report["simulation"]) > 0 && run.synthesis.certified {
+            revoke(
+                run,
+                "a simulated input left its declared limits from the certified level set".into(),
+            );
+        }
         run.simulation = Some(summary);
     }
-    let law = final_law(run, &closed);
+    let (mut law, single) =
+        crate::emit::law_in(run, &closed, cfg_all.as_ref(), args.precision).map_err(io)?;
+    if let Some(d) = deployed.filter(|_| run.synthesis.certified) {
+        law.set_deployment(Some(d.for_code()));
+    }
+    if let Some(single) = single {
+        run.report["single_precision"] = json!(single);
+    }
     let files = write_sources(&law, outputs, &[Lang::C, Lang::Rust])?;
     run.report["generated"] = json!(files);
     run.report["ssa_instructions"] = json!(law.control_program().op_count());

@@ -34,6 +34,28 @@ pub struct Deployed {
 }
 
 impl Deployed {
+    /// What the generated code states: the level, the proven input bounds,
+    /// the reach-time bound and the clearance.
+    pub fn for_code(&self) -> rasp_codegen::Deployment {
+        rasp_codegen::Deployment {
+            level: self.level.level.clone(),
+            reach_time_bound: self.level.reach_time_bound,
+            input_bounds: self
+                .inputs
+                .iter()
+                .map(|(name, limit, bound, _)| rasp_codegen::InputBound {
+                    input: name.clone(),
+                    limit: *limit,
+                    bound: *bound,
+                })
+                .collect(),
+            clearance: Some(format!(
+                "|det A(x)| >= {:.4e} on the certified set",
+                self.level.bounds.det_lower
+            )),
+        }
+    }
+
     /// The first `n` sampled states of the level set, to simulate from.
     pub fn initial_states(&self, n: usize) -> Vec<Vec<f64>> {
         self.states.iter().take(n).cloned().collect()

@@ -1,9 +1,11 @@
 //! The header comment every generated file starts with: what it is, where
 //! it came from, whether it is certified, and the order of every array.
 
+use crate::deployment::Deployment;
 use crate::law::Certification;
 use crate::lowered::LoweredLaw;
-use crate::render::{shortest, wrap};
+use crate::precision::Precision;
+use crate::render::{shortest, shortest_in, wrap};
 
 /// Width of wrapped prose in header comments.
 const WIDTH: usize = 74;
@@ -18,6 +20,7 @@ pub(crate) struct FnNames<'a> {
 /// The header as lines of plain text (no comment markers).
 pub(crate) fn header_lines(law: &LoweredLaw, file: &str, names: &FnNames) -> Vec<String> {
     let info = law.info();
+    let prec = law.config().precision;
     let mut out = Vec::new();
     let para = |out: &mut Vec<String>, text: &str| {
         out.extend(wrap(text, WIDTH));
@@ -75,13 +78,31 @@ pub(crate) fn header_lines(law: &LoweredLaw, file: &str, names: &FnNames) -> Vec
         &mut out,
         &format!(
             "{}(x, u) sets u = A(x)^-1 (v(eta(x)) - alpha(x)) and returns ok (0); \
-             singular (1) when the decoupling matrix A(x) has a pivot at most {} times \
-             its largest entry; or non-finite (2) for a NaN or infinite state, \
-             intermediate value or result. Unless ok, u is set to zero.",
+             singular (1) when the decoupling matrix A(x) {} {} times \
+             {}; or non-finite (2) for a NaN or infinite state, \
+             intermediate value or result. Unless ok{}, u is set to zero.",
             names.control,
-            shortest(law.config().pivot_tolerance)
+            if info.inputs.len() == 2 {
+                "has a determinant of at most"
+            } else {
+                "has a pivot at most"
+            },
+            shortest_in(prec.round(law.config().pivot_tolerance), prec),
+            if info.inputs.len() == 2 {
+                "the square of its largest entry"
+            } else {
+                "its largest entry"
+            },
+            if info.deployment.is_some() {
+                " or outside (3, below)"
+            } else {
+                ""
+            }
         ),
     );
+    if let Some(d) = &info.deployment {
+        deployment_lines(&mut out, d, names.control, prec);
+    }
     para(
         &mut out,
         &format!(
@@ -90,17 +111,72 @@ pub(crate) fn header_lines(law: &LoweredLaw, file: &str, names: &FnNames) -> Vec
             names.certificate, names.eta
         ),
     );
+    if prec == Precision::Single {
+        para(
+            &mut out,
+            "Single precision: every value is a float (f32) and every operation is \
+             rounded to float; each constant is the exact rational rounded once to the \
+             nearest float. The results differ from the double-precision law by \
+             rounding only.",
+        );
+    }
     // Only C compilers have a fast-math mode that can drop NaN checks.
     let is_c = file.ends_with(".c") || file.ends_with(".h");
     if is_c {
         para(
             &mut out,
-            "Compiler flags: tested with -O2 and with -O3 -ffast-math. Finiteness is \
-         tested on the bits of each double, so -ffast-math does not remove the \
+            &format!(
+                "Compiler flags: tested with -O2 and with -O3 -ffast-math. Finiteness is \
+         tested on the bits of each {}, so -ffast-math does not remove the \
          non-finite status; it may reorder arithmetic and change the last bits of u.",
+                prec.c_type()
+            ),
         );
     }
     out
+}
+
+/// What the deployment promises, and how the control function checks it.
+fn deployment_lines(out: &mut Vec<String>, d: &Deployment, control: &str, prec: Precision) {
+    out.extend(wrap(
+        &format!(
+            "Certified set: Psi(x) >= c with c = {} exactly; the code compares with {} \
+             (c rounded down to a {}). {control}(x, u) returns outside (3) when \
+             Psi(x) is below it: u is computed and set as for ok, but nothing is proven \
+             from that state. Singular (1) and non-finite (2), also for a non-finite \
+             Psi(x), take precedence and zero u.",
+            d.level,
+            shortest_in(d.level_in(prec), prec),
+            prec.c_type()
+        ),
+        WIDTH,
+    ));
+    out.extend(wrap(
+        &format!(
+            "Proven from every state of the certified set: the target is reached within {} \
+             time units, and the inputs stay within these bounds:",
+            shortest(d.reach_time_bound)
+        ),
+        WIDTH,
+    ));
+    for (k, b) in d.input_bounds.iter().enumerate() {
+        let limit = match b.limit {
+            Some((lo, hi)) => format!("declared limit [{}, {}]", shortest(lo), shortest(hi)),
+            None => "no declared limit".to_string(),
+        };
+        out.push(format!(
+            "  |u[{k}]| = |{}| <= {} ({limit})",
+            clean(&b.input),
+            shortest(b.bound)
+        ));
+    }
+    out.push(match &d.clearance {
+        Some(c) => format!(
+            "Clearance from the singular set: {}.",
+            clean(c).trim_end_matches('.')
+        ),
+        None => "Clearance from the singular set: not stated.".to_string(),
+    });
 }
 
 fn numbered(array: &str, names: &[String]) -> Vec<String> {

@@ -14,6 +14,8 @@
 
 mod builder;
 mod c;
+mod casadi;
+mod deployment;
 mod error;
 mod fits;
 mod formatter;
@@ -22,6 +24,7 @@ mod law;
 mod lower;
 mod lowered;
 mod polyeval;
+mod precision;
 mod program;
 mod render;
 mod round;
@@ -30,13 +33,16 @@ mod solve;
 pub mod timing;
 mod write;
 
+pub use casadi::emit_casadi;
+pub use deployment::{Deployment, InputBound, q_to_f64_down};
 pub use error::CodegenError;
 pub use law::{Certification, ControlLaw, sanitise_ident};
 pub use lower::lower;
 pub use lowered::{Config, LawInfo, LoweredLaw, Scratch, Status};
 pub use polyeval::PolyStrategy;
+pub use precision::Precision;
 pub use program::{BinOp, Func, Inst, OpCounts, Program, Reg};
-pub use round::{f64_to_q, q_to_f64};
+pub use round::{f64_to_q, q_to_f32, q_to_f64};
 pub use solve::PIVOT_TOLERANCE;
 pub use write::{Lang, sources, write_lowered, write_sources};
 

@@ -5,12 +5,14 @@ use rasp_cas::Id;
 use rasp_poly::Poly;
 
 use crate::builder::Builder;
+use crate::deployment::Deployment;
 use crate::error::CodegenError;
 use crate::law::{Certification, ControlLaw};
 use crate::lower::CasLowerer;
 use crate::polyeval::{PolyStrategy, lower_polys};
+use crate::precision::Precision;
 use crate::program::{Program, Reg};
-use crate::solve::{PIVOT_TOLERANCE, solve};
+use crate::solve::{PIVOT_TOLERANCE, Solved, solve};
 
 /// Outcome of one evaluation of the control law (the C status codes).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -21,15 +23,19 @@ pub enum Status {
     Singular,
     /// A state, an intermediate result or the input is NaN or infinite (C: 2).
     NonFinite,
+    /// `u` holds the control input, but `Psi(x)` is below the deployment's
+    /// level, so the state is outside the certified set (C: 3).
+    Outside,
 }
 
 impl Status {
-    /// The C return code: 0, 1 or 2.
+    /// The C return code: 0, 1, 2 or 3.
     pub fn code(self) -> i32 {
         match self {
             Status::Ok => 0,
             Status::Singular => 1,
             Status::NonFinite => 2,
+            Status::Outside => 3,
         }
     }
 }
@@ -41,6 +47,8 @@ pub struct Config {
     pub poly: PolyStrategy,
     /// Relative pivot threshold of the solve.
     pub pivot_tolerance: f64,
+    /// The floating-point type of the generated code and the interpreter.
+    pub precision: Precision,
 }
 
 impl Default for Config {
@@ -48,6 +56,7 @@ impl Default for Config {
         Config {
             poly: PolyStrategy::default(),
             pivot_tolerance: PIVOT_TOLERANCE,
+            precision: Precision::Double,
         }
     }
 }
@@ -76,6 +85,9 @@ pub struct LawInfo {
     /// Short definitions of the chain coordinates in the states, where they
     /// fit on a line (`None` for long ones).
     pub eta_text: Vec<Option<String>>,
+    /// The certified level set and what is proven on it; when set, the
+    /// control function also checks `Psi(x)` against the level (status 3).
+    pub deployment: Option<Deployment>,
 }
 
 /// The control law as three programs over the states: the control program
@@ -84,6 +96,8 @@ pub struct LawInfo {
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoweredLaw {
     info: LawInfo,
+    /// The deployment's level rounded down, kept for the interpreter.
+    level: Option<f64>,
     config: Config,
     control: Program,
     certificate: Program,
@@ -110,7 +124,7 @@ impl LoweredLaw {
     /// Lowers `law`.
     pub fn with_config(law: &ControlLaw, config: Config) -> Result<LoweredLaw, CodegenError> {
         law.validate()?;
-        crate::fits::check_constants(law)?;
+        crate::fits::check_constants(law, config.precision)?;
         let tol = config.pivot_tolerance;
         if !(tol.is_finite() && (0.0..1.0).contains(&tol)) {
             return Err(CodegenError::PivotTolerance(tol));
@@ -121,7 +135,7 @@ impl LoweredLaw {
         // Control: eta, v(eta), A, alpha in one program so that they share
         // every common subexpression.
         let a_ids: Vec<Id> = law.a.iter().flatten().copied().collect();
-        let mut b = Builder::new(nx);
+        let mut b = Builder::with_precision(nx, config.precision);
         let mut low = CasLowerer::new(law.cas, &states);
         let all: Vec<Id> = law
             .eta
@@ -140,14 +154,14 @@ impl LoweredLaw {
         let outputs: Vec<Reg> = a.iter().chain(&rhs).copied().collect();
         let control = b.finish(&outputs);
 
-        let mut b = Builder::new(nx);
+        let mut b = Builder::with_precision(nx, config.precision);
         let mut low = CasLowerer::new(law.cas, &states);
         low.prepare(&law.eta);
         let eta = lower_all(&mut low, &mut b, &law.eta)?;
         let psi = lower_polys(&mut b, &[&law.certificate], &eta, config.poly);
         let certificate = b.finish(&psi);
 
-        let mut b = Builder::new(nx);
+        let mut b = Builder::with_precision(nx, config.precision);
         let mut low = CasLowerer::new(law.cas, &states);
         low.prepare(&law.eta);
         let eta = lower_all(&mut low, &mut b, &law.eta)?;
@@ -176,9 +190,11 @@ impl LoweredLaw {
             chains: law.chains.clone(),
             eta_names: law.eta_names(),
             eta_text,
+            deployment: None,
         };
         Ok(LoweredLaw {
             info,
+            level: None,
             config,
             control,
             certificate,
@@ -195,6 +211,14 @@ impl LoweredLaw {
     /// lowering can withdraw it).
     pub fn set_certification(&mut self, certified: Certification) {
         self.info.certified = certified;
+    }
+
+    /// Sets (or clears) the certified level set the control function checks
+    /// and the headers state.
+    pub fn set_deployment(&mut self, d: Option<Deployment>) {
+        let precision = self.config.precision;
+        self.level = d.as_ref().map(|d| d.level_in(precision));
+        self.info.deployment = d;
     }
 
     /// The configuration it was lowered with.
@@ -233,8 +257,8 @@ impl LoweredLaw {
     }
 
     /// `u = A(x)^-1 (v(eta(x)) - alpha(x))`; `u` is zeroed unless the status
-    /// is `Ok`. A state or input slice of the wrong length counts as a
-    /// non-finite input.
+    /// is `Ok` or `Outside`. A state or input slice of the wrong length
+    /// counts as a non-finite input.
     pub fn control(&self, x: &[f64], u: &mut [f64]) -> Status {
         self.control_with(x, u, &mut Scratch::default())
     }
@@ -242,9 +266,20 @@ impl LoweredLaw {
     /// [`LoweredLaw::control`] with caller-provided buffers.
     pub fn control_with(&self, x: &[f64], u: &mut [f64], s: &mut Scratch) -> Status {
         let m = self.nu();
-        let status = self.control_status(x, u.len(), s);
+        let mut status = self.control_status(x, u.len(), s);
+        if status == Status::Ok
+            && let Some(level) = self.level
+        {
+            // The generated code calls its certificate function here.
+            let psi = self.certificate_with(x, s);
+            if !psi.is_finite() {
+                status = Status::NonFinite;
+            } else if psi < level {
+                status = Status::Outside;
+            }
+        }
         match status {
-            Status::Ok => u.copy_from_slice(&s.w[..m]),
+            Status::Ok | Status::Outside => u.copy_from_slice(&s.w[..m]),
             _ => u.fill(0.0),
         }
         status
@@ -252,7 +287,7 @@ impl LoweredLaw {
 
     fn control_status(&self, x: &[f64], u_len: usize, s: &mut Scratch) -> Status {
         let m = self.nu();
-        if x.len() != self.nx() || u_len != m || !all_finite(x) {
+        if x.len() != self.nx() || u_len != m || !self.state_finite(x) {
             return Status::NonFinite;
         }
         s.out.clear();
@@ -263,8 +298,11 @@ impl LoweredLaw {
         s.w.clear();
         s.w.resize(m, 0.0);
         let (a, b) = s.out.split_at_mut(m * m);
-        if !solve(a, b, m, self.config.pivot_tolerance, &mut s.w) {
-            return Status::Singular;
+        let (tol, precision) = (self.config.pivot_tolerance, self.config.precision);
+        match solve(a, b, m, tol, &mut s.w, precision) {
+            Solved::Ok => {}
+            Solved::Singular => return Status::Singular,
+            Solved::NonFinite => return Status::NonFinite,
         }
         if !all_finite(&s.w) {
             return Status::NonFinite;
@@ -274,11 +312,16 @@ impl LoweredLaw {
 
     /// `Psi(x)`; NaN for a non-finite state or a slice of the wrong length.
     pub fn certificate(&self, x: &[f64]) -> f64 {
-        if x.len() != self.nx() || !all_finite(x) {
+        self.certificate_with(x, &mut Scratch::default())
+    }
+
+    /// [`LoweredLaw::certificate`] with caller-provided buffers.
+    pub fn certificate_with(&self, x: &[f64], s: &mut Scratch) -> f64 {
+        if x.len() != self.nx() || !self.state_finite(x) {
             return f64::NAN;
         }
         let mut out = [0.0];
-        match self.certificate.eval(x, &mut out, &mut Vec::new()) {
+        match self.certificate.eval(x, &mut out, &mut s.regs) {
             Ok(()) => out[0],
             Err(_) => f64::NAN,
         }
@@ -286,13 +329,22 @@ impl LoweredLaw {
 
     /// `eta(x)` into `out`; all NaN for a non-finite state or wrong lengths.
     pub fn eta(&self, x: &[f64], out: &mut [f64]) {
-        if x.len() != self.nx() || !all_finite(x) {
+        if x.len() != self.nx() || !self.state_finite(x) {
             out.fill(f64::NAN);
             return;
         }
         if self.eta.eval(x, out, &mut Vec::new()).is_err() {
             out.fill(f64::NAN);
         }
+    }
+}
+
+impl LoweredLaw {
+    /// Whether every state is finite in the law's precision (a double
+    /// beyond the float range is infinite for single-precision code).
+    fn state_finite(&self, x: &[f64]) -> bool {
+        let p = self.config.precision;
+        x.iter().all(|&v| p.round(v).is_finite())
     }
 }
 
