@@ -72,34 +72,25 @@ impl Problem {
                 Err(e) => Err(e),
             }
         };
-        if !has_limits && holds(TOP)? != Verdict::Holds {
-            return Err(BoundError::NoClearLevel);
+        let first = holds(TOP)?;
+        if first != Verdict::Holds {
+            return self.missed(TOP * top, first, &lim, has_limits);
         }
-        let level = {
-            match holds(TOP)? {
-                Verdict::Holds => {}
-                other => {
-                    let c = round_up(TOP * top);
-                    let mut l = self.level_at(&c)?;
-                    l.miss = Some(match other {
-                        Verdict::Fails { ratio, .. } => ratio,
-                        _ => miss_of(&l.bounds, &lim),
-                    });
-                    return Ok(l);
-                }
+        let (mut lo, mut hi) = (0.0, TOP);
+        for _ in 0..BISECTIONS {
+            let mid = 0.5 * (lo + hi);
+            if holds(mid)? == Verdict::Holds {
+                hi = mid;
+            } else {
+                lo = mid;
             }
-            let (mut lo, mut hi) = (0.0, TOP);
-            for _ in 0..BISECTIONS {
-                let mid = 0.5 * (lo + hi);
-                if holds(mid)? == Verdict::Holds {
-                    hi = mid;
-                } else {
-                    lo = mid;
-                }
-            }
-            round_up(hi * top)
+        }
+        let mut l = match self.level_at(&round_up(hi * top)) {
+            Ok(l) => l,
+            // Only empty levels hold: every nonempty one tried fails.
+            Err(BoundError::EmptyLevel) => return self.missed(lo * top, holds(lo)?, &lim, has_limits),
+            Err(e) => return Err(e),
         };
-        let mut l = self.level_at(&level)?;
         // The decision at this level proved every input within its limit,
         // so the limit is itself a proven bound where the search's is looser.
         for (r, lim) in l.bounds.input_range.iter_mut().zip(&lim) {
@@ -107,6 +98,26 @@ impl Problem {
                 *r = r.meet(*lim).unwrap_or(*lim);
             }
         }
+        Ok(l)
+    }
+
+    /// The level `c` where the limits failed, with the factor they miss by;
+    /// without limits, the error that no level is clear of the singular set.
+    fn missed(
+        &self,
+        c: f64,
+        verdict: Verdict,
+        lim: &[Option<Interval>],
+        has_limits: bool,
+    ) -> Result<Level, BoundError> {
+        if !has_limits {
+            return Err(BoundError::NoClearLevel);
+        }
+        let mut l = self.level_at(&round_up(c))?;
+        l.miss = Some(match verdict {
+            Verdict::Fails { ratio, .. } => ratio,
+            _ => miss_of(&l.bounds, lim),
+        });
         Ok(l)
     }
 
