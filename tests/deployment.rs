@@ -45,10 +45,21 @@ fn declared_limits_give_a_proven_level_in_the_report_and_the_code() {
     let level = d["level_f64"].as_f64().unwrap();
     assert!(level > 0.0 && level < 1.0, "{d}");
     let b = &d["input_bounds"][0];
-    let (bound, sampled) = (b["bound"].as_f64().unwrap(), b["sampled_max"].as_f64().unwrap());
-    assert!(bound <= 2.0 && sampled <= bound && sampled > 0.9 * bound, "{b}");
+    let (bound, sampled) = (
+        b["bound"].as_f64().unwrap(),
+        b["sampled_max"].as_f64().unwrap(),
+    );
+    assert!(
+        bound <= 2.0 && sampled <= bound && sampled > 0.9 * bound,
+        "{b}"
+    );
     assert!(d["reach_time_bound"].as_f64().unwrap() > 0.0);
-    assert!(d["singularity_clearance"]["proven_lower_bound"].as_f64().unwrap() >= 1.0 - 1e-12);
+    assert!(
+        d["singularity_clearance"]["proven_lower_bound"]
+            .as_f64()
+            .unwrap()
+            >= 1.0 - 1e-12
+    );
     let share = d["coverage_of_c_psi"]["share"].as_f64().unwrap();
     assert!(share > 0.0 && share < 1.0);
     // Simulated from S_c: every trajectory within the limit and at the target.
@@ -74,7 +85,10 @@ fn limits_no_level_meets_end_with_exit_3_and_the_miss() {
     ]);
     let t = text(&o);
     assert_eq!(o.status.code(), Some(3), "{t}");
-    assert!(t.contains("the input limits hold on no level of Psi"), "{t}");
+    assert!(
+        t.contains("the input limits hold on no level of Psi"),
+        "{t}"
+    );
     assert!(t.contains("by a factor of"), "{t}");
     assert!(!dir.exists(), "a failed run writes nothing");
 }

@@ -4,6 +4,7 @@
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+use std::ops::{Add, Mul, Sub};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -217,16 +218,16 @@ impl Problem {
         while let Some(e) = heap.pop() {
             let open = (0..nobj).any(|k| !done(e.upper[k], best[k], opt.rtol));
             if !open {
-                for k in 0..nobj {
-                    closed[k] = closed[k].max(e.upper[k]);
+                for (c, u) in closed.iter_mut().zip(&e.upper) {
+                    *c = c.max(*u);
                 }
                 leaves.push(e.b);
                 continue;
             }
             if boxes >= opt.budget {
                 settled = false;
-                for k in 0..nobj {
-                    closed[k] = closed[k].max(e.upper[k]);
+                for (c, u) in closed.iter_mut().zip(&e.upper) {
+                    *c = c.max(*u);
                 }
                 leaves.push(e.b);
                 continue;

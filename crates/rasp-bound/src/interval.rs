@@ -11,6 +11,8 @@
 //! needs a Haswell target configuration and GMP/MPFR, a system build, for
 //! its elementary functions; rasp's default build needs no system packages.)
 
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
 use rasp_poly::Q;
 
 /// A closed interval `[lo, hi]`; infinite endpoints allowed, never NaN.
@@ -171,81 +173,6 @@ impl Interval {
         (Interval::new(self.lo, m), Interval::new(m, self.hi))
     }
 
-    /// `self + o`.
-    pub fn add(self, o: Interval) -> Interval {
-        if o.lo == 0.0 && o.hi == 0.0 {
-            return self;
-        }
-        if self.lo == 0.0 && self.hi == 0.0 {
-            return o;
-        }
-        Interval::new(sum_bounds(self.lo, o.lo).0, sum_bounds(self.hi, o.hi).1)
-    }
-
-    /// `self - o`.
-    pub fn sub(self, o: Interval) -> Interval {
-        Interval::new(sum_bounds(self.lo, -o.hi).0, sum_bounds(self.hi, -o.lo).1)
-    }
-
-    /// `-self` (exact).
-    pub fn neg(self) -> Interval {
-        Interval::new(-self.hi, -self.lo)
-    }
-
-    /// `self * o`, by the signs of the operands (two products in most cases).
-    pub fn mul(self, o: Interval) -> Interval {
-        let (a, b) = (self, o);
-        if (a.lo == 0.0 && a.hi == 0.0) || (b.lo == 0.0 && b.hi == 0.0) {
-            return Interval::point(0.0);
-        }
-        let (lo, hi) = if a.lo >= 0.0 {
-            if b.lo >= 0.0 {
-                (pd(a.lo, b.lo), pu(a.hi, b.hi))
-            } else if b.hi <= 0.0 {
-                (pd(a.hi, b.lo), pu(a.lo, b.hi))
-            } else {
-                (pd(a.hi, b.lo), pu(a.hi, b.hi))
-            }
-        } else if a.hi <= 0.0 {
-            if b.lo >= 0.0 {
-                (pd(a.lo, b.hi), pu(a.hi, b.lo))
-            } else if b.hi <= 0.0 {
-                (pd(a.hi, b.hi), pu(a.lo, b.lo))
-            } else {
-                (pd(a.lo, b.hi), pu(a.lo, b.lo))
-            }
-        } else if b.lo >= 0.0 {
-            (pd(a.lo, b.hi), pu(a.hi, b.hi))
-        } else if b.hi <= 0.0 {
-            (pd(a.hi, b.lo), pu(a.lo, b.lo))
-        } else {
-            (
-                pd(a.lo, b.hi).min(pd(a.hi, b.lo)),
-                pu(a.lo, b.lo).max(pu(a.hi, b.hi)),
-            )
-        };
-        Interval::new(lo, hi)
-    }
-
-    /// `self / o`; the whole line when `o` holds zero.
-    pub fn div(self, o: Interval) -> Interval {
-        if o.contains_zero() {
-            return Interval::ENTIRE;
-        }
-        let q = [
-            self.lo / o.lo,
-            self.lo / o.hi,
-            self.hi / o.lo,
-            self.hi / o.hi,
-        ];
-        if q.iter().any(|v| v.is_nan()) {
-            return Interval::ENTIRE;
-        }
-        let lo = q.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = q.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        Interval::new(down(lo), up(hi))
-    }
-
     /// `self^2`, nonnegative.
     pub fn sqr(self) -> Interval {
         let (a, b) = (self.mig(), self.mag());
@@ -322,6 +249,96 @@ impl Interval {
             lo = -1.0;
         }
         Interval::new(lo.max(-1.0), hi.min(1.0))
+    }
+}
+
+/// `self + o`.
+impl Add for Interval {
+    type Output = Interval;
+    fn add(self, o: Interval) -> Interval {
+        if o.lo == 0.0 && o.hi == 0.0 {
+            return self;
+        }
+        if self.lo == 0.0 && self.hi == 0.0 {
+            return o;
+        }
+        Interval::new(sum_bounds(self.lo, o.lo).0, sum_bounds(self.hi, o.hi).1)
+    }
+}
+
+/// `self - o`.
+impl Sub for Interval {
+    type Output = Interval;
+    fn sub(self, o: Interval) -> Interval {
+        Interval::new(sum_bounds(self.lo, -o.hi).0, sum_bounds(self.hi, -o.lo).1)
+    }
+}
+
+/// `-self` (exact).
+impl Neg for Interval {
+    type Output = Interval;
+    fn neg(self) -> Interval {
+        Interval::new(-self.hi, -self.lo)
+    }
+}
+
+/// `self * o`, by the signs of the operands (two products in most cases).
+impl Mul for Interval {
+    type Output = Interval;
+    fn mul(self, o: Interval) -> Interval {
+        let (a, b) = (self, o);
+        if (a.lo == 0.0 && a.hi == 0.0) || (b.lo == 0.0 && b.hi == 0.0) {
+            return Interval::point(0.0);
+        }
+        let (lo, hi) = if a.lo >= 0.0 {
+            if b.lo >= 0.0 {
+                (pd(a.lo, b.lo), pu(a.hi, b.hi))
+            } else if b.hi <= 0.0 {
+                (pd(a.hi, b.lo), pu(a.lo, b.hi))
+            } else {
+                (pd(a.hi, b.lo), pu(a.hi, b.hi))
+            }
+        } else if a.hi <= 0.0 {
+            if b.lo >= 0.0 {
+                (pd(a.lo, b.hi), pu(a.hi, b.lo))
+            } else if b.hi <= 0.0 {
+                (pd(a.hi, b.hi), pu(a.lo, b.lo))
+            } else {
+                (pd(a.lo, b.hi), pu(a.lo, b.lo))
+            }
+        } else if b.lo >= 0.0 {
+            (pd(a.lo, b.hi), pu(a.hi, b.hi))
+        } else if b.hi <= 0.0 {
+            (pd(a.hi, b.lo), pu(a.lo, b.lo))
+        } else {
+            (
+                pd(a.lo, b.hi).min(pd(a.hi, b.lo)),
+                pu(a.lo, b.lo).max(pu(a.hi, b.hi)),
+            )
+        };
+        Interval::new(lo, hi)
+    }
+}
+
+/// `self / o`; the whole line when `o` holds zero.
+impl Div for Interval {
+    type Output = Interval;
+    fn div(self, o: Interval) -> Interval {
+        if o.contains_zero() {
+            return Interval::ENTIRE;
+        }
+        let q = [
+            self.lo / o.lo,
+            self.lo / o.hi,
+            self.hi / o.lo,
+            self.hi / o.hi,
+        ];
+        if q.iter().any(|v| v.is_nan()) {
+            return Interval::ENTIRE;
+        }
+        let lo = q.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = q.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Interval::new(down(lo), up(hi))
     }
 }
 

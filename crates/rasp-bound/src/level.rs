@@ -5,6 +5,7 @@
 use num_bigint::BigInt;
 use num_traits::{One, ToPrimitive};
 use rasp_poly::Q;
+use std::ops::Div;
 
 use crate::branch::{Bounds, SearchOptions, Verdict};
 use crate::error::BoundError;
@@ -88,7 +89,9 @@ impl Problem {
         let mut l = match self.level_at(&round_up(hi * top)) {
             Ok(l) => l,
             // Only empty levels hold: every nonempty one tried fails.
-            Err(BoundError::EmptyLevel) => return self.missed(lo * top, holds(lo)?, &lim, has_limits),
+            Err(BoundError::EmptyLevel) => {
+                return self.missed(lo * top, holds(lo)?, &lim, has_limits);
+            }
             Err(e) => return Err(e),
         };
         // The decision at this level proved every input within its limit,

@@ -161,7 +161,7 @@ impl Problem {
             for (l, e) in errs.iter().enumerate() {
                 let mu = d.mu[i][l].clone();
                 let half = Q::from_integer(1.into()) / (Q::from_integer(2.into()) * &mu);
-                psi_check = &psi_check - &(&e.pow(2)).scale(&half);
+                psi_check = &psi_check - &e.pow(2).scale(&half);
                 virtuals.push((i, l + 1, b.k[i][l].clone(), mu));
             }
         }

@@ -9,6 +9,7 @@
 //! subdivision of the other states.
 
 use rasp_poly::{Poly, Q};
+use std::ops::{Add, Div, Mul, Neg, Sub};
 
 use crate::error::BoundError;
 use crate::interval::Interval;

@@ -1,6 +1,7 @@
 //! Interval Gaussian elimination for the small square systems `A u = b`.
 
 use crate::interval::Interval;
+use std::ops::{Div, Mul, Neg, Sub};
 
 /// Encloses the solutions `u` of `A u = b` for every `A`, `b` in the boxes
 /// (`a` row-major, `n` by `n`) and the determinant; `None` when a pivot
@@ -26,11 +27,12 @@ pub fn solve(a: &[Interval], b: &[Interval], n: usize) -> Option<(Vec<Interval>,
         }
         let piv = m[col][col];
         det = det.mul(piv);
-        for r in col + 1..n {
-            let f = m[r][col].div(piv);
-            for k in col + 1..=n {
-                let t = f.mul(m[col][k]);
-                m[r][k] = m[r][k].sub(t);
+        let (top, rest) = m.split_at_mut(col + 1);
+        let prow = &top[col];
+        for row in rest {
+            let f = row[col].div(piv);
+            for (x, p) in row[col + 1..].iter_mut().zip(&prow[col + 1..]) {
+                *x = x.sub(f.mul(*p));
             }
         }
     }
@@ -67,10 +69,12 @@ pub fn solve_f64(a: &[f64], b: &[f64], n: usize) -> Option<(Vec<f64>, f64)> {
         }
         let piv = m[col][col];
         det *= piv;
-        for r in col + 1..n {
-            let f = m[r][col] / piv;
-            for k in col + 1..=n {
-                m[r][k] -= f * m[col][k];
+        let (top, rest) = m.split_at_mut(col + 1);
+        let prow = &top[col];
+        for row in rest {
+            let f = row[col] / piv;
+            for (x, p) in row[col + 1..].iter_mut().zip(&prow[col + 1..]) {
+                *x -= f * p;
             }
         }
     }

@@ -4,6 +4,7 @@
 //! folded in floating point.
 
 use std::collections::HashMap;
+use std::ops::{Add, Div, Mul, Neg, Sub};
 
 use rasp_cas::{Cas, Fun, Id, Node};
 use rasp_poly::{Poly, Q};

@@ -21,14 +21,26 @@ pub const SAMPLE_SEED: u64 = 20261216;
 /// Box states drawn for the share of `C_Psi` that `S_c` keeps.
 const COVERAGE_DRAWS: u64 = 200_000;
 
+/// One input on the certified level set.
+#[derive(Clone, Debug)]
+pub struct InputReport {
+    /// The input's name.
+    pub name: String,
+    /// The declared limit.
+    pub limit: Option<(f64, f64)>,
+    /// Proven bound of `|u_i|`.
+    pub bound: f64,
+    /// Largest `|u_i|` at the sampled states (generated-code arithmetic).
+    pub sampled: f64,
+}
+
 /// What the generated code states about the level (issue 13).
 #[derive(Clone, Debug)]
 pub struct Deployed {
     /// The proven level and bounds.
     pub level: Level,
-    /// Per input: the declared limit, the proven bound of `|u_i|` and the
-    /// largest `|u_i|` at the sampled states (generated-code arithmetic).
-    pub inputs: Vec<(String, Option<(f64, f64)>, f64, f64)>,
+    /// Per input: its limit, proven bound and sampled maximum.
+    pub inputs: Vec<InputReport>,
     /// States sampled uniformly from `S_c \ Xr`.
     pub states: Vec<Vec<f64>>,
 }
@@ -43,10 +55,10 @@ impl Deployed {
             input_bounds: self
                 .inputs
                 .iter()
-                .map(|(name, limit, bound, _)| rasp_codegen::InputBound {
-                    input: name.clone(),
-                    limit: *limit,
-                    bound: *bound,
+                .map(|i| rasp_codegen::InputBound {
+                    input: i.name.clone(),
+                    limit: i.limit,
+                    bound: i.bound,
                 })
                 .collect(),
             clearance: Some(format!(
@@ -99,28 +111,24 @@ pub fn analyse(run: &mut Run, closed: &Loop, cfg: Option<&SimConfig>) -> Option<
             })
         })
         .collect();
-    let inputs: Vec<(String, Option<(f64, f64)>, f64, f64)> = (0..problem.nu())
-        .map(|i| {
-            let s = sampled[i].max(level.bounds.abs_sampled(i));
-            (
-                problem.input_names()[i].clone(),
-                lim_f[i],
-                level.bounds.abs_bound(i),
-                s,
-            )
+    let inputs: Vec<InputReport> = (0..problem.nu())
+        .map(|i| InputReport {
+            name: problem.input_names()[i].clone(),
+            limit: lim_f[i],
+            bound: level.bounds.abs_bound(i),
+            sampled: sampled[i].max(level.bounds.abs_sampled(i)),
         })
         .collect();
     let coverage = cfg.map(|c| coverage(closed, c, level.level.to_f64().unwrap_or(f64::NAN)));
     run.report["deployment"] = report(&problem, &level, &inputs, coverage, states.len(), seconds);
     // A sampled input above its proven bound would be a defect of the proof
     // or of the generated arithmetic: never certify past it.
-    if let Some((name, _, bound, s)) = inputs.iter().find(|i| i.3 > i.2 * (1.0 + 1e-9)) {
-        revoke(
-            run,
-            format!(
-                "input {name} reaches {s:.6e} at a sampled state of S_c, above its proven bound {bound:.6e}"
-            ),
+    if let Some(i) = inputs.iter().find(|i| i.sampled > i.bound * (1.0 + 1e-9)) {
+        let why = format!(
+            "input {} reaches {:.6e} at a sampled state of S_c, above its proven bound {:.6e}",
+            i.name, i.sampled, i.bound
         );
+        revoke(run, why);
         return None;
     }
     if let Some(miss) = level.miss {
@@ -185,7 +193,7 @@ fn coverage(closed: &Loop, cfg: &SimConfig, c: f64) -> Value {
 fn report(
     p: &Problem,
     l: &Level,
-    inputs: &[(String, Option<(f64, f64)>, f64, f64)],
+    inputs: &[InputReport],
     coverage: Option<Value>,
     sampled_states: usize,
     seconds: f64,
@@ -196,12 +204,12 @@ fn report(
         "level_f64": l.level.to_f64(),
         "reach_time_bound": l.reach_time_bound,
         "psi_max_bound": l.region.psi_max,
-        "input_bounds": inputs.iter().map(|(name, limit, bound, sampled)| json!({
-            "input": name,
-            "limit": limit.map(|(a, b)| [a, b]),
-            "bound": bound,
-            "sampled_max": sampled,
-            "ratio": bound / sampled,
+        "input_bounds": inputs.iter().map(|i| json!({
+            "input": i.name,
+            "limit": i.limit.map(|(a, b)| [a, b]),
+            "bound": i.bound,
+            "sampled_max": i.sampled,
+            "ratio": i.bound / i.sampled,
         })).collect::<Vec<_>>(),
         "singularity_clearance": {
             "quantity": "|det A(x)|",

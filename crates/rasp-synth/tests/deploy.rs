@@ -89,57 +89,40 @@ fn example(name: &str) -> rasp_synth::Synthesis {
     synthesize(&model, &SynthConfig::default()).unwrap()
 }
 
+/// mixed13 (the shipped example whose bound search settles fastest): the
+/// proven bounds are at least every `|u_i|` at 100,000 states drawn from
+/// `S_c` minus the target, evaluated independently of the bound engine by
+/// the CAS's own f64 evaluator of the controller's `u(x)`.
 #[test]
-fn probe() {
-    for name in std::env::var("PROBE")
-        .unwrap_or_default()
-        .split(',')
-        .filter(|s| !s.is_empty())
-    {
-        let mut s = example(name);
-        let limits = vec![None; s.analysis.system.inputs.len()];
-        let t0 = std::time::Instant::now();
-        let p = bound_problem(&mut s).unwrap().unwrap();
-        eprintln!("{name}: kinds {:?} tape {}", p.kinds(), p.tape_len());
-        if let Ok(c) = std::env::var("LEVEL") {
-            let c = rasp_poly::q_parse(&c).unwrap();
-            let t = std::time::Instant::now();
-            let r = p.region(&c).unwrap();
-            eprintln!("{name}: region {:.2?}", t.elapsed());
-            let t = std::time::Instant::now();
-            let lim: Vec<Option<rasp_bound::Interval>> = vec![None; p.nu()];
-            let v = p.decide(&r, &lim, rasp_bound::DECISION_BUDGET);
-            eprintln!("{name}: decide {:.2?} {v:?}", t.elapsed());
-            let t = std::time::Instant::now();
-            let b = p.bounds(&r, rasp_bound::SearchOptions::default());
-            eprintln!(
-                "{name}: bounds {:.2?} {:?} {:?}",
-                t.elapsed(),
-                b.input_range,
-                b.input_sampled
-            );
-            continue;
+fn proven_bounds_hold_at_sampled_states_of_the_level_set() {
+    let mut s = example("mixed13");
+    assert!(s.certified);
+    let p = bound_problem(&mut s).unwrap().unwrap();
+    let limits = vec![None; p.nu()];
+    let l = p.choose_level(&limits).unwrap();
+    let states = p.sample(&l.region, &l.bounds, 100_000, 7);
+    assert_eq!(states.len(), 100_000);
+    let ctrl = s.controller.as_ref().unwrap();
+    let xs = s.analysis.system.states.clone();
+    let mut worst = vec![0.0f64; p.nu()];
+    for x in &states {
+        let point: Vec<_> = xs.iter().copied().zip(x.iter().copied()).collect();
+        let u = s.cas.eval_f64(&ctrl.u, &point);
+        for (w, v) in worst.iter_mut().zip(&u) {
+            *w = w.max(v.abs());
         }
-        let l = p.choose_level(&limits);
-        eprintln!("{name}: {:.2?}", t0.elapsed());
-        match l {
-            Ok(l) => {
-                eprintln!(
-                    "  level {} T {:.3} x {:?}",
-                    l.level, l.reach_time_bound, l.region.x
-                );
-                for i in 0..p.nu() {
-                    eprintln!(
-                        "  u{i}: bound {:?} sampled {:?}",
-                        l.bounds.input_range[i], l.bounds.input_sampled[i]
-                    );
-                }
-                eprintln!(
-                    "  det >= {:.4e} (sampled {:.4e}) boxes {} settled {}",
-                    l.bounds.det_lower, l.bounds.det_sampled, l.bounds.boxes, l.bounds.settled
-                );
-            }
-            Err(e) => eprintln!("  error {e}"),
-        }
+        let psi = s.cas.eval_f64(&[ctrl.certificate], &point)[0];
+        assert!(
+            psi >= l.level.to_f64().unwrap() * (1.0 - 1e-9),
+            "a sample outside S_c"
+        );
+    }
+    for (i, w) in worst.iter().enumerate() {
+        let b = l.bounds.abs_bound(i);
+        assert!(*w <= b, "u{i}: sampled {w} above the proven {b}");
+        assert!(
+            *w >= b / 1.5,
+            "u{i}: proven {b} more than 1.5 x the sampled {w}"
+        );
     }
 }
