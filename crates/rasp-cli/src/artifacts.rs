@@ -165,18 +165,9 @@ pub fn sim_config(
 }
 
 /// Simulates, and plots into `outputs` when given.
+/// Initial states, when given, are used as they are (the certified level
+/// set's); the trajectories whose inputs leave the model's limits are counted.
 pub fn simulate_and_plot(
-    run: &Run,
-    closed: &Loop,
-    cfg: &SimConfig,
-    outputs: Option<&Outputs>,
-) -> std::io::Result<(Summary, serde_json::Value)> {
-    simulate_and_plot_from(run, closed, cfg, outputs, None)
-}
-
-/// [`simulate_and_plot`] from given initial states (the certified level
-/// set's), counting the trajectories whose inputs leave the model's limits.
-pub fn simulate_and_plot_from(
     run: &Run,
     closed: &Loop,
     cfg: &SimConfig,
@@ -386,7 +377,7 @@ pub fn write_artifacts(run: &mut Run, outputs: &Outputs, args: &SynthArgs) -> st
     let cfg_all = cfg.clone();
     if let Some(cfg) = cfg.filter(|_| !args.no_simulate) {
         let initial = deployed.as_ref().map(|d| d.initial_states(cfg.samples));
-        let (summary, json) = simulate_and_plot_from(run, &closed, &cfg, Some(outputs), initial)?;
+        let (summary, json) = simulate_and_plot(run, &closed, &cfg, Some(outputs), initial)?;
         run.report["simulation"] = json;
         // No drawn state in the certified set is no evidence either way; the
         // report says so, and the proof stands.

@@ -137,6 +137,12 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
         no_controller(&run);
         return ExitCode::from(EXIT_UNCERTIFIED);
     };
+    // With declared input limits the trajectories start in the certified
+    // level set S_c, where the limits are proven.
+    let initial = crate::deployment::wanted(&run, false)
+        .then(|| crate::deployment::analyse(&mut run, &closed, Some(&cfg)))
+        .flatten()
+        .map(|d| d.initial_states(cfg.samples));
     let result = (|| -> Result<_, String> {
         // Plots only with -o, collected so that a failed run writes nothing.
         let outputs = args
@@ -145,9 +151,11 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
             .map(Outputs::new)
             .transpose()
             .map_err(|e| e.to_string())?;
-        let (summary, json) =
-            simulate_and_plot(&run, &closed, &cfg, outputs.as_ref()).map_err(|e| e.to_string())?;
-        let ok = run.synthesis.certified && clean(&summary);
+        let (summary, json) = simulate_and_plot(&run, &closed, &cfg, outputs.as_ref(), initial)
+            .map_err(|e| e.to_string())?;
+        let ok = run.synthesis.certified
+            && clean(&summary)
+            && json["limit_violations"].as_u64().unwrap_or(0) == 0;
         if let Some(outputs) = outputs.filter(|_| ok || args.allow_uncertified) {
             outputs
                 .write(
@@ -191,6 +199,7 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
             "certificate_violations",
             "min_psi_margin",
             "max_abs_u",
+            "limit_violations",
             "mean_time_to_target",
         ] {
             println!("  {k:<24} {}", get(k));
