@@ -224,7 +224,9 @@ impl SosProgram {
     ) -> Result<Certificate, NumericalOnly> {
         if matches!(
             sol.status,
-            Status::PrimalInfeasible { .. } | Status::DualInfeasible { .. }
+            Status::PrimalInfeasible { .. }
+                | Status::DualInfeasible { .. }
+                | Status::NoStrictSolution
         ) {
             return Err(NumericalOnly::NotSolved(sol.status));
         }

@@ -48,5 +48,7 @@ pub use error::SosError;
 pub use expr::{LinExpr, LinPoly, Var};
 pub use program::{GramId, PolyVar, SProcedure, ScalarKind, Sense, SosId, SosProgram, SosVar};
 pub use rasp_poly::{Poly, Q};
-pub use solution::{SdpSize, Solution, Status};
-pub use solve::{Margin, Progress, ProgressEvent, SdpForm, SolveOptions};
+pub use solution::{Attempt, SdpSize, Solution, Status};
+pub use solve::{
+    DirectSolver, FAER_FROM_SIDE, Margin, Progress, ProgressEvent, SdpForm, SolveOptions,
+};

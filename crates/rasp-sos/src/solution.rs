@@ -2,7 +2,7 @@
 
 use crate::expr::{LinPoly, Var};
 use crate::program::{GramId, SosId, SosProgram};
-use crate::solve::SdpForm;
+use crate::solve::{DirectSolver, SdpForm};
 use crate::standard::StandardForm;
 use std::time::Duration;
 
@@ -32,6 +32,10 @@ pub enum Status {
     InsufficientProgress,
     /// Clarabel reported a numerical error.
     NumericalError,
+    /// A margin solve finished, but its best margin is not positive: no
+    /// strictly feasible point (the program may be infeasible or only
+    /// feasible on the boundary).
+    NoStrictSolution,
 }
 
 impl std::fmt::Display for Status {
@@ -56,6 +60,10 @@ impl std::fmt::Display for Status {
             Status::MaxTime => write!(f, "time limit reached"),
             Status::InsufficientProgress => write!(f, "the solver stopped making progress"),
             Status::NumericalError => write!(f, "the solver reported a numerical error"),
+            Status::NoStrictSolution => write!(
+                f,
+                "no strictly feasible solution (the best margin is not positive)"
+            ),
         }
     }
 }
@@ -96,20 +104,46 @@ impl std::fmt::Display for SdpSize {
     }
 }
 
-/// Values and diagnostics of a solve.
-#[derive(Clone, Debug)]
-pub struct Solution {
-    /// What Clarabel concluded.
-    pub status: Status,
-    /// Clarabel's own status, or why it was not run.
+/// One Clarabel run of a solve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Attempt {
+    /// Embedding handed to Clarabel.
+    pub form: SdpForm,
+    /// Direct solver used (never [`DirectSolver::Auto`]).
+    pub solver: DirectSolver,
+    /// What Clarabel concluded; `None` when it failed (panicked or rejected the data).
+    pub status: Option<Status>,
+    /// Clarabel's own status, or its error.
     pub clarabel_status: String,
     /// Interior-point iterations.
     pub iterations: u32,
+    /// Clarabel's set-up (embedding and factorisation set-up).
+    pub setup_time: Duration,
+    /// Clarabel's iterations.
+    pub solve_time: Duration,
+}
+
+/// Values and diagnostics of a solve.
+#[derive(Clone, Debug)]
+pub struct Solution {
+    /// What the solve concluded (from the attempt [`Solution::answered_by`]).
+    pub status: Status,
+    /// Every Clarabel run, in order (retries after numerical trouble included).
+    pub attempts: Vec<Attempt>,
+    /// Index in [`Solution::attempts`] of the run whose answer this is
+    /// (`None` when Clarabel was not run).
+    pub answered_by: Option<usize>,
+    /// Clarabel's own status, or why it was not run.
+    pub clarabel_status: String,
+    /// Interior-point iterations, over all attempts.
+    pub iterations: u32,
     /// Value of every decision variable, indexed by [`Var::index`].
     pub values: Vec<f64>,
-    /// Value of the caller's objective at `values`, if one was set.
+    /// Value of the caller's objective at `values`, when one was set and the
+    /// status is solved ([`Status::is_solved`]); never set otherwise.
     pub objective: Option<f64>,
-    /// The margin `t` when the margin objective was used.
+    /// The best margin `t` when the margin objective was used (also when it
+    /// is not positive, [`Status::NoStrictSolution`]).
     pub margin: Option<f64>,
     /// Gram matrix of every SOS constraint, in [`SosId`] order.
     pub sos_grams: Vec<Vec<Vec<f64>>>,
@@ -117,11 +151,11 @@ pub struct Solution {
     pub var_grams: Vec<Vec<Vec<f64>>>,
     /// Per SOS constraint: largest coefficient of `p - m^T G m`.
     pub residuals: Vec<f64>,
-    /// Building the SDP and Clarabel's set-up.
+    /// Building the SDP and Clarabel's set-up, over all attempts.
     pub setup_time: Duration,
-    /// Clarabel's iterations.
+    /// Clarabel's iterations, over all attempts.
     pub solve_time: Duration,
-    /// Size of the SDP.
+    /// Size of the SDP of the answering attempt.
     pub size: SdpSize,
 }
 
@@ -135,6 +169,8 @@ impl Solution {
     ) -> Solution {
         Solution {
             status,
+            attempts: Vec::new(),
+            answered_by: None,
             clarabel_status: why,
             iterations: 0,
             values: vec![f64::NAN; prog.vars.len()],
@@ -181,9 +217,15 @@ impl Solution {
             .zip(&sos_grams)
             .map(|(c, g)| gram_residual(&c.p, &c.basis, g, &values))
             .collect();
-        let objective = prog.objective.as_ref().map(|(_, e)| e.eval_f64(&values));
+        let objective = prog
+            .objective
+            .as_ref()
+            .filter(|_| status.is_solved())
+            .map(|(_, e)| e.eval_f64(&values));
         Solution {
             status,
+            attempts: Vec::new(),
+            answered_by: None,
             clarabel_status,
             iterations,
             objective,
@@ -196,6 +238,11 @@ impl Solution {
             solve_time,
             size,
         }
+    }
+
+    /// The attempt whose answer this is.
+    pub fn answer(&self) -> Option<&Attempt> {
+        self.answered_by.and_then(|k| self.attempts.get(k))
     }
 
     /// Value of one decision variable (NaN for a foreign one).

@@ -15,7 +15,7 @@
 
 use crate::error::SosError;
 use crate::program::SosProgram;
-use crate::solution::{SdpSize, Solution, Status};
+use crate::solution::{Attempt, SdpSize, Solution, Status};
 use crate::standard::StandardForm;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -33,6 +33,59 @@ pub enum SdpForm {
     /// The program is Clarabel's dual problem (moment form); smaller, and the default.
     #[default]
     Image,
+}
+
+/// Which sparse LDL^T factorisation Clarabel uses for its KKT systems.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
+pub enum DirectSolver {
+    /// Chosen per program by [`DirectSolver::resolve`] (measured rule, see the README).
+    #[default]
+    Auto,
+    /// Clarabel's QDLDL (simplicial, single-threaded).
+    Qdldl,
+    /// faer's supernodal LDL^T (multithreaded dense kernels).
+    Faer,
+}
+
+/// Largest Gram side from which [`DirectSolver::Auto`] picks faer; measured
+/// on the `sos_table` problems (README, "SOS library").
+pub const FAER_FROM_SIDE: usize = 40;
+
+impl DirectSolver {
+    /// The concrete solver for a program whose largest PSD block has side `side`.
+    pub fn resolve(self, side: usize) -> DirectSolver {
+        match self {
+            DirectSolver::Auto if side >= FAER_FROM_SIDE => DirectSolver::Faer,
+            DirectSolver::Auto => DirectSolver::Qdldl,
+            s => s,
+        }
+    }
+
+    /// The other concrete solver (a retry's choice).
+    pub fn other(self) -> DirectSolver {
+        match self {
+            DirectSolver::Faer => DirectSolver::Qdldl,
+            _ => DirectSolver::Faer,
+        }
+    }
+
+    fn clarabel_name(self) -> &'static str {
+        match self {
+            DirectSolver::Faer => "faer",
+            DirectSolver::Qdldl => "qdldl",
+            DirectSolver::Auto => "auto",
+        }
+    }
+}
+
+impl SdpForm {
+    /// The other embedding.
+    pub fn other(self) -> SdpForm {
+        match self {
+            SdpForm::Image => SdpForm::Kernel,
+            SdpForm::Kernel => SdpForm::Image,
+        }
+    }
 }
 
 /// The margin objective: maximise `t` with every Gram matrix `>= t I`.
@@ -72,8 +125,14 @@ impl PartialEq for Progress {
 /// Options of [`SosProgram::solve`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolveOptions {
-    /// SDP embedding.
+    /// SDP embedding of the first attempt.
     pub form: SdpForm,
+    /// Direct solver of the first attempt.
+    pub solver: DirectSolver,
+    /// On numerical trouble (numerical error, insufficient progress, the
+    /// iteration limit, reduced accuracy) solve again in the other form and
+    /// with the other direct solver ([`Solution::attempts`]).
+    pub retry: bool,
     /// When set, the objective is replaced by maximising the margin.
     pub margin: Option<Margin>,
     /// Interior-point iteration limit.
@@ -95,6 +154,8 @@ impl Default for SolveOptions {
     fn default() -> SolveOptions {
         SolveOptions {
             form: SdpForm::default(),
+            solver: DirectSolver::default(),
+            retry: true,
             margin: None,
             max_iter: 200,
             time_limit: f64::INFINITY,
@@ -206,8 +267,146 @@ fn status_of(s: SolverStatus, swap: bool) -> Status {
     }
 }
 
+/// What one Clarabel run returned.
+struct RunOutput {
+    w: Vec<f64>,
+    status: Status,
+    clarabel_status: String,
+    iterations: u32,
+    setup_time: Duration,
+    solve_time: Duration,
+}
+
+fn sdp_size(sf: &StandardForm, form: SdpForm) -> SdpSize {
+    SdpSize {
+        form,
+        clarabel_columns: match form {
+            SdpForm::Kernel => sf.layout.dim,
+            SdpForm::Image => sf.rows.len(),
+        },
+        clarabel_rows: match form {
+            SdpForm::Kernel => sf.rows.len() + sf.layout.dim - sf.layout.n_free,
+            SdpForm::Image => sf.layout.dim,
+        },
+        psd_sides: sf.layout.blocks.iter().map(|&(_, n)| n).collect(),
+    }
+}
+
+/// A status another attempt may improve on.
+fn needs_retry(s: Status) -> bool {
+    matches!(
+        s,
+        Status::NumericalError
+            | Status::InsufficientProgress
+            | Status::MaxIterations
+            | Status::AlmostSolved
+            | Status::PrimalInfeasible {
+                reduced_accuracy: true
+            }
+            | Status::DualInfeasible {
+                reduced_accuracy: true
+            }
+    )
+}
+
+/// How much an answer with this status says (higher is better).
+fn rank(s: Status) -> u8 {
+    match s {
+        Status::Solved
+        | Status::PrimalInfeasible {
+            reduced_accuracy: false,
+        }
+        | Status::DualInfeasible {
+            reduced_accuracy: false,
+        } => 5,
+        Status::AlmostSolved | Status::NoStrictSolution => 4,
+        Status::PrimalInfeasible { .. } | Status::DualInfeasible { .. } => 3,
+        Status::MaxIterations => 2,
+        Status::InsufficientProgress | Status::NumericalError => 1,
+        Status::MaxTime => 0,
+    }
+}
+
+fn panic_text(panic: &(dyn std::any::Any + Send)) -> String {
+    panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "no message".into())
+}
+
+/// One Clarabel run of the standard form in one embedding with one solver.
+fn run_clarabel(
+    sf: &StandardForm,
+    form: SdpForm,
+    solver: DirectSolver,
+    opts: &SolveOptions,
+    time_limit: f64,
+) -> Result<RunOutput, SosError> {
+    let start = Instant::now();
+    let size = sdp_size(sf, form);
+    let emb = match form {
+        SdpForm::Kernel => kernel(sf),
+        SdpForm::Image => image(sf),
+    };
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(opts.verbose)
+        .max_iter(opts.max_iter)
+        .time_limit(time_limit)
+        .tol_gap_abs(opts.tol)
+        .tol_gap_rel(opts.tol)
+        .tol_feas(opts.tol)
+        .direct_solve_method(solver.clarabel_name().to_string())
+        .build()
+        .map_err(|e| SosError::Solver(e.to_string()))?;
+    if let Some(p) = &opts.progress {
+        (p.0)(ProgressEvent::Started(size.clone()));
+    }
+    let failed = |what: String| SosError::SolverFailed {
+        size: size.clone(),
+        what,
+    };
+    // A panic inside the solver must not take the caller down with it.
+    let run = std::panic::catch_unwind(AssertUnwindSafe(|| {
+        let mut clarabel = DefaultSolver::new(&emb.p, &emb.q, &emb.a, &emb.b, &emb.cones, settings)
+            .map_err(|e| failed(e.to_string()))?;
+        if let Some(p) = opts.progress.clone() {
+            clarabel.set_termination_callback(move |info: &DefaultInfo<f64>| {
+                (p.0)(ProgressEvent::Iteration(info.iterations));
+                false
+            });
+        }
+        let setup_time = start.elapsed();
+        let t0 = Instant::now();
+        clarabel.solve();
+        Ok::<_, SosError>((clarabel, setup_time, t0.elapsed()))
+    }));
+    let (clarabel, setup_time, solve_time) = match run {
+        Ok(r) => r?,
+        Err(panic) => {
+            return Err(failed(format!(
+                "Clarabel panicked ({})",
+                panic_text(panic.as_ref())
+            )));
+        }
+    };
+    let sol = &clarabel.solution;
+    Ok(RunOutput {
+        w: match form {
+            SdpForm::Kernel => sol.x.clone(),
+            SdpForm::Image => sol.z.clone(),
+        },
+        status: status_of(sol.status, form == SdpForm::Image),
+        clarabel_status: format!("{:?}", sol.status),
+        iterations: sol.iterations,
+        setup_time,
+        solve_time,
+    })
+}
+
 impl SosProgram {
-    /// Solves the program numerically with Clarabel.
+    /// Solves the program numerically with Clarabel, retrying on numerical
+    /// trouble as [`SolveOptions::retry`] says.
     pub fn solve(&self, opts: &SolveOptions) -> Result<Solution, SosError> {
         if let Some(limit) = opts.max_psd_side
             && let Some((name, side)) = self
@@ -227,18 +426,7 @@ impl SosProgram {
         } else {
             opts.form
         };
-        let size = SdpSize {
-            form,
-            clarabel_columns: match form {
-                SdpForm::Kernel => sf.layout.dim,
-                SdpForm::Image => sf.rows.len(),
-            },
-            clarabel_rows: match form {
-                SdpForm::Kernel => sf.rows.len() + sf.layout.dim - sf.layout.n_free,
-                SdpForm::Image => sf.layout.dim,
-            },
-            psd_sides: sf.layout.blocks.iter().map(|&(_, n)| n).collect(),
-        };
+        let size = sdp_size(&sf, form);
         if let Some(why) = &sf.trivially_infeasible {
             return Ok(Solution::not_run(
                 self,
@@ -250,12 +438,8 @@ impl SosProgram {
                 start.elapsed(),
             ));
         }
-        let emb = match form {
-            SdpForm::Kernel => kernel(&sf),
-            SdpForm::Image => image(&sf),
-        };
         // Clarabel indexes out of bounds on an empty problem; decide it here.
-        if emb.a.m == 0 || emb.a.n == 0 {
+        if size.clarabel_rows == 0 || size.clarabel_columns == 0 {
             let unbounded = sf.c.iter().any(|&x| x != 0.0);
             let status = if unbounded {
                 Status::DualInfeasible {
@@ -279,65 +463,92 @@ impl SosProgram {
                 Duration::ZERO,
             ));
         }
-        let settings = DefaultSettingsBuilder::default()
-            .verbose(opts.verbose)
-            .max_iter(opts.max_iter)
-            .time_limit(opts.time_limit)
-            .tol_gap_abs(opts.tol)
-            .tol_gap_rel(opts.tol)
-            .tol_feas(opts.tol)
-            .build()
-            .map_err(|e| SosError::Solver(e.to_string()))?;
-        if let Some(p) = &opts.progress {
-            (p.0)(ProgressEvent::Started(size.clone()));
+        let side = size.psd_sides.iter().copied().max().unwrap_or(0);
+        let solver = opts.solver.resolve(side);
+        let mut plan = vec![(form, solver)];
+        if opts.retry {
+            if !sf.rows.is_empty() {
+                plan.push((form.other(), solver));
+            }
+            plan.push((form, solver.other()));
+            if !sf.rows.is_empty() {
+                plan.push((form.other(), solver.other()));
+            }
         }
-        let failed = |what: String| SosError::SolverFailed {
-            size: size.clone(),
-            what,
-        };
-        // A panic inside the solver must not take the caller down with it.
-        let run = std::panic::catch_unwind(AssertUnwindSafe(|| {
-            let mut solver =
-                DefaultSolver::new(&emb.p, &emb.q, &emb.a, &emb.b, &emb.cones, settings)
-                    .map_err(|e| failed(e.to_string()))?;
-            if let Some(p) = opts.progress.clone() {
-                solver.set_termination_callback(move |info: &DefaultInfo<f64>| {
-                    (p.0)(ProgressEvent::Iteration(info.iterations));
-                    false
-                });
+        let build_time = start.elapsed();
+        let mut attempts: Vec<Attempt> = Vec::new();
+        let mut best: Option<(usize, RunOutput)> = None;
+        let mut first_error = None;
+        for (form, solver) in plan {
+            let remaining = opts.time_limit - start.elapsed().as_secs_f64();
+            if remaining <= 0.0 {
+                break;
             }
-            let setup_time = start.elapsed();
-            let t0 = Instant::now();
-            solver.solve();
-            Ok::<_, SosError>((solver, setup_time, t0.elapsed()))
-        }));
-        let (solver, setup_time, solve_time) = match run {
-            Ok(r) => r?,
-            Err(panic) => {
-                let what = panic
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| panic.downcast_ref::<String>().cloned())
-                    .unwrap_or_else(|| "no message".into());
-                return Err(failed(format!("Clarabel panicked ({what})")));
+            match run_clarabel(&sf, form, solver, opts, remaining) {
+                Ok(out) => {
+                    attempts.push(Attempt {
+                        form,
+                        solver,
+                        status: Some(out.status),
+                        clarabel_status: out.clarabel_status.clone(),
+                        iterations: out.iterations,
+                        setup_time: out.setup_time,
+                        solve_time: out.solve_time,
+                    });
+                    let done = !needs_retry(out.status);
+                    if best
+                        .as_ref()
+                        .is_none_or(|(_, b)| rank(out.status) > rank(b.status))
+                    {
+                        best = Some((attempts.len() - 1, out));
+                    }
+                    if done {
+                        break;
+                    }
+                }
+                Err(e) => {
+                    attempts.push(Attempt {
+                        form,
+                        solver,
+                        status: None,
+                        clarabel_status: e.to_string(),
+                        iterations: 0,
+                        setup_time: Duration::ZERO,
+                        solve_time: Duration::ZERO,
+                    });
+                    first_error.get_or_insert(e);
+                }
             }
+        }
+        let Some((k, out)) = best else {
+            return Err(first_error.unwrap_or_else(|| SosError::SolverFailed {
+                size,
+                what: "the time limit ran out before Clarabel was run".into(),
+            }));
         };
-        let sol = &solver.solution;
-        let w: Vec<f64> = match form {
-            SdpForm::Kernel => sol.x.clone(),
-            SdpForm::Image => sol.z.clone(),
-        };
-        let status = status_of(sol.status, form == SdpForm::Image);
-        Ok(Solution::from_w(
+        let setup_time = build_time + attempts.iter().map(|a| a.setup_time).sum::<Duration>();
+        let solve_time = attempts.iter().map(|a| a.solve_time).sum::<Duration>();
+        let iterations = attempts.iter().map(|a| a.iterations).sum();
+        let mut status = out.status;
+        if status.is_solved()
+            && let Some(t) = sf.layout.t_slot.map(|t| out.w[t])
+            && !(t > 0.0)
+        {
+            status = Status::NoStrictSolution;
+        }
+        let mut sol = Solution::from_w(
             self,
             &sf,
-            &w,
+            &out.w,
             status,
-            format!("{:?}", sol.status),
-            sol.iterations,
-            size,
+            out.clarabel_status,
+            iterations,
+            sdp_size(&sf, attempts[k].form),
             setup_time,
             solve_time,
-        ))
+        );
+        sol.attempts = attempts;
+        sol.answered_by = Some(k);
+        Ok(sol)
     }
 }
