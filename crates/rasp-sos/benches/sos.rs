@@ -5,8 +5,8 @@
 mod problems;
 
 use criterion::{BenchmarkId, Criterion, criterion_main};
-use problems::{bound_program, fixed_program, random_poly, slack_bound};
-use rasp_sos::{CertifyOptions, Margin, SdpForm, SolveOptions};
+use problems::{bound_program, fixed_program, slack_bound};
+use rasp_sos::{CertifyOptions, DirectSolver, Margin, SdpForm, SolveOptions};
 use std::time::Duration;
 
 fn bench(c: &mut Criterion) {
@@ -14,25 +14,31 @@ fn bench(c: &mut Criterion) {
     group
         .sample_size(10)
         .warm_up_time(Duration::from_millis(500));
-    for (nvars, degree) in problems::cases(4) {
-        let p = random_poly(nvars, degree, 7 + nvars as u64);
+    for case in problems::cases(4, false) {
+        let p = case.poly(7 + case.nvars() as u64);
         let (prog, gamma) = bound_program(&p);
         let basis = prog.basis_sizes()[0].1;
-        let label = format!("n{nvars}_d{degree}_basis{basis}");
+        let label = format!("{}_basis{basis}", case.label());
         group.bench_with_input(BenchmarkId::new("build", &label), &p, |b, p| {
             b.iter(|| bound_program(p))
         });
         let mut opt = 0.0;
-        for form in [SdpForm::Kernel, SdpForm::Image] {
+        for (form, solver) in [
+            (SdpForm::Kernel, DirectSolver::Qdldl),
+            (SdpForm::Image, DirectSolver::Qdldl),
+            (SdpForm::Image, DirectSolver::Faer),
+        ] {
             let opts = SolveOptions {
                 form,
+                solver,
+                retry: false,
                 ..SolveOptions::default()
             };
             if let Ok(sol) = prog.solve(&opts) {
                 opt = sol.value(gamma);
             }
             group.bench_with_input(
-                BenchmarkId::new(format!("solve_{form:?}"), &label),
+                BenchmarkId::new(format!("solve_{form:?}_{solver:?}"), &label),
                 &opts,
                 |b, opts| b.iter(|| prog.solve(opts)),
             );

@@ -8,6 +8,16 @@
 //! each coefficient residual evenly over the entries that produce it.
 //! The candidate is then handed to [`verify`], so nothing is called
 //! certified that the verifier has not re-derived.
+//!
+//! A monomial of an SOS constraint's polynomial that no pair of basis
+//! monomials produces (outside the Newton polytope's reach: `z` in
+//! `x^2 + 3 z - 7 lambda z`) must have coefficient zero, which the solver
+//! meets only to its tolerance; after rounding it is a small nonzero
+//! residual that no Gram matrix of the constraint can absorb. Such
+//! residuals are moved into the multipliers: the smallest (least-squares)
+//! exact correction of the free variables and of the SOS *variables'* Gram
+//! entries that zeroes every such coefficient and keeps every equality
+//! ([`repair_unreachable`]).
 
 use crate::certificate::{
     CertExpr, CertGram, CertLinPoly, CertPolyEq, CertScalar, CertSos, CertTerm, CertValue, CertVar,
@@ -215,6 +225,109 @@ fn repair_equalities(prog: &SosProgram, values: &mut [Q]) {
     }
 }
 
+/// Zeroes, exactly, the coefficients of SOS-constraint monomials that no
+/// pair of basis monomials produces, by the least-norm correction of the
+/// free variables and SOS-variable Gram entries (keeping every equality
+/// constraint exact). Does nothing when those coefficients are already zero,
+/// and leaves an inconsistent system for the verifier to report.
+fn repair_unreachable(prog: &SosProgram, values: &mut [Q]) {
+    let mut rows: Vec<LinExpr> = Vec::new();
+    for c in &prog.sos {
+        let reach: std::collections::HashSet<Vec<u32>> = psd::packed_entries(c.basis.len())
+            .map(|(i, j)| {
+                c.basis[i]
+                    .iter()
+                    .zip(&c.basis[j])
+                    .map(|(a, b)| a + b)
+                    .collect()
+            })
+            .collect();
+        rows.extend(
+            c.p.support()
+                .into_iter()
+                .filter(|e| !reach.contains(e))
+                .map(|e| c.p.coeff(&e)),
+        );
+    }
+    let broken = rows
+        .iter()
+        .any(|r| r.eval(values).is_some_and(|v| !v.is_zero()));
+    if !broken {
+        return;
+    }
+    rows.extend(
+        prog.scalars
+            .iter()
+            .filter(|s| s.kind == crate::program::ScalarKind::Zero)
+            .map(|s| s.expr.clone()),
+    );
+    for (_, p) in &prog.poly_eqs {
+        rows.extend(p.support().iter().map(|e| p.coeff(e)));
+    }
+    // Only variables are corrected; constants stay in the residual.
+    let mut residual = Vec::with_capacity(rows.len());
+    for r in &rows {
+        let Some(v) = r.eval(values) else { return };
+        residual.push(-v);
+    }
+    // Normal equations (A A^T) y = residual, then d = A^T y (least norm).
+    let k = rows.len();
+    let dot = |a: &LinExpr, b: &LinExpr| -> Q {
+        let mut s = Q::zero();
+        for (v, x) in &a.terms {
+            if let Some(y) = b.terms.get(v) {
+                s += x * y;
+            }
+        }
+        s
+    };
+    let mut m: Vec<Vec<Q>> = (0..k)
+        .map(|i| {
+            let mut line: Vec<Q> = (0..k).map(|j| dot(&rows[i], &rows[j])).collect();
+            line.push(residual[i].clone());
+            line
+        })
+        .collect();
+    let mut pivot_of_row = Vec::new();
+    let mut top = 0;
+    for col in 0..k {
+        let Some(p) = (top..k).find(|&i| !m[i][col].is_zero()) else {
+            continue;
+        };
+        m.swap(top, p);
+        let piv = m[top][col].clone();
+        for x in m[top].iter_mut() {
+            *x /= &piv;
+        }
+        let pivot_row = m[top].clone();
+        for (i, row) in m.iter_mut().enumerate() {
+            if i != top && !row[col].is_zero() {
+                let f = row[col].clone();
+                for (x, y) in row.iter_mut().zip(&pivot_row) {
+                    *x -= &f * y;
+                }
+            }
+        }
+        pivot_of_row.push((top, col));
+        top += 1;
+    }
+    if m[top..].iter().any(|row| !row[k].is_zero()) {
+        return;
+    }
+    let mut y = vec![Q::zero(); k];
+    for (r, col) in pivot_of_row {
+        y[col] = m[r][k].clone();
+    }
+    for (row, yi) in rows.iter().zip(&y) {
+        if yi.is_zero() {
+            continue;
+        }
+        for (v, a) in &row.terms {
+            values[v.0] += a * yi;
+        }
+    }
+}
+
 impl SosProgram {
     /// Tries to turn a numerical solution into an exact, verified certificate.
     pub fn certify(
@@ -254,6 +367,7 @@ impl SosProgram {
             values.push(q);
         }
         repair_equalities(self, &mut values);
+        repair_unreachable(self, &mut values);
         let mut sos_variables = Vec::with_capacity(self.grams.len());
         for g in &self.grams {
             let side = g.basis.len();

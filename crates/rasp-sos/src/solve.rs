@@ -49,7 +49,7 @@ pub enum DirectSolver {
 
 /// Largest Gram side from which [`DirectSolver::Auto`] picks faer; measured
 /// on the `sos_table` problems (README, "SOS library").
-pub const FAER_FROM_SIDE: usize = 40;
+pub const FAER_FROM_SIDE: usize = 24;
 
 impl DirectSolver {
     /// The concrete solver for a program whose largest PSD block has side `side`.

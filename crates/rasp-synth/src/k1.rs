@@ -307,36 +307,14 @@ fn solve_options(opts: &K1Options, margin: Option<Margin>) -> SolveOptions {
     }
 }
 
-/// Solves, and when Clarabel runs into numerical trouble (not a verdict of
-/// infeasibility) solves again in the other SDP form: the two embeddings
-/// condition differently, and one often succeeds where the other stalls.
+/// Solves; on numerical trouble (not a verdict of infeasibility)
+/// `rasp_sos` itself solves again in the other SDP form and with the other
+/// direct solver ([`rasp_sos::Solution::attempts`]).
 pub(crate) fn solve_robust(
     prog: &SosProgram,
     opts: &SolveOptions,
 ) -> Result<rasp_sos::Solution, SosError> {
-    let first = prog.solve(opts)?;
-    let trouble = matches!(
-        first.status,
-        Status::NumericalError
-            | Status::InsufficientProgress
-            | Status::MaxIterations
-            | Status::MaxTime
-    );
-    if !trouble {
-        return Ok(first);
-    }
-    let other = match opts.form {
-        SdpForm::Image => SdpForm::Kernel,
-        SdpForm::Kernel => SdpForm::Image,
-    };
-    let mut second = prog.solve(&SolveOptions {
-        form: other,
-        ..opts.clone()
-    })?;
-    second.setup_time += first.setup_time;
-    second.solve_time += first.solve_time;
-    second.iterations += first.iterations;
-    Ok(second)
+    prog.solve(opts)
 }
 
 fn infeasible(status: Status, p: &K1Problem) -> K1Verdict {
