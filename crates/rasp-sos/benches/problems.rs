@@ -134,7 +134,11 @@ pub struct Row {
     /// Building the program (Newton basis included).
     pub build: Duration,
     /// Per (form, solver) measured: set-up, solve, iterations, bound.
-    pub solves: Vec<(SdpForm, DirectSolver, Option<(Duration, Duration, u32, f64)>)>,
+    pub solves: Vec<(
+        SdpForm,
+        DirectSolver,
+        Option<(Duration, Duration, u32, f64)>,
+    )>,
     /// Set-up and solve of the margin program at a slightly lower bound (default options).
     pub margin_solve: Duration,
     /// Rounding, projection and exact verification.
@@ -210,7 +214,9 @@ pub fn measure(case: Case, seed: u64, plan: &[(SdpForm, DirectSolver)]) -> Row {
 /// rows), then the 81-monomial basis of the box `{0,1,2}^4` (625 rows) when
 /// `big` is set.
 pub fn cases(max_deg6_vars: usize, big: bool) -> Vec<Case> {
-    let mut v: Vec<Case> = (2..=6).map(|nvars| Case::Dense { nvars, degree: 4 }).collect();
+    let mut v: Vec<Case> = (2..=6)
+        .map(|nvars| Case::Dense { nvars, degree: 4 })
+        .collect();
     v.extend((2..=max_deg6_vars).map(|nvars| Case::Dense { nvars, degree: 6 }));
     if big {
         v.push(Case::Box {

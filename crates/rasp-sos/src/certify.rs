@@ -270,61 +270,15 @@ fn repair_unreachable(prog: &SosProgram, values: &mut [Q]) {
         let Some(v) = r.eval(values) else { return };
         residual.push(-v);
     }
-    // Normal equations (A A^T) y = residual, then d = A^T y (least norm).
-    let k = rows.len();
-    let dot = |a: &LinExpr, b: &LinExpr| -> Q {
-        let mut s = Q::zero();
-        for (v, x) in &a.terms {
-            if let Some(y) = b.terms.get(v) {
-                s += x * y;
-            }
-        }
-        s
-    };
-    let mut m: Vec<Vec<Q>> = (0..k)
-        .map(|i| {
-            let mut line: Vec<Q> = (0..k).map(|j| dot(&rows[i], &rows[j])).collect();
-            line.push(residual[i].clone());
-            line
-        })
+    let sparse: Vec<crate::exact::Row> = rows
+        .iter()
+        .map(|r| r.terms.iter().map(|(v, c)| (v.0, c.clone())).collect())
         .collect();
-    let mut pivot_of_row = Vec::new();
-    let mut top = 0;
-    for col in 0..k {
-        let Some(p) = (top..k).find(|&i| !m[i][col].is_zero()) else {
-            continue;
-        };
-        m.swap(top, p);
-        let piv = m[top][col].clone();
-        for x in m[top].iter_mut() {
-            *x /= &piv;
-        }
-        let pivot_row = m[top].clone();
-        for (i, row) in m.iter_mut().enumerate() {
-            if i != top && !row[col].is_zero() {
-                let f = row[col].clone();
-                for (x, y) in row.iter_mut().zip(&pivot_row) {
-                    *x -= &f * y;
-                }
-            }
-        }
-        pivot_of_row.push((top, col));
-        top += 1;
-    }
-    if m[top..].iter().any(|row| !row[k].is_zero()) {
+    let Some(d) = crate::exact::least_norm(&sparse, &residual, values.len()) else {
         return;
-    }
-    let mut y = vec![Q::zero(); k];
-    for (r, col) in pivot_of_row {
-        y[col] = m[r][k].clone();
-    }
-    for (row, yi) in rows.iter().zip(&y) {
-        if yi.is_zero() {
-            continue;
-        }
-        for (v, a) in &row.terms {
-            values[v.0] += a * yi;
-        }
+    };
+    for (x, dx) in values.iter_mut().zip(d) {
+        *x += dx;
     }
 }
 

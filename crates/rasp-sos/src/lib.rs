@@ -30,6 +30,7 @@ use rasp_lapack as _;
 mod certificate;
 mod certify;
 mod error;
+mod exact;
 mod expr;
 pub mod ldl;
 pub mod newton;

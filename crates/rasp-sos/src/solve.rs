@@ -130,9 +130,13 @@ pub struct SolveOptions {
     /// Direct solver of the first attempt.
     pub solver: DirectSolver,
     /// On numerical trouble (numerical error, insufficient progress, the
-    /// iteration limit, reduced accuracy) solve again in the other form and
+    /// iteration limit, a solver panic) solve again in the other form and
     /// with the other direct solver ([`Solution::attempts`]).
     pub retry: bool,
+    /// Also retry after an answer to Clarabel's reduced accuracy
+    /// (`AlmostSolved`, reduced-accuracy infeasibility); off by default, as
+    /// such an answer is kept and an exact certificate is checked anyway.
+    pub retry_reduced_accuracy: bool,
     /// When set, the objective is replaced by maximising the margin.
     pub margin: Option<Margin>,
     /// Interior-point iteration limit.
@@ -156,6 +160,7 @@ impl Default for SolveOptions {
             form: SdpForm::default(),
             solver: DirectSolver::default(),
             retry: true,
+            retry_reduced_accuracy: false,
             margin: None,
             max_iter: 200,
             time_limit: f64::INFINITY,
@@ -292,21 +297,20 @@ fn sdp_size(sf: &StandardForm, form: SdpForm) -> SdpSize {
     }
 }
 
-/// A status another attempt may improve on.
-fn needs_retry(s: Status) -> bool {
-    matches!(
-        s,
-        Status::NumericalError
-            | Status::InsufficientProgress
-            | Status::MaxIterations
-            | Status::AlmostSolved
-            | Status::PrimalInfeasible {
-                reduced_accuracy: true
-            }
-            | Status::DualInfeasible {
-                reduced_accuracy: true
-            }
-    )
+/// A status another attempt may improve on (reduced-accuracy answers only
+/// when `reduced` is set).
+fn needs_retry(s: Status, reduced: bool) -> bool {
+    match s {
+        Status::NumericalError | Status::InsufficientProgress | Status::MaxIterations => true,
+        Status::AlmostSolved
+        | Status::PrimalInfeasible {
+            reduced_accuracy: true,
+        }
+        | Status::DualInfeasible {
+            reduced_accuracy: true,
+        } => reduced,
+        _ => false,
+    }
 }
 
 /// How much an answer with this status says (higher is better).
@@ -495,7 +499,7 @@ impl SosProgram {
                         setup_time: out.setup_time,
                         solve_time: out.solve_time,
                     });
-                    let done = !needs_retry(out.status);
+                    let done = !needs_retry(out.status, opts.retry_reduced_accuracy);
                     if best
                         .as_ref()
                         .is_none_or(|(_, b)| rank(out.status) > rank(b.status))

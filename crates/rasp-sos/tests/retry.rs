@@ -81,6 +81,7 @@ fn chebyshev_128_is_found_after_a_retry() {
     let (prog, lead) = chebyshev_data(8);
     let tight = SolveOptions {
         tol: 1e-12,
+        retry_reduced_accuracy: true,
         ..opts(SdpForm::Kernel, DirectSolver::Qdldl, true)
     };
     let sol = prog.solve(&tight).unwrap();
