@@ -123,6 +123,9 @@ pub fn slack_bound(opt: f64) -> Q {
     q_from_f64_rounded((below * 1e4).floor() / 1e4, 10_000).unwrap_or_else(|| q_int(0))
 }
 
+/// Set-up, solve, iterations and bound of one solve.
+pub type Measured = (Duration, Duration, u32, f64);
+
 /// One line of the table.
 pub struct Row {
     /// The case.
@@ -134,11 +137,7 @@ pub struct Row {
     /// Building the program (Newton basis included).
     pub build: Duration,
     /// Per (form, solver) measured: set-up, solve, iterations, bound.
-    pub solves: Vec<(
-        SdpForm,
-        DirectSolver,
-        Option<(Duration, Duration, u32, f64)>,
-    )>,
+    pub solves: Vec<(SdpForm, DirectSolver, Option<Measured>)>,
     /// Set-up and solve of the margin program at a slightly lower bound (default options).
     pub margin_solve: Duration,
     /// Rounding, projection and exact verification.

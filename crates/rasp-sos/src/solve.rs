@@ -536,7 +536,7 @@ impl SosProgram {
         let mut status = out.status;
         if status.is_solved()
             && let Some(t) = sf.layout.t_slot.map(|t| out.w[t])
-            && !(t > 0.0)
+            && (t.is_nan() || t <= 0.0)
         {
             status = Status::NoStrictSolution;
         }
