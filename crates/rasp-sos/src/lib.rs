@@ -30,6 +30,7 @@ use rasp_lapack as _;
 mod certificate;
 mod certify;
 mod error;
+mod exact;
 mod expr;
 pub mod ldl;
 pub mod newton;
@@ -48,5 +49,7 @@ pub use error::SosError;
 pub use expr::{LinExpr, LinPoly, Var};
 pub use program::{GramId, PolyVar, SProcedure, ScalarKind, Sense, SosId, SosProgram, SosVar};
 pub use rasp_poly::{Poly, Q};
-pub use solution::{SdpSize, Solution, Status};
-pub use solve::{Margin, Progress, ProgressEvent, SdpForm, SolveOptions};
+pub use solution::{Attempt, SdpSize, Solution, Status};
+pub use solve::{
+    DirectSolver, FAER_FROM_SIDE, Margin, Progress, ProgressEvent, SdpForm, SolveOptions,
+};
