@@ -148,6 +148,40 @@ pub fn analyse(run: &mut Run, closed: &Loop, cfg: Option<&SimConfig>) -> Option<
     })
 }
 
+/// The deployment in one line for the terminal.
+pub fn summary_line(d: &Value) -> String {
+    if let Some(e) = d.get("error").and_then(Value::as_str) {
+        return format!("deployment: no level proven: {e}\n");
+    }
+    let bounds: Vec<String> = d["input_bounds"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|b| {
+            format!(
+                "|{}| <= {:.4e} (sampled {:.4e})",
+                b["input"].as_str().unwrap_or("?"),
+                b["bound"].as_f64().unwrap_or(f64::NAN),
+                b["sampled_max"].as_f64().unwrap_or(f64::NAN)
+            )
+        })
+        .collect();
+    let share = d["coverage_of_c_psi"]["share"].as_f64();
+    format!(
+        "deployment: level c = {}, proven on S_c: {}, |det A| >= {:.4e}, target within {:.4e}; S_c holds {} of the sampled C_Psi\n",
+        d["level"].as_str().unwrap_or("?"),
+        bounds.join(", "),
+        d["singularity_clearance"]["proven_lower_bound"]
+            .as_f64()
+            .unwrap_or(f64::NAN),
+        d["reach_time_bound"].as_f64().unwrap_or(f64::NAN),
+        share.map_or("an unknown share".to_string(), |s| format!(
+            "{:.1}%",
+            100.0 * s
+        )),
+    )
+}
+
 fn fail(run: &mut Run, has_limits: bool, why: String) -> Option<Deployed> {
     run.report["deployment"] = json!({ "error": why });
     if has_limits {

@@ -188,6 +188,9 @@ pub fn summary(run: &Run, dir: Option<&std::path::Path>) -> String {
             fc["psi_non_finite"].as_u64().unwrap_or(0) + fc["control_non_finite"].as_u64().unwrap_or(0)
         ));
     }
+    if let Some(d) = run.report.get("deployment") {
+        out.push_str(&crate::deployment::summary_line(d));
+    }
     if let Some(sim) = &run.simulation {
         out.push_str(&format!(
             "simulation: {}\n",
