@@ -40,11 +40,6 @@ fn the_double_integrator_input_bound_is_within_ten_percent_of_the_exact_supremum
         d.kappa[0][0].to_f64().unwrap(),
     );
     let p = bound_problem(&mut s).unwrap().unwrap();
-    eprintln!(
-        "psi_max {:?} {:?}",
-        p.psi_max(&q(1, 1000000)),
-        p.region(&q(1, 1000000)).map(|r| (r.psi_max, r.z))
-    );
     for c in [q(1, 10), q(1, 2), q(9, 10)] {
         let rho = (1.0 - c.to_f64().unwrap()).sqrt();
         let (a, b) = (k * k - 2.0 * mu, kappa - k);
