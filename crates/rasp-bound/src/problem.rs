@@ -179,7 +179,7 @@ impl Problem {
         // triangular Jacobian, so uniform samples stay uniform.
         let errors_coords = kinds.iter().all(|k| matches!(k, StateKind::Chain(_)));
         let mut tape = Tape::new(nx);
-        let eta_s: Vec<Slot> = if errors_coords {
+        let (eta_s, x_s): (Vec<Slot>, Vec<Slot>) = if errors_coords {
             let state_of = |j: usize| {
                 kinds
                     .iter()
@@ -190,9 +190,10 @@ impl Problem {
             for &j in &output_vars {
                 es[j] = Some(tape.input(state_of(j)));
             }
+            // Levels not built yet; the virtual controls never read them.
+            let unknown = tape.entire();
             for (i, l, k, _) in &virtuals {
                 let j = output_vars[*i] + l;
-                let unknown = tape.entire();
                 let lower: Vec<Slot> = es.iter().map(|e| e.unwrap_or(unknown)).collect();
                 let kv = tape.poly(k, &lower);
                 let e = tape.input(state_of(j));
@@ -202,27 +203,18 @@ impl Problem {
                 .into_iter()
                 .map(|e| e.expect("every level is built"))
                 .collect();
-            let slots: Vec<Slot> = kinds
+            let xs: Vec<Slot> = kinds
                 .iter()
                 .map(|k| match k {
                     StateKind::Chain(j) => es[*j],
                     _ => unreachable!(),
                 })
                 .collect();
-            tape.set_state_slots(slots);
-            es
+            tape.set_state_slots(xs.clone());
+            (es, xs)
         } else {
-            eta.iter().map(|&e| tape.cas(d.cas, e, states)).collect()
-        };
-        let x_s: Vec<Slot> = match errors_coords {
-            true => kinds
-                .iter()
-                .map(|k| match k {
-                    StateKind::Chain(j) => eta_s[*j],
-                    _ => unreachable!(),
-                })
-                .collect(),
-            false => (0..nx).map(|k| tape.input(k)).collect(),
+            let es = eta.iter().map(|&e| tape.cas(d.cas, e, states)).collect();
+            (es, (0..nx).map(|k| tape.input(k)).collect())
         };
         let a_s: Vec<Slot> = sys
             .a

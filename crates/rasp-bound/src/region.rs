@@ -47,17 +47,7 @@ impl Problem {
     /// The enclosure of `S_c \ Xr` for the level `c > 0`.
     pub fn region(&self, c: &Q) -> Result<Region, BoundError> {
         let level = Interval::from_q(c);
-        let m = self.output_vars.len();
-        let radius = self.radius(level.lo)?;
-        let start = vec![Interval::new(-radius, radius); m];
-        let leaves = self.output_leaves(start, level);
-        if leaves.is_empty() {
-            return Err(BoundError::EmptyLevel);
-        }
-        let psi_max = leaves
-            .iter()
-            .map(|b| self.psi_over(b).hi)
-            .fold(f64::NEG_INFINITY, f64::max);
+        let (leaves, psi_max) = self.outputs_at(level)?;
         let eta = self.eta_ranges(&leaves, level);
         let x = self.state_ranges(&eta, level)?;
         let z = if self.errors_coords {
@@ -76,17 +66,23 @@ impl Problem {
 
     /// A proven upper bound of `psi` on `{psi >= c} \ Xr` within the domain.
     pub fn psi_max(&self, c: &Q) -> Result<f64, BoundError> {
-        let level = Interval::from_q(c);
+        Ok(self.outputs_at(Interval::from_q(c))?.1)
+    }
+
+    /// The output boxes that may meet `{psi >= c} \ Xr` within the domain,
+    /// and the proven upper bound of `psi` over them.
+    fn outputs_at(&self, level: Interval) -> Result<(Vec<Vec<Interval>>, f64), BoundError> {
         let radius = self.radius(level.lo)?;
         let m = self.output_vars.len();
         let leaves = self.output_leaves(vec![Interval::new(-radius, radius); m], level);
         if leaves.is_empty() {
             return Err(BoundError::EmptyLevel);
         }
-        Ok(leaves
+        let psi_max = leaves
             .iter()
             .map(|b| self.psi_over(b).hi)
-            .fold(f64::NEG_INFINITY, f64::max))
+            .fold(f64::NEG_INFINITY, f64::max);
+        Ok((leaves, psi_max))
     }
 
     /// `psi` over an output box (centred form).
