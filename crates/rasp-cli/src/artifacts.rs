@@ -105,7 +105,7 @@ pub fn write_sources(
 }
 
 /// The simulation's count of trajectories whose inputs left the limits.
-fn json_violations(sim: &serde_json::Value) -> u64 {
+pub fn limit_violations(sim: &serde_json::Value) -> u64 {
     sim["limit_violations"].as_u64().unwrap_or(0)
 }
 
@@ -393,7 +393,7 @@ pub fn write_artifacts(run: &mut Run, outputs: &Outputs, args: &SynthArgs) -> st
                 ),
             );
         }
-        if json_violations(&run.report["simulation"]) > 0 && run.synthesis.certified {
+        if limit_violations(&run.report["simulation"]) > 0 && run.synthesis.certified {
             revoke(
                 run,
                 "a simulated input left its declared limits from the certified level set".into(),

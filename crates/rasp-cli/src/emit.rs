@@ -1,8 +1,8 @@
 //! `rasp emit` and `rasp simulate`: the synthesis followed by one stage.
 
 use crate::artifacts::{
-    DEFAULT_SEED, clean, final_law, prepare, sim_config, simulate_and_plot, summary_line,
-    write_sources,
+    DEFAULT_SEED, clean, final_law, limit_violations, prepare, sim_config, simulate_and_plot,
+    summary_line, write_sources,
 };
 use crate::cli::{EmitArgs, EmitLang, PrecisionArg, SimulateArgs, SynthArgs};
 use crate::closed_loop::{Loop, control_law};
@@ -153,9 +153,7 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
             .map_err(|e| e.to_string())?;
         let (summary, json) = simulate_and_plot(&run, &closed, &cfg, outputs.as_ref(), initial)
             .map_err(|e| e.to_string())?;
-        let ok = run.synthesis.certified
-            && clean(&summary)
-            && json["limit_violations"].as_u64().unwrap_or(0) == 0;
+        let ok = run.synthesis.certified && clean(&summary) && limit_violations(&json) == 0;
         if let Some(outputs) = outputs.filter(|_| ok || args.allow_uncertified) {
             outputs
                 .write(
