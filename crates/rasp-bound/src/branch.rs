@@ -108,12 +108,12 @@ impl Ord for Evaluated {
 
 /// Scratch buffers of the evaluations.
 #[derive(Default)]
-struct Work {
+pub(crate) struct Work {
     regs: Vec<Interval>,
     centred: CentredWork,
-    out: Vec<Interval>,
+    pub(crate) out: Vec<Interval>,
     fregs: Vec<f64>,
-    fout: Vec<f64>,
+    pub(crate) fout: Vec<f64>,
 }
 
 /// Interval facts about one box.
@@ -123,15 +123,30 @@ struct BoxFacts {
 }
 
 impl Problem {
-    /// Interval facts about a box, `None` when it provably misses `S_c \ Xr`.
-    fn facts(&self, b: &[Interval], r: &Region, w: &mut Work) -> Option<BoxFacts> {
+    /// Encloses the tape's outputs over a box in `w.out`; false when the
+    /// box provably misses `S_c \ Xr`.
+    pub(crate) fn enclose(&self, b: &[Interval], r: &Region, w: &mut Work) -> bool {
         // The natural enclosure is five times cheaper and often prunes.
         self.tape.eval(b, &mut w.regs, &mut w.out);
         if self.outside(&w.out, &r.eta, r.level) {
-            return None;
+            return false;
         }
         self.tape.eval_centred(b, &mut w.centred, &mut w.out);
-        if self.outside(&w.out, &r.eta, r.level) {
+        !self.outside(&w.out, &r.eta, r.level)
+    }
+
+    /// Evaluates the tape at a point in `w.fout`; false outside `S_c \ Xr`.
+    pub(crate) fn inside_at(&self, x: &[f64], r: &Region, w: &mut Work) -> bool {
+        self.tape.eval_f64(x, &mut w.fregs, &mut w.fout);
+        let o = &w.fout;
+        o[self.psi_at()] >= r.level.hi
+            && o[self.phi_at()] >= 0.0
+            && o[self.domain_at()..self.x_at()].iter().all(|d| *d >= 0.0)
+    }
+
+    /// Interval facts about a box, `None` when it provably misses `S_c \ Xr`.
+    fn facts(&self, b: &[Interval], r: &Region, w: &mut Work) -> Option<BoxFacts> {
+        if !self.enclose(b, r, w) {
             return None;
         }
         let m = self.nu;
@@ -153,14 +168,10 @@ impl Problem {
 
     /// `u` and `det A` at a state of `S_c \ Xr`; `None` elsewhere (doubles).
     fn at_point(&self, x: &[f64], r: &Region, w: &mut Work) -> Option<(Option<Vec<f64>>, f64)> {
-        self.tape.eval_f64(x, &mut w.fregs, &mut w.fout);
-        let o = &w.fout;
-        let inside = o[self.psi_at()] >= r.level.hi
-            && o[self.phi_at()] >= 0.0
-            && o[self.domain_at()..self.x_at()].iter().all(|d| *d >= 0.0);
-        if !inside {
+        if !self.inside_at(x, r, w) {
             return None;
         }
+        let o = &w.fout;
         let m = self.nu;
         let a = &o[self.a_at()..self.a_at() + m * m];
         let rhs = &o[self.rhs_at()..self.rhs_at() + m];
@@ -378,7 +389,7 @@ fn gap(upper: &[f64], best: &[f64]) -> f64 {
 }
 
 /// The side to split: the widest relative to the starting box.
-fn split_dim(b: &[Interval], widths: &[f64]) -> usize {
+pub(crate) fn split_dim(b: &[Interval], widths: &[f64]) -> usize {
     let rel: Vec<Interval> = b
         .iter()
         .zip(widths)

@@ -41,7 +41,7 @@ pub struct Level {
 impl Problem {
     /// Largest value of `psi` on its positive set outside the target
     /// (proven upper bound).
-    fn psi_top(&self) -> Result<f64, BoundError> {
+    pub(crate) fn psi_top(&self) -> Result<f64, BoundError> {
         let tiny = Q::new(BigInt::one(), BigInt::from(10u64.pow(12)));
         self.psi_max(&tiny)
     }

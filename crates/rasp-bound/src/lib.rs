@@ -18,6 +18,7 @@ mod problem;
 mod region;
 mod solve;
 mod tape;
+mod tolerance;
 
 pub use branch::{Bounds, SearchOptions, Verdict};
 pub use error::BoundError;
@@ -25,3 +26,4 @@ pub use interval::Interval;
 pub use level::{DECISION_BUDGET, Level, round_up};
 pub use problem::{LawData, Problem, StateKind};
 pub use region::{Region, coercive_radius};
+pub use tolerance::Tolerance;

@@ -67,6 +67,8 @@ pub struct LawData<'a> {
 pub struct Problem {
     pub(crate) nx: usize,
     pub(crate) nu: usize,
+    /// Number of disturbances.
+    pub(crate) nd: usize,
     pub(crate) neta: usize,
     pub(crate) state_names: Vec<String>,
     pub(crate) input_names: Vec<String>,
@@ -120,6 +122,22 @@ impl Problem {
     /// Where `u` (then `det A`) start, when the tape computes them.
     pub(crate) fn u_at(&self) -> Option<usize> {
         (self.nu <= CRAMER_MAX).then(|| self.x_at() + self.nx)
+    }
+
+    /// Where `D Psi - lambda Psi / 2` (then `L_{p_k} Psi` per disturbance)
+    /// start, when the model has disturbances.
+    pub(crate) fn dist_at(&self) -> usize {
+        let solved = if self.nu <= CRAMER_MAX {
+            self.nu + 1
+        } else {
+            0
+        };
+        self.x_at() + self.nx + solved
+    }
+
+    /// Number of disturbances.
+    pub fn nd(&self) -> usize {
+        self.nd
     }
 
     /// Number of states.
@@ -272,6 +290,18 @@ impl Problem {
             }
             outs.push(det);
         }
+        let nd = sys.p.len();
+        if nd > 0 {
+            outs.extend(disturbance_outputs(
+                &mut tape,
+                &mut *d.cas,
+                sys,
+                b,
+                d.lambda,
+                &eta,
+                &eta_s,
+            ));
+        }
         tape.set_outputs(&outs);
 
         let solved: Vec<usize> = (0..nx).filter(|&k| kinds[k] == StateKind::Solved).collect();
@@ -279,6 +309,7 @@ impl Problem {
         Ok(Problem {
             nx,
             nu,
+            nd,
             neta,
             state_names,
             input_names,
@@ -311,6 +342,45 @@ impl Problem {
     pub fn input_names(&self) -> &[String] {
         &self.input_names
     }
+}
+
+/// The tape values the disturbance tolerance needs: the nominal rate's
+/// excess `D Psi - lambda Psi / 2` (a polynomial in eta, from the exact
+/// identity), then for each disturbance `L_{p_k} Psi = sum_j dPsi/deta_j
+/// L_{p_k} eta_j(x)`: along `xdot = f + g u + p w` each chain coordinate
+/// moves by `D eta_j + L_p eta_j w`, so `dPsi/dt = D Psi + L_p Psi w`.
+fn disturbance_outputs(
+    tape: &mut Tape,
+    cas: &mut Cas,
+    sys: &SystemAnalysis,
+    b: &Backstepping,
+    lambda: &Q,
+    eta: &[Id],
+    eta_s: &[Slot],
+) -> Vec<Slot> {
+    let half = lambda / Q::from_integer(2.into());
+    let excess = &b.certificate_rate + &b.certificate.scale(&half);
+    let mut outs = vec![tape.poly(&excess, eta_s)];
+    let grad: Vec<Poly> = (0..eta.len()).map(|j| b.certificate.deriv(j)).collect();
+    let zero = cas.zero();
+    for p in &sys.p {
+        let mut terms = Vec::new();
+        for (j, &e) in eta.iter().enumerate() {
+            let lie = cas.lie(e, &sys.states, p);
+            if lie == zero || grad[j].is_zero() {
+                continue;
+            }
+            let dj = tape.poly(&grad[j], eta_s);
+            let lj = tape.cas(cas, lie, &sys.states);
+            terms.push(tape.mul(dj, lj));
+        }
+        let sum = match terms.split_first() {
+            None => tape.constant(&Q::from_integer(0.into())),
+            Some((&first, rest)) => rest.iter().fold(first, |acc, &t| tape.add(acc, t)),
+        };
+        outs.push(sum);
+    }
+    outs
 }
 
 /// psi, phi and the domain facts over the outputs.

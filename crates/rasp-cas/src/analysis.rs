@@ -24,7 +24,9 @@ pub struct ControlSystem {
     pub states: Vec<Id>,
     /// Input symbols.
     pub inputs: Vec<Id>,
-    /// `xdot[i]`, full right-hand sides (affine in the inputs).
+    /// Disturbance symbols (they enter affinely; the nominal system has them zero).
+    pub disturbances: Vec<Id>,
+    /// `xdot[i]`, full right-hand sides (affine in the inputs and disturbances).
     pub xdot: Vec<Id>,
     /// Output names, in order.
     pub output_names: Vec<String>,
@@ -49,6 +51,10 @@ pub struct SystemAnalysis {
     pub f: Vec<Id>,
     /// Input fields: `g[j][i] = d xdot_i / d u_j`.
     pub g: Vec<Vec<Id>>,
+    /// Disturbance symbols.
+    pub disturbances: Vec<Id>,
+    /// Disturbance fields: `p[k][i] = d xdot_i / d w_k`.
+    pub p: Vec<Vec<Id>>,
     /// Output maps.
     pub h: Vec<Id>,
     /// Vector relative degree, output order.
@@ -94,6 +100,7 @@ pub fn analyse(model: &Model, cas: &mut Cas) -> Result<Analysis, Vec<CasError>> 
     let sys = ControlSystem {
         states: low.states.clone(),
         inputs: low.inputs.clone(),
+        disturbances: low.disturbances.clone(),
         xdot: low.xdot.clone(),
         output_names: model.outputs.iter().map(|o| o.0.name.clone()).collect(),
         h: low.h.clone(),
@@ -193,8 +200,19 @@ pub fn analyse_system(cas: &mut Cas, sys: &ControlSystem) -> Result<SystemAnalys
     let m = sys.inputs.len();
     let state_name =
         |cas: &Cas, i: usize| cas.symbol_name(sys.states[i]).unwrap_or("?").to_string();
-    let input_name =
-        |cas: &Cas, j: usize| cas.symbol_name(sys.inputs[j]).unwrap_or("?").to_string();
+    // The inputs, then the disturbances: the system must be affine in all.
+    let all: Vec<Id> = sys
+        .inputs
+        .iter()
+        .chain(&sys.disturbances)
+        .copied()
+        .collect();
+    let input_name = |cas: &Cas, j: usize| cas.symbol_name(all[j]).unwrap_or("?").to_string();
+    let among = if sys.disturbances.is_empty() {
+        "inputs"
+    } else {
+        "inputs and disturbances"
+    };
     let mut errors = Vec::new();
     let undefined = cas.undefined();
     for (i, &x) in sys.xdot.iter().enumerate() {
@@ -219,23 +237,20 @@ pub fn analyse_system(cas: &mut Cas, sys: &ControlSystem) -> Result<SystemAnalys
         return Err(errors);
     }
 
-    // Affine extraction: f at u = 0, g_j = d xdot / d u_j, and every second
-    // derivative in the inputs must vanish identically.
-    let zero_inputs: Vec<(Id, Id)> = sys.inputs.iter().map(|&u| (u, cas.zero())).collect();
+    // Affine extraction: f at u = 0 and w = 0, g_j = d xdot / d u_j,
+    // p_k = d xdot / d w_k, and every second derivative in the inputs and
+    // disturbances must vanish identically.
+    let zero_inputs: Vec<(Id, Id)> = all.iter().map(|&u| (u, cas.zero())).collect();
     let f = cas.subst(&sys.xdot, &zero_inputs);
-    let raw_g: Vec<Vec<Id>> = (0..m)
-        .map(|j| {
-            sys.xdot
-                .iter()
-                .map(|&x| cas.deriv(x, sys.inputs[j]))
-                .collect()
-        })
+    let raw_g: Vec<Vec<Id>> = all
+        .iter()
+        .map(|&u| sys.xdot.iter().map(|&x| cas.deriv(x, u)).collect())
         .collect();
     let mut second = Vec::new();
     for i in 0..n {
-        for j in 0..m {
-            for k in j..m {
-                second.push((i, j, k, cas.deriv(raw_g[j][i], sys.inputs[k])));
+        for j in 0..all.len() {
+            for k in j..all.len() {
+                second.push((i, j, k, cas.deriv(raw_g[j][i], all[k])));
             }
         }
     }
@@ -254,6 +269,7 @@ pub fn analyse_system(cas: &mut Cas, sys: &ControlSystem) -> Result<SystemAnalys
             ZeroVerdict::NonZero { .. } if !bad_state[*i] => {
                 bad_state[*i] = true;
                 errors.push(CasError::NotAffine {
+                    among,
                     state: state_name(cas, *i),
                     inputs: (input_name(cas, *j), input_name(cas, *k)),
                     span: sys.xdot_spans.get(*i).copied().flatten(),
@@ -270,10 +286,11 @@ pub fn analyse_system(cas: &mut Cas, sys: &ControlSystem) -> Result<SystemAnalys
     if !errors.is_empty() {
         return Err(errors);
     }
-    let g: Vec<Vec<Id>> = raw_g
+    let mut g: Vec<Vec<Id>> = raw_g
         .iter()
         .map(|col| cas.subst(col, &zero_inputs))
         .collect();
+    let p = g.split_off(m);
 
     // Relative degree, chains, decoupling matrix and drift.
     let mut gamma = Vec::new();
@@ -411,6 +428,8 @@ pub fn analyse_system(cas: &mut Cas, sys: &ControlSystem) -> Result<SystemAnalys
         output_names: sys.output_names.clone(),
         f,
         g,
+        disturbances: sys.disturbances.clone(),
+        p,
         h: sys.h.clone(),
         gamma,
         eta,

@@ -8,8 +8,10 @@ use crate::cas::UndefinedReason;
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum CasError {
     /// A state equation is not affine in the inputs.
-    #[error("der({state}) is not affine in the inputs: its second derivative in {} and {} is not identically zero", inputs.0, inputs.1)]
+    #[error("der({state}) is not affine in the {among}: its second derivative in {} and {} is not identically zero", inputs.0, inputs.1)]
     NotAffine {
+        /// "inputs", or "inputs and disturbances" when the model has some.
+        among: &'static str,
         /// The state whose equation is at fault.
         state: String,
         /// The two inputs (possibly the same one twice).

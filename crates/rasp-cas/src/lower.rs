@@ -12,6 +12,8 @@ pub struct Lowered {
     pub states: Vec<Id>,
     /// Input symbols.
     pub inputs: Vec<Id>,
+    /// Disturbance symbols.
+    pub disturbances: Vec<Id>,
     /// Output symbols (the variables of `psi`, `phi`, guides and domain facts).
     pub outputs: Vec<Id>,
     /// One id per scalar let-slot (a slot used twice is one shared node).
@@ -40,6 +42,7 @@ pub enum Site {
 struct Scope<'a> {
     states: &'a [Id],
     inputs: &'a [Id],
+    disturbances: &'a [Id],
     outputs: &'a [Id],
     slots: &'a [Id],
 }
@@ -49,6 +52,11 @@ impl Cas {
     pub fn lower_model(&mut self, model: &Model) -> Lowered {
         let states: Vec<Id> = model.states.iter().map(|s| self.symbol(&s.name)).collect();
         let inputs: Vec<Id> = model.inputs.iter().map(|s| self.symbol(&s.name)).collect();
+        let disturbances: Vec<Id> = model
+            .disturbances
+            .iter()
+            .map(|s| self.symbol(&s.name))
+            .collect();
         let outputs: Vec<Id> = model
             .outputs
             .iter()
@@ -61,6 +69,7 @@ impl Cas {
             let scope = Scope {
                 states: &states,
                 inputs: &inputs,
+                disturbances: &disturbances,
                 outputs: &outputs,
                 slots: &slots,
             };
@@ -73,6 +82,7 @@ impl Cas {
         let scope = Scope {
             states: &states,
             inputs: &inputs,
+            disturbances: &disturbances,
             outputs: &outputs,
             slots: &slots,
         };
@@ -96,6 +106,7 @@ impl Cas {
         Lowered {
             states,
             inputs,
+            disturbances,
             outputs,
             slots,
             xdot,
@@ -109,6 +120,7 @@ impl Cas {
         let scope = Scope {
             states: &[],
             inputs: &[],
+            disturbances: &[],
             outputs,
             slots: &[],
         };
@@ -131,6 +143,7 @@ impl Cas {
                     Expr::Pi => vals.push(self.pi()),
                     Expr::State(i) => vals.push(self.pick(scope.states, *i)),
                     Expr::Input(i) => vals.push(self.pick(scope.inputs, *i)),
+                    Expr::Disturbance(i) => vals.push(self.pick(scope.disturbances, *i)),
                     Expr::Output(i) => vals.push(self.pick(scope.outputs, *i)),
                     Expr::Let(i) => vals.push(self.pick(scope.slots, *i)),
                     Expr::Neg(a) | Expr::Pow(a, _) | Expr::Func(_, a) => {

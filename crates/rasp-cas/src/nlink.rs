@@ -131,6 +131,7 @@ pub fn nlink_arm(cas: &mut Cas, n: usize, link: &LinkParams) -> Result<ControlSy
         output_spans: vec![None; h.len()],
         states,
         inputs: tau,
+        disturbances: Vec::new(),
         xdot,
         output_names: names,
         h,

@@ -29,6 +29,7 @@ fn system(
     ControlSystem {
         states: states.iter().map(|s| cas.symbol(s)).collect(),
         inputs: inputs.iter().map(|s| cas.symbol(s)).collect(),
+        disturbances: Vec::new(),
         xdot: xdot.iter().map(|e| expr(cas, e)).collect(),
         output_names: (1..=outputs.len()).map(|k| format!("y{k}")).collect(),
         h: outputs.iter().map(|e| expr(cas, e)).collect(),
@@ -150,6 +151,7 @@ fn two_link_arm() {
         .collect();
     let sys = ControlSystem {
         inputs: vec![cas.symbol("tau1"), cas.symbol("tau2")],
+        disturbances: Vec::new(),
         xdot: vec![states[2], states[3], qdd1, qdd2],
         states,
         output_names: vec!["y1".into(), "y2".into()],

@@ -161,6 +161,8 @@ pub enum Statement {
     State(Vec<Name>),
     /// `input a, b in [lo, hi]`.
     Input(Vec<InputItem>),
+    /// `disturbance w in [-D, D]`.
+    Disturbance(Vec<InputItem>),
     /// `param a = 1, b = 2`.
     Param(Vec<Binding>),
     /// `let a = ..., b = ...`.

@@ -17,6 +17,8 @@ pub struct Names<'a> {
     pub states: Vec<&'a str>,
     /// Input names in order.
     pub inputs: Vec<&'a str>,
+    /// Disturbance names in order.
+    pub disturbances: Vec<&'a str>,
     /// Output names in order.
     pub outputs: Vec<&'a str>,
     /// Let-slot names in order (printed in braces: `{M[1,2]}`).
@@ -29,6 +31,7 @@ impl Model {
         Names {
             states: self.states.iter().map(|s| s.name.as_str()).collect(),
             inputs: self.inputs.iter().map(|s| s.name.as_str()).collect(),
+            disturbances: self.disturbances.iter().map(|s| s.name.as_str()).collect(),
             outputs: self.outputs.iter().map(|(s, _)| s.name.as_str()).collect(),
             lets: self.lets.iter().map(|l| l.name.as_str()).collect(),
         }
@@ -110,6 +113,7 @@ fn write_expr(expr: &Expr, names: &Names<'_>, out: &mut String) {
         Expr::Pi => out.push_str("pi"),
         Expr::State(i) => out.push_str(&name_or(&names.states, *i, "state")),
         Expr::Input(i) => out.push_str(&name_or(&names.inputs, *i, "input")),
+        Expr::Disturbance(i) => out.push_str(&name_or(&names.disturbances, *i, "disturbance")),
         Expr::Output(i) => out.push_str(&name_or(&names.outputs, *i, "output")),
         Expr::Let(i) => {
             out.push('{');
@@ -216,6 +220,27 @@ pub fn render_model(model: &Model) -> String {
         "inputs: {}",
         list(inputs.iter().map(String::as_str).collect())
     );
+    if !model.disturbances.is_empty() {
+        let ws: Vec<String> = model
+            .disturbances
+            .iter()
+            .zip(&model.disturbance_bounds)
+            .map(|(w, d)| match d {
+                Some(d) => format!(
+                    "{} in [-{}, {}]",
+                    w.name,
+                    format_rational(d),
+                    format_rational(d)
+                ),
+                None => w.name.clone(),
+            })
+            .collect();
+        let _ = writeln!(
+            out,
+            "disturbances: {}",
+            list(ws.iter().map(String::as_str).collect())
+        );
+    }
     let _ = writeln!(out, "params:");
     for p in &model.params {
         let _ = writeln!(out, "  {} = {}", p.name, format_rational(&p.value));

@@ -65,6 +65,8 @@ pub enum Expr {
     State(usize),
     /// Input number `i` in declaration order.
     Input(usize),
+    /// Disturbance number `i` in declaration order (only in dynamics).
+    Disturbance(usize),
     /// Output number `i` in declaration order (only in sets and domain facts).
     Output(usize),
     /// Scalar let-slot number `i` (always an earlier slot than the one using it).
@@ -180,6 +182,12 @@ pub struct Model {
     /// `input_limits[j]`: the exact limits `(lo, hi)`, `lo < hi`, of input `j`
     /// when written as `input u in [lo, hi]`.
     pub input_limits: Vec<Option<(BigRational, BigRational)>>,
+    /// Disturbances in declaration order: inputs the controller does not
+    /// choose, entering the dynamics affinely.
+    pub disturbances: Vec<Symbol>,
+    /// `disturbance_bounds[k]`: the exact `D > 0` of `w in [-D, D]`, when
+    /// a bound is written to be certified.
+    pub disturbance_bounds: Vec<Option<BigRational>>,
     /// Parameters in declaration order (already substituted in expressions).
     pub params: Vec<Param>,
     /// Scalar let-slots in dependency order.

@@ -29,10 +29,11 @@ const CALL_LIMIT: usize = 50_000_000;
 const MAX_SYNTAX_ERRORS: usize = 20;
 
 /// Words that start a top-level statement; recovery restarts at them.
-const STATEMENT_KEYWORDS: [&str; 12] = [
+const STATEMENT_KEYWORDS: [&str; 13] = [
     "model",
     "state",
     "input",
+    "disturbance",
     "param",
     "let",
     "der",
@@ -225,6 +226,7 @@ fn rule_text(rule: Rule) -> Option<&'static str> {
         Rule::kw_model
         | Rule::kw_state
         | Rule::kw_input
+        | Rule::kw_disturbance
         | Rule::kw_param
         | Rule::kw_let
         | Rule::kw_der
@@ -470,6 +472,9 @@ impl Reader<'_> {
             Rule::model_decl => Statement::Model(self.name(inner.next()?)),
             Rule::state_decl => Statement::State(inner.map(|p| self.name(p)).collect()),
             Rule::input_decl => Statement::Input(inner.map(|p| self.input_item(p)).collect()),
+            Rule::disturbance_decl => {
+                Statement::Disturbance(inner.map(|p| self.input_item(p)).collect())
+            }
             Rule::param_decl => Statement::Param(inner.map(|p| self.binding(p)).collect()),
             Rule::let_decl => Statement::Let(inner.map(|p| self.binding(p)).collect()),
             Rule::output_decl => Statement::Output(inner.map(|p| self.binding(p)).collect()),
@@ -728,6 +733,7 @@ fn is_keyword(rule: Rule) -> bool {
         Rule::kw_model
             | Rule::kw_state
             | Rule::kw_input
+            | Rule::kw_disturbance
             | Rule::kw_param
             | Rule::kw_let
             | Rule::kw_der

@@ -179,6 +179,7 @@ impl Scalar {
                 | Expr::Pi
                 | Expr::State(_)
                 | Expr::Input(_)
+                | Expr::Disturbance(_)
                 | Expr::Output(_)
                 | Expr::Let(_)
         )

@@ -1,6 +1,7 @@
 //! Statements that declare things: parameters, lets, equations, outputs, sets and domain facts.
 
 use super::*;
+use num_traits::Zero;
 
 impl<'s> Lowerer<'s> {
     /// Declares an input and checks its limits: constants with `lo < hi`.
@@ -32,6 +33,42 @@ impl<'s> Lowerer<'s> {
         if self.declare(&item.name, Entity::Input(index)) {
             self.inputs.push(symbol(&item.name));
             self.input_limits.push(limits);
+        }
+    }
+
+    /// Declares a disturbance and checks its bound: a constant box
+    /// `[-D, D]` with `D > 0`, the form the tolerance is certified for.
+    pub(super) fn disturbance(&mut self, item: &InputItem) {
+        let bound = item.limits.as_ref().and_then(|(lo, hi, span)| {
+            let what = format!("a bound of `{}`", item.name.text);
+            let lo_value = self.constant(lo, &what);
+            let hi_value = self.constant(hi, &what);
+            let (lo_value, hi_value) = (lo_value?, hi_value?);
+            if hi_value <= BigRational::zero() || lo_value != -hi_value.clone() {
+                self.error(
+                    Diagnostic::new(
+                        *span,
+                        format!(
+                            "the bounds of `{}` are [{}, {}]: rasp certifies symmetric boxes [-D, D] with D > 0",
+                            item.name.text,
+                            short_number(&lo_value),
+                            short_number(&hi_value)
+                        ),
+                    )
+                    .with_primary("not of the form [-D, D]")
+                    .with_help(format!(
+                        "write `disturbance {} in [-D, D]`; an offset belongs in the dynamics",
+                        item.name.text
+                    )),
+                );
+                return None;
+            }
+            Some(hi_value)
+        });
+        let index = self.disturbances.len();
+        if self.declare(&item.name, Entity::Disturbance(index)) {
+            self.disturbances.push(symbol(&item.name));
+            self.disturbance_bounds.push(bound);
         }
     }
 

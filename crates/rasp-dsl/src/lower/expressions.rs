@@ -91,6 +91,12 @@ impl<'s> Lowerer<'s> {
                 |i| &mut i.input,
                 format!("the input `{name}`"),
             ),
+            // Checked like an input: never in outputs, sets or constants.
+            Some((Entity::Disturbance(i), _)) => leaf(
+                Expr::Disturbance(*i),
+                |i| &mut i.input,
+                format!("the disturbance `{name}`"),
+            ),
             Some((Entity::Output(i), _)) => leaf(
                 Expr::Output(*i),
                 |i| &mut i.output,

@@ -46,6 +46,7 @@ const MATRIX_FUNCTIONS: [&str; 3] = ["inv", "det", "transpose"];
 pub(crate) enum Entity {
     State(usize),
     Input(usize),
+    Disturbance(usize),
     Output(usize),
     Param(usize),
     Let(Rc<Value>),
@@ -58,6 +59,7 @@ impl Entity {
         match self {
             Entity::State(_) => "a state",
             Entity::Input(_) => "an input",
+            Entity::Disturbance(_) => "a disturbance",
             Entity::Output(_) => "an output",
             Entity::Param(_) => "a parameter",
             Entity::Let(_) => "a let binding",
@@ -88,6 +90,9 @@ pub(crate) struct Lowerer<'s> {
     pub inputs: Vec<Symbol>,
     /// Limits `[lo, hi]` per input, in input order.
     input_limits: Vec<Option<(BigRational, BigRational)>>,
+    pub disturbances: Vec<Symbol>,
+    /// The bound `D` of `w in [-D, D]` per disturbance.
+    disturbance_bounds: Vec<Option<BigRational>>,
     pub params: Vec<Param>,
     pub outputs: Vec<(Symbol, Expr)>,
     /// Where each output's expression is written, in output order.
@@ -117,6 +122,8 @@ impl<'s> Lowerer<'s> {
             states: Vec::new(),
             inputs: Vec::new(),
             input_limits: Vec::new(),
+            disturbances: Vec::new(),
+            disturbance_bounds: Vec::new(),
             params: Vec::new(),
             outputs: Vec::new(),
             output_spans: Vec::new(),
@@ -154,7 +161,9 @@ impl<'s> Lowerer<'s> {
         for statement in statements {
             match statement {
                 Statement::State(names) => names.iter().for_each(&mut note),
-                Statement::Input(items) => items.iter().for_each(|i| note(&i.name)),
+                Statement::Input(items) | Statement::Disturbance(items) => {
+                    items.iter().for_each(|i| note(&i.name))
+                }
                 Statement::Param(bs) | Statement::Let(bs) | Statement::Output(bs) => {
                     bs.iter().for_each(|b| note(&b.name))
                 }
@@ -187,6 +196,7 @@ impl<'s> Lowerer<'s> {
                 }
             }
             Statement::Input(items) => items.iter().for_each(|i| self.input(i)),
+            Statement::Disturbance(items) => items.iter().for_each(|i| self.disturbance(i)),
             Statement::Param(bindings) => bindings.iter().for_each(|b| self.param(b)),
             Statement::Let(bindings) => bindings.iter().for_each(|b| self.let_binding(b)),
             Statement::Der(target, rhs, span) => self.der(target, rhs, *span),
@@ -341,6 +351,8 @@ impl<'s> Lowerer<'s> {
             states: self.states,
             inputs: self.inputs,
             input_limits: self.input_limits,
+            disturbances: self.disturbances,
+            disturbance_bounds: self.disturbance_bounds,
             params: self.params,
             lets: self.slots.lets,
             dynamics,

@@ -1,0 +1,219 @@
+//! Certified tolerance of bounded disturbances on a level set.
+//!
+//! Along `xdot = f + g u(x) + sum_k p_k w_k`, `dPsi/dt = D Psi + sum_k
+//! L_{p_k} Psi(x) w_k`, and the exact identity gives `D Psi = lambda Psi +
+//! margin` with `margin >= 0`. So for `|w_k| <= s d_k`, `dPsi/dt >= lambda
+//! Psi / 2` holds wherever `s sum_k d_k |L_{p_k} Psi| <= D Psi - lambda Psi
+//! / 2`. The largest such `s` over `S_c \ Xr` is the infimum of a ratio; a
+//! best-first branch and bound proves a lower bound of it, and the least
+//! ratio at the states it evaluates bounds it from above.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+use std::ops::{Add, Div, Mul};
+
+use rasp_poly::Q;
+
+use crate::branch::{SearchOptions, Work, split_dim};
+use crate::error::BoundError;
+use crate::interval::Interval;
+use crate::level::{Level, round_up};
+use crate::problem::Problem;
+use crate::region::Region;
+
+/// Bisection steps on the level when raising it for declared disturbances.
+const BISECTIONS: usize = 8;
+
+/// Highest level tried, as a share of the largest value of `psi`.
+const TOP: f64 = 0.99;
+
+/// A proven scale of a disturbance box beside the least one sampled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tolerance {
+    /// Proven: every `|w_k| <= proven d_k` keeps `dPsi/dt >= lambda Psi / 2`
+    /// on `S_c \ Xr` (infinite when no state of it feels the disturbance).
+    pub proven: f64,
+    /// The least ratio found at evaluated states: no larger scale is
+    /// provable (a double, proves nothing).
+    pub sampled: f64,
+    /// Boxes evaluated.
+    pub boxes: usize,
+    /// Whether the gap closed to the tolerance within the budget.
+    pub settled: bool,
+}
+
+/// An open box and the lower bound of the ratio on it.
+struct Open {
+    lower: f64,
+    b: Vec<Interval>,
+}
+
+impl PartialEq for Open {
+    fn eq(&self, o: &Self) -> bool {
+        self.lower == o.lower
+    }
+}
+impl Eq for Open {}
+impl PartialOrd for Open {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Open {
+    // Reversed: the heap pops the least lower bound first.
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.lower.total_cmp(&self.lower)
+    }
+}
+
+impl Problem {
+    /// `sum_k d_k |L_{p_k} Psi|` enclosed from above, from enclosures of
+    /// the tape's disturbance outputs.
+    fn felt(&self, lp: &[Interval], d: &[f64]) -> f64 {
+        lp.iter()
+            .zip(d)
+            .filter(|(_, dk)| **dk > 0.0)
+            .fold(Interval::point(0.0), |acc, (l, dk)| {
+                acc.add(Interval::point(*dk).mul(Interval::point(l.mag())))
+            })
+            .hi
+    }
+
+    /// Lower bound of the ratio over a box; `None` when the box misses
+    /// `S_c \ Xr`.
+    fn ratio_lower(&self, b: &[Interval], r: &Region, d: &[f64], w: &mut Work) -> Option<f64> {
+        if !self.enclose(b, r, w) {
+            return None;
+        }
+        let at = self.dist_at();
+        let excess = w.out[at];
+        let felt = self.felt(&w.out[at + 1..at + 1 + self.nd], d);
+        Some(if felt == 0.0 {
+            f64::INFINITY
+        } else if excess.lo <= 0.0 {
+            0.0
+        } else {
+            Interval::point(excess.lo).div(Interval::point(felt)).lo
+        })
+    }
+
+    /// The ratio at a state of `S_c \ Xr` (doubles); `None` elsewhere.
+    fn ratio_at(&self, x: &[f64], r: &Region, d: &[f64], w: &mut Work) -> Option<f64> {
+        if !self.inside_at(x, r, w) {
+            return None;
+        }
+        let at = self.dist_at();
+        let o = &w.fout;
+        let felt: f64 = (0..self.nd).map(|k| d[k] * o[at + 1 + k].abs()).sum();
+        Some(if felt > 0.0 {
+            o[at] / felt
+        } else {
+            f64::INFINITY
+        })
+    }
+
+    /// The largest proven scale `s` of the box `|w_k| <= s d_k` on `S_c \
+    /// Xr`: with `d` a unit vector, the tolerance of one disturbance alone.
+    pub fn tolerance(&self, r: &Region, d: &[f64], opt: SearchOptions) -> Tolerance {
+        assert!(self.nd > 0, "the model has no disturbance");
+        let mut w = Work::default();
+        let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
+        let mut heap = BinaryHeap::new();
+        let mut best = f64::INFINITY;
+        let mut boxes = 1;
+        let mut offer =
+            |p: &Problem, b: Vec<Interval>, heap: &mut BinaryHeap<Open>, best: &mut f64| {
+                let Some(lower) = p.ratio_lower(&b, r, d, &mut w) else {
+                    return;
+                };
+                let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
+                if let Some(v) = p.ratio_at(&mid, r, d, &mut w) {
+                    *best = best.min(v);
+                }
+                heap.push(Open { lower, b });
+            };
+        offer(self, r.z.clone(), &mut heap, &mut best);
+        // Popped in order of the lower bound: the first that is close
+        // enough to the best ratio found bounds every open box.
+        while let Some(open) = heap.pop() {
+            let close = open.lower >= best * (1.0 - opt.rtol) || open.lower == f64::INFINITY;
+            if close || boxes >= opt.budget {
+                return Tolerance {
+                    proven: open.lower.min(best),
+                    sampled: best,
+                    boxes,
+                    settled: close,
+                };
+            }
+            let k = split_dim(&open.b, &widths);
+            let (lo, hi) = open.b[k].split();
+            for half in [lo, hi] {
+                let mut c = open.b.clone();
+                c[k] = half;
+                boxes += 1;
+                offer(self, c, &mut heap, &mut best);
+            }
+        }
+        // Every box missed the level set: nothing to disturb.
+        Tolerance {
+            proven: f64::INFINITY,
+            sampled: best,
+            boxes,
+            settled: true,
+        }
+    }
+
+    /// The level to certify when disturbances with the bounds `d` are
+    /// declared: `level` if the joint box holds there, else the lowest
+    /// level above it found by bisection at which it does (with what is
+    /// proven there); `Ok(None)` when no level up to the top holds it.
+    pub fn raise_for(&self, level: Level, d: &[f64]) -> Result<Option<Level>, BoundError> {
+        let holds_at = |c: &Q| -> Result<bool, BoundError> {
+            match self.region(c) {
+                Ok(r) => Ok(self.tolerance(&r, d, SearchOptions::default()).proven >= 1.0),
+                Err(BoundError::EmptyLevel) => Ok(true),
+                Err(BoundError::NotSolvable { .. }) => Ok(false),
+                Err(e) => Err(e),
+            }
+        };
+        if self
+            .tolerance(&level.region, d, SearchOptions::default())
+            .proven
+            >= 1.0
+        {
+            return Ok(Some(level));
+        }
+        let top = self.psi_top()?;
+        let from = num_traits::ToPrimitive::to_f64(&level.level).unwrap_or(0.0) / top;
+        if from >= TOP || !holds_at(&round_up(TOP * top))? {
+            return Ok(None);
+        }
+        let (mut lo, mut hi) = (from, TOP);
+        for _ in 0..BISECTIONS {
+            let mid = 0.5 * (lo + hi);
+            if holds_at(&round_up(mid * top))? {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        match self.level_at(&round_up(hi * top)) {
+            Ok(mut l) => {
+                // S_c shrinks as c grows: bounds proven on the lower level
+                // still hold, and may be tighter than this search's.
+                for (new, old) in l
+                    .bounds
+                    .input_range
+                    .iter_mut()
+                    .zip(&level.bounds.input_range)
+                {
+                    *new = new.meet(*old).unwrap_or(*old);
+                }
+                l.bounds.det_lower = l.bounds.det_lower.max(level.bounds.det_lower);
+                Ok(Some(l))
+            }
+            Err(BoundError::EmptyLevel) => Ok(None),
+            Err(e) => Err(e),
+        }
+    }
+}
