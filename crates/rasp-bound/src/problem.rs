@@ -135,6 +135,11 @@ impl Problem {
         self.x_at() + self.nx + solved
     }
 
+    /// The certificate's rate `lambda`.
+    pub fn lambda(&self) -> &Q {
+        &self.lambda
+    }
+
     /// Number of disturbances.
     pub fn nd(&self) -> usize {
         self.nd

@@ -13,6 +13,11 @@ pub fn error_diagnostics(errors: &[CasError]) -> Diagnostics {
             .map(|e| {
                 let d = Diagnostic::new(e.span().unwrap_or_default(), e.to_string());
                 match e {
+                    CasError::NotAffine { among, .. } if *among != "inputs" => d
+                        .with_primary(format!("not affine in the {among}"))
+                        .with_help(
+                            "write the equation as f(x) + g(x) u + p(x) w: inputs and disturbances appear only linearly, never multiplied together",
+                        ),
                     CasError::NotAffine { .. } => {
                         d.with_primary("not affine in the inputs").with_help(
                             "write the equation as f(x) + g(x) u: inputs appear only linearly",

@@ -76,7 +76,8 @@ impl Deployed {
 
 /// Whether the run asks for the deployment analysis.
 pub fn wanted(run: &Run, flag: bool) -> bool {
-    flag || run.loaded.model.input_limits.iter().any(Option::is_some)
+    let m = &run.loaded.model;
+    flag || m.input_limits.iter().any(Option::is_some) || !m.disturbances.is_empty()
 }
 
 /// Chooses and proves the level; adds the report keys. A model whose
@@ -96,6 +97,15 @@ pub fn analyse(run: &mut Run, closed: &Loop, cfg: Option<&SimConfig>) -> Option<
     let level = match problem.choose_level(&limits) {
         Ok(l) => l,
         Err(e) => return fail(run, has_limits, e.to_string()),
+    };
+    let model = &run.loaded.model;
+    let (level, refused) = if problem.nd() > 0 {
+        let names: Vec<String> = model.disturbances.iter().map(|w| w.name.clone()).collect();
+        let t = crate::disturbance::certify(&problem, level, &names, &model.disturbance_bounds);
+        run.report["disturbance_tolerance"] = t.report;
+        (t.level, t.refused)
+    } else {
+        (level, None)
     };
     let states = problem.sample(&level.region, &level.bounds, SAMPLED_STATES, SAMPLE_SEED);
     let sampled = sampled_max(closed, &states, problem.nu());
@@ -128,6 +138,10 @@ pub fn analyse(run: &mut Run, closed: &Loop, cfg: Option<&SimConfig>) -> Option<
             "input {} reaches {:.6e} at a sampled state of S_c, above its proven bound {:.6e}",
             i.name, i.sampled, i.bound
         );
+        revoke(run, why);
+        return None;
+    }
+    if let Some(why) = refused {
         revoke(run, why);
         return None;
     }
@@ -184,7 +198,8 @@ pub fn summary_line(d: &Value) -> String {
 
 fn fail(run: &mut Run, has_limits: bool, why: String) -> Option<Deployed> {
     run.report["deployment"] = json!({ "error": why });
-    if has_limits {
+    let declared = run.loaded.model.disturbance_bounds.iter().any(Option::is_some);
+    if has_limits || declared {
         revoke(run, format!("the input limits cannot be proven: {why}"));
     }
     None

@@ -6,6 +6,7 @@ mod check;
 mod cli;
 mod closed_loop;
 mod deployment;
+mod disturbance;
 mod emit;
 mod float_check;
 mod load;

@@ -191,6 +191,9 @@ pub fn summary(run: &Run, dir: Option<&std::path::Path>) -> String {
     if let Some(d) = run.report.get("deployment") {
         out.push_str(&crate::deployment::summary_line(d));
     }
+    if let Some(t) = run.report.get("disturbance_tolerance") {
+        out.push_str(&crate::disturbance::summary_line(t));
+    }
     if let Some(sim) = &run.simulation {
         out.push_str(&format!(
             "simulation: {}\n",

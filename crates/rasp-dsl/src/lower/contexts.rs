@@ -37,8 +37,13 @@ impl<'s> Lowerer<'s> {
                     (
                         o.clone(),
                         format!(
-                            "{subject} uses {}: outputs must not depend on inputs",
-                            o.describe()
+                            "{subject} uses {}: outputs must not depend on {}",
+                            o.describe(),
+                            if o.what.starts_with("the disturbance") {
+                                "disturbances"
+                            } else {
+                                "inputs"
+                            }
                         ),
                         Some("an output is a function y = h(x) of the states".to_string()),
                     )
