@@ -39,7 +39,14 @@ pub trait ClosedLoop: Sync {
     fn lambda(&self) -> f64;
     /// The single-integrator field `k1(y)` into `v`, drawn in the output-plane plot.
     fn k1(&self, y: &[f64], v: &mut [f64]);
-    /// The display name of output `i`, used on plot axes.
+    /// Number of disturbances.
+    fn nd(&self) -> usize {
+        0
+    }
+    /// The field `p_k(x)` through which disturbance `k` enters, into `p`.
+    fn disturbance_field(&self, _x: &[f64], _k: usize, p: &mut [f64]) {
+        p.iter_mut().for_each(|v| *v = 0.0);
+    }
     /// The guide `psi_g(y)` used in place of `psi`, if any (drawn in the output plane).
     fn guide(&self, _y: &[f64]) -> Option<f64> {
         None

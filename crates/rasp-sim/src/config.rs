@@ -34,6 +34,43 @@ pub struct SimConfig {
     pub threads: Option<usize>,
     /// Shows a progress bar when standard error is a terminal.
     pub progress: bool,
+    /// Sampled-data control: `u` is computed every `period` and held in
+    /// between (zero-order hold); continuous when `None`.
+    #[serde(default)]
+    pub period: Option<f64>,
+    /// How the disturbances are driven; the nominal model when `None`.
+    #[serde(default)]
+    pub disturbance: Option<DisturbanceDrive>,
+    /// The rate the certificate test expects, as a share of `lambda`: 1 for
+    /// the nominal model, 1/2 under a certified disturbance bound.
+    #[serde(default = "one")]
+    pub rate_share: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// How a simulation drives the disturbances `w_k` within `|w_k| <= D_k`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DisturbanceMode {
+    /// At every state the sign that decreases `Psi` most: `w_k = -D_k
+    /// sign(L_{p_k} Psi(x))`.
+    Worst,
+    /// Uniform in the box, piecewise constant over `hold`, seeded per
+    /// trajectory.
+    Random,
+}
+
+/// The disturbances of a simulation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DisturbanceDrive {
+    /// How they are driven.
+    pub mode: DisturbanceMode,
+    /// `D_k` per disturbance.
+    pub bounds: Vec<f64>,
+    /// Time each random value is held.
+    pub hold: f64,
 }
 
 impl Default for SimConfig {
@@ -52,6 +89,9 @@ impl Default for SimConfig {
             max_path_points: 2000,
             threads: None,
             progress: true,
+            period: None,
+            disturbance: None,
+            rate_share: 1.0,
         }
     }
 }
@@ -108,6 +148,20 @@ impl SimConfig {
         }
         if self.max_path_points < 2 {
             return bad("max_path_points must be at least 2");
+        }
+        if self.period.is_some_and(|h| !(h > 0.0 && h.is_finite())) {
+            return bad("period must be positive and finite");
+        }
+        if let Some(d) = &self.disturbance {
+            if d.bounds.iter().any(|b| !(*b >= 0.0 && b.is_finite())) {
+                return bad("disturbance bounds must be finite and not negative");
+            }
+            if d.mode == DisturbanceMode::Random && !(d.hold > 0.0 && d.hold.is_finite()) {
+                return bad("the hold of a random disturbance must be positive and finite");
+            }
+        }
+        if !(self.rate_share > 0.0 && self.rate_share <= 1.0) {
+            return bad("rate_share must be in (0, 1]");
         }
         Ok(())
     }

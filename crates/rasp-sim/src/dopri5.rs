@@ -384,6 +384,21 @@ impl Stepper {
         self.accepted += 1;
     }
 
+    /// Evaluates `f` afresh at the current point: after the right-hand
+    /// side changes there (a held input or a disturbance switches), the
+    /// derivative kept from the last stage belongs to the old one.
+    pub fn restart<F, E>(&mut self, f: &mut F) -> Result<(), StepFailure<E>>
+    where
+        F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), E>,
+    {
+        let t = self.t;
+        f(t, &self.x, &mut self.stages[0]).map_err(|error| StepFailure::Rhs { t, error })?;
+        if !all_finite(&self.stages[0]) {
+            return Err(StepFailure::NonFinite { t });
+        }
+        Ok(())
+    }
+
     /// Takes one accepted step, never beyond `t_max`, retrying smaller steps
     /// as the error control or a failing right-hand side demands.
     pub fn step<F, E>(&mut self, f: &mut F, t_max: f64) -> Result<(), StepFailure<E>>

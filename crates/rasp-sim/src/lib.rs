@@ -10,6 +10,7 @@
 mod closed_loop;
 mod config;
 pub mod dopri5;
+mod drive;
 mod error;
 mod events;
 mod monte_carlo;
@@ -19,7 +20,7 @@ mod summary;
 mod trajectory;
 
 pub use closed_loop::{ClosedLoop, ControlStatus};
-pub use config::SimConfig;
+pub use config::{DisturbanceDrive, DisturbanceMode, SimConfig};
 pub use dopri5::{IntegrateError, IntegratorConfig, Stepper, integrate};
 pub use error::{PlotError, SimError};
 pub use monte_carlo::{SimResult, simulate, simulate_from};

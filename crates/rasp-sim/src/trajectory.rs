@@ -5,9 +5,10 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
-use crate::closed_loop::{ClosedLoop, ControlStatus};
+use crate::closed_loop::ClosedLoop;
 use crate::config::SimConfig;
 use crate::dopri5::{StepFailure, Stepper};
+use crate::drive::{Drive, Stop};
 use crate::error::SimError;
 use crate::events::locate;
 
@@ -180,38 +181,12 @@ pub struct Trajectory {
     pub path: Option<Path>,
 }
 
-// The controller's failure as seen by the integrator.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Stop {
-    Singular,
-    NonFinite,
-}
-
-fn closed_loop_rhs(
-    loop_: &dyn ClosedLoop,
-    x: &[f64],
-    u: &mut [f64],
-    xdot: &mut [f64],
-) -> Result<(), Stop> {
-    match loop_.control(x, u) {
-        ControlStatus::Ok => {}
-        ControlStatus::Singular => return Err(Stop::Singular),
-        ControlStatus::NonFinite => return Err(Stop::NonFinite),
-    }
-    if u.iter().any(|v| !v.is_finite()) {
-        return Err(Stop::NonFinite);
-    }
-    loop_.dynamics(x, u, xdot);
-    Ok(())
-}
 
 // Scratch buffers and running results of one trajectory.
 struct Monitor<'a> {
     loop_: &'a dyn ClosedLoop,
     cfg: &'a SimConfig,
     y: Vec<f64>,
-    u: Vec<f64>,
-    xdot: Vec<f64>,
     min_margin: Option<f64>,
     violation: Option<f64>,
     max_abs_u: f64,
@@ -234,22 +209,15 @@ impl Monitor<'_> {
         }
     }
 
-    // dPsi/dt - lambda Psi at x, with the derivative xdot already known.
+    // dPsi/dt - r lambda Psi at x (r the expected share of the rate), with
+    // the derivative xdot already known.
     fn margin(&self, x: &[f64], xdot: &[f64]) -> (f64, f64) {
-        let lp = self.loop_.lambda() * self.loop_.certificate(x);
+        let lp = self.cfg.rate_share * self.loop_.lambda() * self.loop_.certificate(x);
         (self.loop_.certificate_rate(x, xdot) - lp, lp)
     }
 
     fn violated(&self, margin: f64, lambda_psi: f64) -> bool {
         margin.is_nan() || margin < -self.cfg.certificate_tol * (1.0 + lambda_psi.abs())
-    }
-
-    fn margin_at(&mut self, x: &[f64]) -> Option<(f64, f64)> {
-        closed_loop_rhs(self.loop_, x, &mut self.u, &mut self.xdot).ok()?;
-        let xdot = std::mem::take(&mut self.xdot);
-        let m = self.margin(x, &xdot);
-        self.xdot = xdot;
-        Some(m)
     }
 }
 
@@ -274,8 +242,6 @@ pub fn simulate_one(
         loop_,
         cfg,
         y: vec![0.0; ny],
-        u: vec![0.0; nu],
-        xdot: vec![0.0; nx],
         min_margin: None,
         violation: None,
         max_abs_u: 0.0,
@@ -284,8 +250,12 @@ pub fn simulate_one(
     };
     let mut recorder = store_path.then(|| Recorder::new(nx, ny, cfg.max_path_points));
     let u_cell = RefCell::new(vec![0.0; nu]);
+    let drive = RefCell::new(None::<Drive>);
     let mut rhs = |_t: f64, x: &[f64], xdot: &mut [f64]| -> Result<(), Stop> {
-        closed_loop_rhs(loop_, x, &mut u_cell.borrow_mut(), xdot)
+        let d = drive.borrow();
+        d.as_ref()
+            .expect("the drive starts first")
+            .rhs(x, &mut u_cell.borrow_mut(), xdot)
     };
 
     let finish =
@@ -322,6 +292,10 @@ pub fn simulate_one(
     if let Some(outcome) = mon.inside(x0) {
         offer(&mut recorder, &mut mon, 0.0, x0, true);
         return Ok(finish(&mon, recorder, outcome, 0.0, x0, 0, 0));
+    }
+    match Drive::new(loop_, cfg, index, x0) {
+        Ok(d) => *drive.borrow_mut() = Some(d),
+        Err(e) => return Ok(finish(&mon, recorder, stop_outcome(e), 0.0, x0, 0, 0)),
     }
     let mut stepper = match Stepper::new(&mut rhs, 0.0, x0, &cfg.integrator) {
         Ok(s) => s,
@@ -379,7 +353,8 @@ pub fn simulate_one(
                 rej,
             ));
         }
-        if let Err(failure) = stepper.step(&mut rhs, cfg.horizon) {
+        let switch = drive.borrow().as_ref().map_or(f64::INFINITY, Drive::next_switch);
+        if let Err(failure) = stepper.step(&mut rhs, cfg.horizon.min(switch)) {
             let (outcome, t) = match failure {
                 StepFailure::Rhs { t, error } => (stop_outcome(error), t),
                 StepFailure::NonFinite { t } => (Outcome::NonFinite, t),
@@ -424,15 +399,40 @@ pub fn simulate_one(
             t_left = tj;
         }
         if check_point(&mut mon, &stepper, &u_cell.borrow()) && mon.violation.is_none() {
-            let mut xs = vec![0.0; nx];
+            let (mut xs, mut xd) = (vec![0.0; nx], vec![0.0; nx]);
             let tv = locate(ta, tb, cfg.event_tol, |t| {
                 stepper.dense(t, &mut xs);
-                match mon.margin_at(&xs) {
-                    Some((m, lp)) => mon.violated(m, lp),
-                    None => false,
+                match rhs(t, &xs, &mut xd) {
+                    Ok(()) => {
+                        let (m, lp) = mon.margin(&xs, &xd);
+                        mon.violated(m, lp)
+                    }
+                    Err(_) => false,
                 }
             });
             mon.violation = Some(tv);
+        }
+        // A held input or a random disturbance switches here: the
+        // right-hand side changes, so the integrator starts afresh.
+        let switched = {
+            let mut d = drive.borrow_mut();
+            d.as_mut()
+                .expect("the drive starts first")
+                .switch(stepper.t(), stepper.x())
+        };
+        let restarted = match switched {
+            Ok(true) => stepper.restart(&mut rhs).map_err(|f| match f {
+                StepFailure::Rhs { error, .. } => stop_outcome(error),
+                _ => Outcome::NonFinite,
+            }),
+            Ok(false) => Ok(()),
+            Err(e) => Err(stop_outcome(e)),
+        };
+        if let Err(outcome) = restarted {
+            let (t, xe) = (stepper.t(), stepper.x().to_vec());
+            offer(&mut recorder, &mut mon, t, &xe, true);
+            let (steps, rej) = (stepper.accepted(), stepper.rejected());
+            return Ok(finish(&mon, recorder, outcome, t, &xe, steps, rej));
         }
     }
 }
