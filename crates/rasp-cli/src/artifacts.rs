@@ -187,6 +187,12 @@ pub fn simulate_and_plot(
         summary["initial_states"] =
             json!("sampled uniformly from the certified level set S_c outside the target");
     }
+    if let Some(h) = cfg.period {
+        summary["period"] = json!(h);
+    }
+    if let Some(d) = &cfg.disturbance {
+        summary["disturbance"] = json!(d);
+    }
     let limits = &run.loaded.model.input_limits;
     if limits.iter().any(Option::is_some) {
         let outside = |t: &rasp_sim::Trajectory| {

@@ -24,6 +24,14 @@ fn samples(text: &str) -> Result<usize, String> {
     int_in(text, limits::SAMPLES, "--samples")
 }
 
+/// A positive, finite time.
+fn positive_time(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!("expected a positive number of time units, got `{text}`")),
+    }
+}
+
 fn runs(text: &str) -> Result<usize, String> {
     int_in(text, limits::BENCH_RUNS, "--runs")
 }
@@ -164,6 +172,28 @@ pub struct SimulateArgs {
     /// Simulate the paper's (uncertified) controller when nothing certifies.
     #[arg(long)]
     pub allow_uncertified: bool,
+    /// Sampled-data control: compute `u` every H time units and hold it in
+    /// between (zero-order hold).
+    #[arg(long, value_name = "H", value_parser = positive_time)]
+    pub period: Option<f64>,
+    /// Drive the model's disturbances within their box: `worst` takes at
+    /// every state the sign that decreases Psi most, `random` draws uniform
+    /// values held for `--disturbance-hold` (seeded). The box is the
+    /// declared one, else the tolerance rasp proves.
+    #[arg(long, value_enum)]
+    pub disturbance: Option<DisturbanceArg>,
+    /// Time each random disturbance value is held.
+    #[arg(long, value_name = "T", default_value_t = 0.1, value_parser = positive_time)]
+    pub disturbance_hold: f64,
+}
+
+/// How `rasp simulate --disturbance` drives the disturbances.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DisturbanceArg {
+    /// The sign that decreases Psi most, at every state.
+    Worst,
+    /// Uniform in the box, piecewise constant, seeded.
+    Random,
 }
 
 /// Arguments of `rasp bench`.

@@ -50,6 +50,8 @@ pub fn control_law<'a>(s: &'a Synthesis, name: &str, source: &str) -> Option<Con
 pub struct Loop {
     law: LoweredLaw,
     xdot: Program,
+    /// The disturbance fields `p_k(x)`, flattened disturbance by disturbance.
+    disturbances: Option<Program>,
     outputs: Program,
     rate: Program,
     psi: F64Poly,
@@ -95,8 +97,15 @@ impl Loop {
         let all: Vec<Id> = states.iter().chain(&inputs).copied().collect();
         let with_rates: Vec<Id> = states.iter().chain(&rate_syms).copied().collect();
         let err = |e: rasp_codegen::CodegenError| e.to_string();
+        let fields: Vec<Id> = a.p.iter().flatten().copied().collect();
+        let disturbances = if fields.is_empty() {
+            None
+        } else {
+            Some(lower(cas, &fields, &states).map_err(err)?)
+        };
         Ok(Loop {
             xdot: lower(cas, &xdot, &all).map_err(err)?,
+            disturbances,
             outputs: lower(cas, &a.h, &states).map_err(err)?,
             rate: lower(cas, &[rate], &with_rates).map_err(err)?,
             law,
@@ -159,6 +168,21 @@ impl ClosedLoop for Loop {
     }
     fn outputs(&self, x: &[f64], y: &mut [f64]) {
         run(&self.outputs, x, y);
+    }
+    fn nd(&self) -> usize {
+        self.disturbances
+            .as_ref()
+            .map_or(0, |p| p.n_outputs() / self.nx.max(1))
+    }
+    fn disturbance_field(&self, x: &[f64], k: usize, p: &mut [f64]) {
+        match &self.disturbances {
+            Some(prog) => {
+                let mut all = vec![0.0; prog.n_outputs()];
+                run(prog, x, &mut all);
+                p.copy_from_slice(&all[k * self.nx..(k + 1) * self.nx]);
+            }
+            None => p.iter_mut().for_each(|v| *v = 0.0),
+        }
     }
     fn psi(&self, y: &[f64]) -> f64 {
         self.psi.eval(y)

@@ -129,3 +129,32 @@ pub fn summary_line(t: &Value) -> String {
         t["rate_kept"].as_f64().unwrap_or(f64::NAN)
     )
 }
+
+/// The box a simulation drives the disturbances in: the declared bounds,
+/// else the proven joint box (or the tolerance alone of a single one).
+pub fn simulated_box(run: &crate::synth::Run) -> Result<Vec<f64>, String> {
+    let model = &run.loaded.model;
+    if model.disturbances.is_empty() {
+        return Err("the model declares no disturbance to drive".into());
+    }
+    let t = &run.report["disturbance_tolerance"];
+    let joint = &t["joint_box"]["bounds"];
+    model
+        .disturbances
+        .iter()
+        .zip(&model.disturbance_bounds)
+        .enumerate()
+        .map(|(k, (w, declared))| match declared {
+            Some(d) => Ok(upper(d)),
+            None => joint[k]["proven"]
+                .as_f64()
+                .or_else(|| (model.disturbances.len() == 1).then(|| t["per_disturbance"][0]["proven"].as_f64()).flatten())
+                .ok_or_else(|| {
+                    format!(
+                        "no bound for the disturbance `{}`: declare `disturbance {} in [-D, D]`, or certify a level so that rasp proves one",
+                        w.name, w.name
+                    )
+                }),
+        })
+        .collect()
+}

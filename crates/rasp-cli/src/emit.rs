@@ -126,7 +126,7 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
         Ok(r) => r,
         Err(code) => return ExitCode::from(code),
     };
-    let Some(cfg) = sim_config(&run, args.samples, args.seed, 1000) else {
+    let Some(mut cfg) = sim_config(&run, args.samples, args.seed, 1000) else {
         eprintln!(
             "rasp: {}: the model has no `simulate {{ box ... }}` to sample initial states from",
             run.loaded.path
@@ -143,6 +143,26 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
         .then(|| crate::deployment::analyse(&mut run, &closed, Some(&cfg)))
         .flatten()
         .map(|d| d.initial_states(cfg.samples));
+    cfg.period = args.period;
+    if let Some(mode) = args.disturbance {
+        let bounds = match crate::disturbance::simulated_box(&run) {
+            Ok(b) => b,
+            Err(e) => {
+                eprintln!("rasp: {}: {e}", run.loaded.path);
+                return ExitCode::from(EXIT_USAGE);
+            }
+        };
+        cfg.disturbance = Some(rasp_sim::DisturbanceDrive {
+            mode: match mode {
+                crate::cli::DisturbanceArg::Worst => rasp_sim::DisturbanceMode::Worst,
+                crate::cli::DisturbanceArg::Random => rasp_sim::DisturbanceMode::Random,
+            },
+            bounds,
+            hold: args.disturbance_hold,
+        });
+        // Under a certified bound the certificate keeps half its rate.
+        cfg.rate_share = 0.5;
+    }
     let result = (|| -> Result<_, String> {
         // Plots only with -o, collected so that a failed run writes nothing.
         let outputs = args
@@ -199,6 +219,8 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
             "max_abs_u",
             "limit_violations",
             "mean_time_to_target",
+            "period",
+            "disturbance",
         ] {
             println!("  {k:<24} {}", get(k));
         }
