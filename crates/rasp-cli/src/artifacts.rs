@@ -405,6 +405,10 @@ pub fn write_artifacts(run: &mut Run, outputs: &Outputs, args: &SynthArgs) -> st
                 "a simulated input left its declared limits from the certified level set".into(),
             );
         }
+        if run.synthesis.certified && clean(&summary) {
+            let initial = deployed.as_ref().map(|d| d.initial_states(cfg.samples));
+            run.report["sampled_data"] = crate::period::search(&closed, &cfg, initial.as_deref());
+        }
         run.simulation = Some(summary);
     }
     let (mut law, single) =

@@ -11,6 +11,7 @@ mod emit;
 mod float_check;
 mod load;
 mod output;
+mod period;
 mod spinner;
 mod synth;
 mod verify;

@@ -200,6 +200,18 @@ pub fn summary(run: &Run, dir: Option<&std::path::Path>) -> String {
             crate::artifacts::summary_line(sim)
         ));
     }
+    if let Some(p) = run.report.get("sampled_data") {
+        out.push_str(&match p["max_period_simulated"].as_f64() {
+            Some(h) => format!(
+                "sampled data: with u held over each period, all {} simulated trajectories stay safe and reach the target up to a period of {h:.4e} (simulated, not proven)\n",
+                p["trajectories"]
+            ),
+            None => format!(
+                "sampled data: already at a period of {:.4e} some simulated trajectory fails\n",
+                p["first_failing_period"].as_f64().unwrap_or(f64::NAN)
+            ),
+        });
+    }
     if s.certified {
         out.push_str("CERTIFIED: exact rational certificate\n");
     } else {

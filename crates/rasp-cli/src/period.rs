@@ -1,0 +1,79 @@
+//! The largest sampling period at which simulated trajectories from the
+//! certified set stay safe and reach the target, with the input held over
+//! each period (zero-order hold). Simulated evidence for a sampled-data
+//! implementation, not a proof: the certificate assumes continuous control.
+
+use rasp_sim::{SimConfig, Summary, simulate, simulate_from};
+use serde_json::{Value, json};
+
+use crate::closed_loop::Loop;
+
+/// Most trajectories per period tried.
+const TRAJECTORIES: usize = 64;
+
+/// The first period tried; the search doubles it while it passes.
+const FIRST: f64 = 0.01;
+
+/// Bisection steps between the last period that passed and the first that
+/// failed.
+const BISECTIONS: usize = 5;
+
+/// Whether every trajectory stayed safe and reached the target.
+fn passes(s: &Summary) -> bool {
+    s.samples > 0 && s.all_reached() && s.left_safe_set == 0
+}
+
+/// Searches the period: doubling from `FIRST` up to a tenth of the
+/// horizon, then bisection; the trajectories start at `initial` (the
+/// certified level set's states) when given, else at the run's samples.
+pub fn search(closed: &Loop, cfg: &SimConfig, initial: Option<&[Vec<f64>]>) -> Value {
+    let n = cfg.samples.clamp(1, TRAJECTORIES);
+    let t0 = std::time::Instant::now();
+    let mut tried = Vec::new();
+    let mut run = |h: f64| -> bool {
+        let c = SimConfig {
+            samples: n,
+            period: Some(h),
+            stored_paths: 0,
+            progress: false,
+            ..cfg.clone()
+        };
+        let result = match initial {
+            Some(states) => {
+                let states: Vec<Vec<f64>> = states.iter().take(n).cloned().collect();
+                let attempts = states.len();
+                simulate_from(closed, &c, rasp_sim::Samples { states, attempts })
+            }
+            None => simulate(closed, &c),
+        };
+        let ok = result.as_ref().is_ok_and(|r| passes(&r.summary));
+        tried.push(json!({ "period": h, "passed": ok }));
+        ok
+    };
+    let cap = cfg.horizon / 10.0;
+    let (mut lo, mut hi) = (0.0, FIRST);
+    while hi <= cap && run(hi) {
+        lo = hi;
+        hi *= 2.0;
+    }
+    let capped = hi > cap;
+    if lo > 0.0 && !capped {
+        for _ in 0..BISECTIONS {
+            let mid = 0.5 * (lo + hi);
+            if run(mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+    }
+    json!({
+        "max_period_simulated": (lo > 0.0).then_some(lo),
+        "first_failing_period": (!capped).then_some(hi),
+        "trajectories": n,
+        "initial_states": if initial.is_some() { "the certified level set S_c" } else { "the certified set C_Psi" },
+        "tried": tried,
+        "seconds": t0.elapsed().as_secs_f64(),
+        "note": "simulated evidence, not a proof: u held over each period (zero-order hold); every trajectory must stay safe and reach the target",
+    })
+}
