@@ -48,8 +48,9 @@ pub struct Bounds {
     pub boxes: usize,
     /// Whether every objective reached its tolerance within the budget.
     pub settled: bool,
-    /// Boxes that may meet the level set (for sampling it).
-    leaves: Vec<Vec<Interval>>,
+    /// Boxes that may meet the level set (for sampling it, and to start
+    /// later searches from).
+    pub(crate) leaves: Vec<Vec<Interval>>,
 }
 
 impl Bounds {

@@ -45,12 +45,16 @@ pub struct Tolerance {
 /// An open box and the lower bound of the ratio on it.
 struct Open {
     lower: f64,
+    /// Its widest side relative to the start: among equal lower bounds
+    /// (typically zero, where the enclosure is still too loose), the
+    /// largest box is split first.
+    size: f64,
     b: Vec<Interval>,
 }
 
 impl PartialEq for Open {
     fn eq(&self, o: &Self) -> bool {
-        self.lower == o.lower
+        self.cmp(o) == Ordering::Equal
     }
 }
 impl Eq for Open {}
@@ -62,7 +66,9 @@ impl PartialOrd for Open {
 impl Ord for Open {
     // Reversed: the heap pops the least lower bound first.
     fn cmp(&self, o: &Self) -> Ordering {
-        o.lower.total_cmp(&self.lower)
+        o.lower
+            .total_cmp(&self.lower)
+            .then(self.size.total_cmp(&o.size))
     }
 }
 
@@ -113,26 +119,49 @@ impl Problem {
     }
 
     /// The largest proven scale `s` of the box `|w_k| <= s d_k` on `S_c \
-    /// Xr`: with `d` a unit vector, the tolerance of one disturbance alone.
-    pub fn tolerance(&self, r: &Region, d: &[f64], opt: SearchOptions) -> Tolerance {
+    /// Xr` of a level: with `d` a unit vector, the tolerance of one
+    /// disturbance alone. The search starts from the boxes the level's
+    /// bound search kept.
+    pub fn tolerance(&self, l: &Level, d: &[f64], opt: SearchOptions) -> Tolerance {
+        self.tolerance_from(&l.region, &l.bounds.leaves, d, opt)
+    }
+
+    /// The same on a region alone, starting from its whole box.
+    pub fn tolerance_on(&self, r: &Region, d: &[f64], opt: SearchOptions) -> Tolerance {
+        self.tolerance_from(r, std::slice::from_ref(&r.z), d, opt)
+    }
+
+    fn tolerance_from(
+        &self,
+        r: &Region,
+        start: &[Vec<Interval>],
+        d: &[f64],
+        opt: SearchOptions,
+    ) -> Tolerance {
         assert!(self.nd > 0, "the model has no disturbance");
         let mut w = Work::default();
         let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
         let mut heap = BinaryHeap::new();
         let mut best = f64::INFINITY;
-        let mut boxes = 1;
-        let mut offer =
-            |p: &Problem, b: Vec<Interval>, heap: &mut BinaryHeap<Open>, best: &mut f64| {
-                let Some(lower) = p.ratio_lower(&b, r, d, &mut w) else {
-                    return;
-                };
-                let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
-                if let Some(v) = p.ratio_at(&mid, r, d, &mut w) {
-                    *best = best.min(v);
-                }
-                heap.push(Open { lower, b });
+        let mut boxes = start.len();
+        let mut offer = |p: &Problem, b: Vec<Interval>, heap: &mut BinaryHeap<Open>, best: &mut f64| {
+            let Some(lower) = p.ratio_lower(&b, r, d, &mut w) else {
+                return;
             };
-        offer(self, r.z.clone(), &mut heap, &mut best);
+            let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
+            if let Some(v) = p.ratio_at(&mid, r, d, &mut w) {
+                *best = best.min(v);
+            }
+            let size = b
+                .iter()
+                .zip(&widths)
+                .map(|(i, w)| if *w > 0.0 { i.width() / w } else { 0.0 })
+                .fold(0.0, f64::max);
+            heap.push(Open { lower, size, b });
+        };
+        for b in start {
+            offer(self, b.clone(), &mut heap, &mut best);
+        }
         // Popped in order of the lower bound: the first that is close
         // enough to the best ratio found bounds every open box.
         while let Some(open) = heap.pop() {
@@ -170,14 +199,14 @@ impl Problem {
     pub fn raise_for(&self, level: Level, d: &[f64]) -> Result<Option<Level>, BoundError> {
         let holds_at = |c: &Q| -> Result<bool, BoundError> {
             match self.region(c) {
-                Ok(r) => Ok(self.tolerance(&r, d, SearchOptions::default()).proven >= 1.0),
+                Ok(r) => Ok(self.tolerance_on(&r, d, SearchOptions::default()).proven >= 1.0),
                 Err(BoundError::EmptyLevel) => Ok(true),
                 Err(BoundError::NotSolvable { .. }) => Ok(false),
                 Err(e) => Err(e),
             }
         };
         if self
-            .tolerance(&level.region, d, SearchOptions::default())
+            .tolerance(&level, d, SearchOptions::default())
             .proven
             >= 1.0
         {

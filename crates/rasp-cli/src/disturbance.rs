@@ -30,12 +30,12 @@ fn tolerances(p: &Problem, l: &Level) -> (Vec<Tolerance>, Option<Tolerance>) {
         .map(|k| {
             let mut d = vec![0.0; p.nd()];
             d[k] = 1.0;
-            p.tolerance(&l.region, &d, opt)
+            p.tolerance(l, &d, opt)
         })
         .collect();
     let spans: Vec<f64> = alone.iter().map(|t| t.proven).collect();
     let joint = (p.nd() > 1 && spans.iter().all(|s| s.is_finite() && *s > 0.0))
-        .then(|| p.tolerance(&l.region, &spans, opt));
+        .then(|| p.tolerance(l, &spans, opt));
     (alone, joint)
 }
 

@@ -80,7 +80,9 @@ fn the_matched_double_integrator_tolerance_is_a_lower_bound_within_a_factor_two(
     for c in [q(1, 10), q(1, 2), q(9, 10)] {
         let exact = exact_tolerance(k0, k, lambda, mu, kappa, f(&c));
         let r = p.region(&c).unwrap();
-        let t = p.tolerance(&r, &[1.0], SearchOptions::default());
+        let t = p.tolerance_on(&r, &[1.0], SearchOptions::default());
+        let from_level = p.tolerance(&p.level_at(&c).unwrap(), &[1.0], SearchOptions::default());
+        assert!(from_level.proven <= exact && from_level.proven >= exact / 2.0);
         assert!(
             t.proven <= exact,
             "c = {c}: proven {} above the exact {exact}",
