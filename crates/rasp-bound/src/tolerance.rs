@@ -92,14 +92,24 @@ impl Problem {
             return None;
         }
         let at = self.dist_at();
-        let excess = w.out[at];
+        // The certificate itself proves D Psi - lambda Psi >= 0 on C_Psi
+        // minus the target (step one's exact SOS certificate and kappa <=
+        // lambda/2), so the excess is at least lambda Psi / 2 >= lambda c /
+        // 2 there: a floor the interval enclosure of the excess, loose on
+        // high-degree laws, may not see.
+        let psi = w.out[self.psi_at()].lo.max(r.level.lo);
+        let floor = Interval::from_q(&self.lambda)
+            .mul(Interval::point(psi))
+            .div(Interval::point(2.0))
+            .lo;
+        let excess = w.out[at].lo.max(floor);
         let felt = self.felt(&w.out[at + 1..at + 1 + self.nd], d);
         Some(if felt == 0.0 {
             f64::INFINITY
-        } else if excess.lo <= 0.0 {
+        } else if excess <= 0.0 {
             0.0
         } else {
-            Interval::point(excess.lo).div(Interval::point(felt)).lo
+            Interval::point(excess).div(Interval::point(felt)).lo
         })
     }
 

@@ -14,6 +14,9 @@ const TRAJECTORIES: usize = 64;
 /// The first period tried; the search doubles it while it passes.
 const FIRST: f64 = 0.01;
 
+/// Most halvings of the first period when it fails.
+const HALVINGS: usize = 7;
+
 /// Bisection steps between the last period that passed and the first that
 /// failed.
 const BISECTIONS: usize = 5;
@@ -55,6 +58,16 @@ pub fn search(closed: &Loop, cfg: &SimConfig, initial: Option<&[Vec<f64>]>) -> V
     while hi <= cap && run(hi) {
         lo = hi;
         hi *= 2.0;
+    }
+    // Fast or stiff loops fail already at the first period: halve it.
+    let mut halvings = 0;
+    while lo == 0.0 && halvings < HALVINGS {
+        halvings += 1;
+        if run(hi / 2.0) {
+            lo = hi / 2.0;
+        } else {
+            hi /= 2.0;
+        }
     }
     let capped = hi > cap;
     if lo > 0.0 && !capped {
