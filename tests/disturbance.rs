@@ -34,13 +34,20 @@ fn a_declared_disturbance_bound_is_certified_and_reported() {
     let dir = out.path().join("di");
     let o = rasp(&["synth", DISTURBED, "-o", dir.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    assert!(text(&o).contains("disturbances: proven tolerated"), "{}", text(&o));
+    assert!(
+        text(&o).contains("disturbances: proven tolerated"),
+        "{}",
+        text(&o)
+    );
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
     let t = &report["disturbance_tolerance"];
     assert_eq!(t["declared_certified"], true, "{t}");
     let w = &t["per_disturbance"][0];
-    let (proven, sampled) = (w["proven"].as_f64().unwrap(), w["sampled_min"].as_f64().unwrap());
+    let (proven, sampled) = (
+        w["proven"].as_f64().unwrap(),
+        w["sampled_min"].as_f64().unwrap(),
+    );
     assert!(proven >= 0.1 && proven <= sampled, "{w}");
     assert!(t["rate_kept"].as_f64().unwrap() > 0.0);
     let p = &report["sampled_data"];
@@ -59,7 +66,11 @@ fn a_bound_no_level_tolerates_ends_with_exit_3_and_the_largest_proven() {
         dir.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(3), "{}", text(&o));
-    assert!(text(&o).contains("rasp proves only |w| <= 1.7"), "{}", text(&o));
+    assert!(
+        text(&o).contains("rasp proves only |w| <= 1.7"),
+        "{}",
+        text(&o)
+    );
     assert!(!dir.exists(), "a failed run writes nothing");
 }
 

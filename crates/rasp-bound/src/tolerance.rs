@@ -154,21 +154,22 @@ impl Problem {
         let mut heap = BinaryHeap::new();
         let mut best = f64::INFINITY;
         let mut boxes = start.len();
-        let mut offer = |p: &Problem, b: Vec<Interval>, heap: &mut BinaryHeap<Open>, best: &mut f64| {
-            let Some(lower) = p.ratio_lower(&b, r, d, &mut w) else {
-                return;
+        let mut offer =
+            |p: &Problem, b: Vec<Interval>, heap: &mut BinaryHeap<Open>, best: &mut f64| {
+                let Some(lower) = p.ratio_lower(&b, r, d, &mut w) else {
+                    return;
+                };
+                let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
+                if let Some(v) = p.ratio_at(&mid, r, d, &mut w) {
+                    *best = best.min(v);
+                }
+                let size = b
+                    .iter()
+                    .zip(&widths)
+                    .map(|(i, w)| if *w > 0.0 { i.width() / w } else { 0.0 })
+                    .fold(0.0, f64::max);
+                heap.push(Open { lower, size, b });
             };
-            let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
-            if let Some(v) = p.ratio_at(&mid, r, d, &mut w) {
-                *best = best.min(v);
-            }
-            let size = b
-                .iter()
-                .zip(&widths)
-                .map(|(i, w)| if *w > 0.0 { i.width() / w } else { 0.0 })
-                .fold(0.0, f64::max);
-            heap.push(Open { lower, size, b });
-        };
         for b in start {
             offer(self, b.clone(), &mut heap, &mut best);
         }
@@ -215,11 +216,7 @@ impl Problem {
                 Err(e) => Err(e),
             }
         };
-        if self
-            .tolerance(&level, d, SearchOptions::default())
-            .proven
-            >= 1.0
-        {
+        if self.tolerance(&level, d, SearchOptions::default()).proven >= 1.0 {
             return Ok(Some(level));
         }
         let top = self.psi_top()?;

@@ -405,9 +405,14 @@ pub fn write_artifacts(run: &mut Run, outputs: &Outputs, args: &SynthArgs) -> st
                 "a simulated input left its declared limits from the certified level set".into(),
             );
         }
-        if run.synthesis.certified && clean(&summary) {
-            let initial = deployed.as_ref().map(|d| d.initial_states(cfg.samples));
-            run.report["sampled_data"] = crate::period::search(&closed, &cfg, initial.as_deref());
+        // Only from a level set: in all of C_Psi the inputs are unbounded
+        // near the singular set, and so is the rate a held input needs.
+        if let Some(d) = deployed
+            .as_ref()
+            .filter(|_| run.synthesis.certified && clean(&summary))
+        {
+            let initial = d.initial_states(cfg.samples);
+            run.report["sampled_data"] = crate::period::search(&closed, &cfg, &summary, &initial);
         }
         run.simulation = Some(summary);
     }

@@ -28,7 +28,9 @@ fn samples(text: &str) -> Result<usize, String> {
 fn positive_time(text: &str) -> Result<f64, String> {
     match text.parse::<f64>() {
         Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
-        _ => Err(format!("expected a positive number of time units, got `{text}`")),
+        _ => Err(format!(
+            "expected a positive number of time units, got `{text}`"
+        )),
     }
 }
 

@@ -198,7 +198,12 @@ pub fn summary_line(d: &Value) -> String {
 
 fn fail(run: &mut Run, has_limits: bool, why: String) -> Option<Deployed> {
     run.report["deployment"] = json!({ "error": why });
-    let declared = run.loaded.model.disturbance_bounds.iter().any(Option::is_some);
+    let declared = run
+        .loaded
+        .model
+        .disturbance_bounds
+        .iter()
+        .any(Option::is_some);
     if has_limits || declared {
         revoke(run, format!("the input limits cannot be proven: {why}"));
     }

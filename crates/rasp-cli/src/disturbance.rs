@@ -43,7 +43,10 @@ fn tolerances(p: &Problem, l: &Level) -> (Vec<Tolerance>, Option<Tolerance>) {
 /// reports every tolerance on the level deployed.
 pub fn certify(p: &Problem, level: Level, names: &[String], declared: &[Option<Q>]) -> Tolerated {
     let lambda = p.lambda().to_f64().unwrap_or(f64::NAN);
-    let d: Vec<f64> = declared.iter().map(|b| b.as_ref().map_or(0.0, upper)).collect();
+    let d: Vec<f64> = declared
+        .iter()
+        .map(|b| b.as_ref().map_or(0.0, upper))
+        .collect();
     let any_declared = declared.iter().any(Option::is_some);
     let (level, refused) = if !any_declared {
         (level, None)

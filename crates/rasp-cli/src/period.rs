@@ -3,7 +3,7 @@
 //! each period (zero-order hold). Simulated evidence for a sampled-data
 //! implementation, not a proof: the certificate assumes continuous control.
 
-use rasp_sim::{SimConfig, Summary, simulate, simulate_from};
+use rasp_sim::{SimConfig, Summary, simulate_from};
 use serde_json::{Value, json};
 
 use crate::closed_loop::Loop;
@@ -14,8 +14,11 @@ const TRAJECTORIES: usize = 64;
 /// The first period tried; the search doubles it while it passes.
 const FIRST: f64 = 0.01;
 
+/// How much slower than the slowest continuous trajectory a sampled one may be.
+const SLOWDOWN: f64 = 4.0;
+
 /// Most halvings of the first period when it fails.
-const HALVINGS: usize = 7;
+const HALVINGS: usize = 4;
 
 /// Bisection steps between the last period that passed and the first that
 /// failed.
@@ -27,28 +30,29 @@ fn passes(s: &Summary) -> bool {
 }
 
 /// Searches the period: doubling from `FIRST` up to a tenth of the
-/// horizon, then bisection; the trajectories start at `initial` (the
-/// certified level set's states) when given, else at the run's samples.
-pub fn search(closed: &Loop, cfg: &SimConfig, initial: Option<&[Vec<f64>]>) -> Value {
+/// horizon (halving it when it fails), then bisection; the trajectories
+/// start at `initial`, states of the certified level set.
+pub fn search(closed: &Loop, cfg: &SimConfig, nominal: &Summary, initial: &[Vec<f64>]) -> Value {
     let n = cfg.samples.clamp(1, TRAJECTORIES);
+    // A held input that makes a trajectory take four times the longest
+    // continuous one has failed: the cap keeps chattering runs cheap.
+    let horizon = nominal
+        .max_time_to_target
+        .map_or(cfg.horizon, |t| (SLOWDOWN * t).min(cfg.horizon));
     let t0 = std::time::Instant::now();
     let mut tried = Vec::new();
     let mut run = |h: f64| -> bool {
         let c = SimConfig {
             samples: n,
+            horizon,
             period: Some(h),
             stored_paths: 0,
             progress: false,
             ..cfg.clone()
         };
-        let result = match initial {
-            Some(states) => {
-                let states: Vec<Vec<f64>> = states.iter().take(n).cloned().collect();
-                let attempts = states.len();
-                simulate_from(closed, &c, rasp_sim::Samples { states, attempts })
-            }
-            None => simulate(closed, &c),
-        };
+        let states: Vec<Vec<f64>> = initial.iter().take(n).cloned().collect();
+        let attempts = states.len();
+        let result = simulate_from(closed, &c, rasp_sim::Samples { states, attempts });
         let ok = result.as_ref().is_ok_and(|r| passes(&r.summary));
         tried.push(json!({ "period": h, "passed": ok }));
         ok
@@ -84,9 +88,10 @@ pub fn search(closed: &Loop, cfg: &SimConfig, initial: Option<&[Vec<f64>]>) -> V
         "max_period_simulated": (lo > 0.0).then_some(lo),
         "first_failing_period": (!capped).then_some(hi),
         "trajectories": n,
-        "initial_states": if initial.is_some() { "the certified level set S_c" } else { "the certified set C_Psi" },
+        "horizon": horizon,
+        "initial_states": "the certified level set S_c",
         "tried": tried,
         "seconds": t0.elapsed().as_secs_f64(),
-        "note": "simulated evidence, not a proof: u held over each period (zero-order hold); every trajectory must stay safe and reach the target",
+        "note": "simulated evidence, not a proof: u held over each period (zero-order hold); every trajectory must stay safe and reach the target within four times the longest continuous time to target",
     })
 }

@@ -181,7 +181,6 @@ pub struct Trajectory {
     pub path: Option<Path>,
 }
 
-
 // Scratch buffers and running results of one trajectory.
 struct Monitor<'a> {
     loop_: &'a dyn ClosedLoop,
@@ -353,7 +352,10 @@ pub fn simulate_one(
                 rej,
             ));
         }
-        let switch = drive.borrow().as_ref().map_or(f64::INFINITY, Drive::next_switch);
+        let switch = drive
+            .borrow()
+            .as_ref()
+            .map_or(f64::INFINITY, Drive::next_switch);
         if let Err(failure) = stepper.step(&mut rhs, cfg.horizon.min(switch)) {
             let (outcome, t) = match failure {
                 StepFailure::Rhs { t, error } => (stop_outcome(error), t),
