@@ -209,6 +209,23 @@ impl Builder {
         self.push(Key::Bin(op, a, b), Inst::Bin(op, a, b))
     }
 
+    /// When the value of `r` is ready, in operations after the inputs,
+    /// counting a division as 4 and a function call as 20 (a `sin` costs
+    /// tens of multiplications).
+    pub fn depth(&self, r: Reg) -> usize {
+        let mut depth = vec![0usize; r.index() + 1];
+        for (k, inst) in self.insts[..=r.index()].iter().enumerate() {
+            let own = match inst {
+                Inst::Input(_) | Inst::Const(_) => 0,
+                Inst::Bin(BinOp::Div, ..) => 4,
+                Inst::Call(..) => 20,
+                _ => 1,
+            };
+            depth[k] = own + inst.operands().map(|a| depth[a.index()]).max().unwrap_or(0);
+        }
+        depth[r.index()]
+    }
+
     fn order_key(&self, r: Reg) -> (u8, u32) {
         match self.insts[r.index()] {
             Inst::Const(_) => (0, r.0),

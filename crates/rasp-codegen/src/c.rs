@@ -187,36 +187,7 @@ fn source(law: &LoweredLaw, id: &str) -> String {
     ));
     f.blank();
 
-    f.block(
-        format!("static int {id}_all_finite(const {fl} *v, int n)\n{{"),
-        "}",
-        |f| {
-            f.line("int i;");
-            f.block("for (i = 0; i < n; ++i) {", "}", |f| {
-                // -ffast-math lets a compiler assume there is no NaN or
-                // infinity and fold isfinite() to 1; the exponent bits
-                // cannot be assumed away.
-                f.line("/* The exponent bits, not isfinite(), which -ffast-math folds away. */");
-                match prec {
-                    Precision::Double => {
-                        f.line("union { double d; unsigned long long u; } bits;");
-                        f.line("bits.d = v[i];");
-                        f.block("if (((bits.u >> 52) & 0x7ffULL) == 0x7ffULL) {", "}", |f| {
-                            f.line("return 0;")
-                        });
-                    }
-                    Precision::Single => {
-                        f.line("union { float d; unsigned int u; } bits;");
-                        f.line("bits.d = v[i];");
-                        f.block("if (((bits.u >> 23) & 0xffU) == 0xffU) {", "}", |f| {
-                            f.line("return 0;")
-                        });
-                    }
-                }
-            });
-            f.line("return 1;");
-        },
-    );
+    finiteness(&mut f, id, prec);
     f.blank();
     f.block(
         format!("static int {id}_fail({fl} *u, int status)\n{{"),
@@ -241,7 +212,10 @@ fn source(law: &LoweredLaw, id: &str) -> String {
     let p = law.control_program();
     let pl = plan(p);
     let m = law.nu();
-    f.block(
+    if m == 2 {
+        control2(&mut f, law, id, p, &pl);
+    } else {
+        f.block(
         format!("int {id}_control(const {fl} *x, {fl} *u)\n{{"),
         "}",
         |f| {
@@ -297,6 +271,7 @@ fn source(law: &LoweredLaw, id: &str) -> String {
             f.line("return 0;");
         },
     );
+    }
     f.blank();
 
     let p = law.certificate_program();
@@ -338,7 +313,95 @@ fn source(law: &LoweredLaw, id: &str) -> String {
     f.finish()
 }
 
-/// Cramer's rule for a 2x2 matrix, line for line `crate::solve::solve2`.
+/// `NAME_nonfinite(v)` on the exponent bits and `NAME_all_finite(v, n)`.
+fn finiteness(f: &mut Formatter, id: &str, prec: Precision) {
+    let fl = prec.c_type();
+    // -ffast-math lets a compiler assume there is no NaN or infinity and
+    // fold isfinite() to 1; the exponent bits cannot be assumed away.
+    f.line("/* Whether v is NaN or infinite: the exponent bits, not isfinite(), which -ffast-math folds away. */");
+    f.block(
+        format!("static int {id}_nonfinite({fl} v)\n{{"),
+        "}",
+        |f| match prec {
+            Precision::Double => {
+                f.line("union { double d; unsigned long long u; } bits;");
+                f.line("bits.d = v;");
+                f.line("return ((bits.u >> 52) & 0x7ffULL) == 0x7ffULL;");
+            }
+            Precision::Single => {
+                f.line("union { float d; unsigned int u; } bits;");
+                f.line("bits.d = v;");
+                f.line("return ((bits.u >> 23) & 0xffU) == 0xffU;");
+            }
+        },
+    );
+    f.blank();
+    // One branch for the whole vector: early exits would put a branch per
+    // entry on the path of every call, for a case that almost never happens.
+    f.line("/* Whether every v[i] is finite, tested all at once. */");
+    f.block(
+        format!("static int {id}_all_finite(const {fl} *v, int n)\n{{"),
+        "}",
+        |f| {
+            f.line("int i, bad = 0;");
+            f.block("for (i = 0; i < n; ++i) {", "}", |f| {
+                f.line(format!("bad |= {id}_nonfinite(v[i]);"));
+            });
+            f.line("return !bad;");
+        },
+    );
+}
+
+/// The 2x2 control function: `A(x)` and the right-hand side as scalars
+/// handed to the inlined solve, with no arrays between them.
+fn control2(f: &mut Formatter, law: &LoweredLaw, id: &str, p: &Program, pl: &Plan) {
+    let prec = law.config().precision;
+    let fl = prec.c_type();
+    let deployed = law.info().deployment.is_some();
+    f.block(
+        format!("int {id}_control(const {fl} *x, {fl} *u)\n{{"),
+        "}",
+        |f| {
+            if deployed {
+                f.line("int status;");
+            }
+            f.block(format!("if (!{id}_all_finite(x, {id}_NX)) {{"), "}", |f| {
+                f.line(format!("return {id}_fail(u, 2);"));
+            });
+            mark_used(f, p);
+            temps(f, pl, prec);
+            f.line("/* decoupling matrix A(x), row-major */");
+            for (k, e) in pl.outputs[..4].iter().enumerate() {
+                f.line(format!("const {fl} a{k} = {};", expr(e, prec)));
+            }
+            f.line("/* v(eta(x)) - alpha(x) */");
+            for (k, e) in pl.outputs[4..].iter().enumerate() {
+                f.line(format!("const {fl} b{k} = {};", expr(e, prec)));
+            }
+            let call = format!("{id}_solve(a0, a1, a2, a3, b0, b1, u)");
+            if !deployed {
+                f.line(format!("return {call};"));
+                return;
+            }
+            f.line(format!("status = {call};"));
+            f.block("if (status != 0) {", "}", |f| f.line("return status;"));
+            f.block("{", "}", |f| {
+                f.line(format!("const {fl} psi = {id}_certificate(x);"));
+                f.block(format!("if ({id}_nonfinite(psi)) {{"), "}", |f| {
+                    f.line(format!("return {id}_fail(u, 2);"));
+                });
+                f.block(format!("if (psi < {id}_LEVEL) {{"), "}", |f| {
+                    f.line("return 3;");
+                });
+            });
+            f.line("return 0;");
+        },
+    );
+}
+
+/// Cramer's rule for a 2x2 matrix, line for line `crate::solve::solve2`,
+/// with the control function's checks of the right-hand side and the
+/// solution.
 fn solve2(f: &mut Formatter, id: &str, prec: Precision) {
     let fl = prec.c_type();
     let fabs = match prec {
@@ -346,40 +409,51 @@ fn solve2(f: &mut Formatter, id: &str, prec: Precision) {
         Precision::Single => "fabsf",
     };
     f.line("/*");
-    f.line(" * Solves a w = b for the 2x2 matrix a (row-major) by Cramer's rule, with");
-    f.line(" * no data-dependent branch on the way. Returns 1 when |det a| is at most");
+    f.line(" * Solves (a0 a1; a2 a3) u = (b0, b1) by Cramer's rule. Returns 2 when b or");
+    f.line(" * det a is not finite (a non-finite a_ij makes det a non-finite), 1 when");
     f.line(format!(
-        " * {id}_PIVOT_TOL times the square of the largest |a_ij| (A(x) singular for"
+        " * |det a| is at most {id}_PIVOT_TOL times the square of the largest |a_ij|"
     ));
-    f.line(" * the controller), 2 when det a overflows.");
+    f.line(" * (A(x) singular for the controller), 2 when u is not finite, else 0; u is");
+    f.line(" * zeroed unless 0 is returned. Each test is one branch, for all its values.");
     f.line(" */");
     f.block(
-        format!("static int {id}_solve(const {fl} *a, const {fl} *b, {fl} *w)\n{{"),
+        format!(
+            "static int {id}_solve({fl} a0, {fl} a1, {fl} a2, {fl} a3, {fl} b0, {fl} b1, {fl} *u)\n{{"
+        ),
         "}",
         |f| {
-            f.line(format!("{fl} scale = {fabs}(a[0]);"));
-            f.line(format!("const {fl} e1 = {fabs}(a[1]);"));
-            f.line(format!("const {fl} e2 = {fabs}(a[2]);"));
-            f.line(format!("const {fl} e3 = {fabs}(a[3]);"));
-            f.line(format!("const {fl} det = a[0] * a[3] - a[1] * a[2];"));
+            f.line(format!("const {fl} det = a0 * a3 - a1 * a2;"));
+            f.line(format!("{fl} scale = {fabs}(a0);"));
+            f.line(format!("const {fl} e1 = {fabs}(a1);"));
+            f.line(format!("const {fl} e2 = {fabs}(a2);"));
+            f.line(format!("const {fl} e3 = {fabs}(a3);"));
             for e in ["e1", "e2", "e3"] {
                 f.block(format!("if ({e} > scale) {{"), "}", |f| {
                     f.line(format!("scale = {e};"));
                 });
             }
-            f.block(format!("if (!{id}_all_finite(&det, 1)) {{"), "}", |f| {
-                f.line("return 2;");
-            });
+            f.block(
+                format!("if ({id}_nonfinite(b0) | {id}_nonfinite(b1) | {id}_nonfinite(det)) {{"),
+                "}",
+                |f| f.line(format!("return {id}_fail(u, 2);")),
+            );
             f.block(
                 format!("if ({fabs}(det) <= {id}_PIVOT_TOL * scale * scale) {{"),
                 "}",
-                |f| f.line("return 1;"),
+                |f| f.line(format!("return {id}_fail(u, 1);")),
             );
             f.block("{", "}", |f| {
-                f.line("/* One division, which can start before b is known. */");
                 f.line(format!("const {fl} inv = {} / det;", literal(1.0, prec)));
-                f.line("w[0] = (a[3] * b[0] - a[1] * b[1]) * inv;");
-                f.line("w[1] = (a[0] * b[1] - a[2] * b[0]) * inv;");
+                f.line(format!("const {fl} w0 = (a3 * b0 - a1 * b1) * inv;"));
+                f.line(format!("const {fl} w1 = (a0 * b1 - a2 * b0) * inv;"));
+                f.block(
+                    format!("if ({id}_nonfinite(w0) | {id}_nonfinite(w1)) {{"),
+                    "}",
+                    |f| f.line(format!("return {id}_fail(u, 2);")),
+                );
+                f.line("u[0] = w0;");
+                f.line("u[1] = w1;");
             });
             f.line("return 0;");
         },

@@ -48,14 +48,20 @@ pub(crate) fn lower_polys(
     strategy: PolyStrategy,
 ) -> Vec<Reg> {
     match strategy {
-        PolyStrategy::Horner => polys.iter().map(|p| horner(b, p, vars)).collect(),
-        PolyStrategy::Estrin => polys
-            .iter()
-            .map(|p| {
-                let terms: Terms = p.terms().collect();
-                estrin_terms(b, &terms, vars, 0)
-            })
-            .collect(),
+        PolyStrategy::Horner => {
+            let order = latest_first(b, vars);
+            polys.iter().map(|p| horner(b, p, vars, &order)).collect()
+        }
+        PolyStrategy::Estrin => {
+            let order = latest_first(b, vars);
+            polys
+                .iter()
+                .map(|p| {
+                    let terms: Terms = p.terms().collect();
+                    estrin_terms(b, &terms, vars, &order)
+                })
+                .collect()
+        }
         PolyStrategy::Table => {
             let mut table = MonomialTable::new(vars);
             polys.iter().map(|p| table.poly(b, p)).collect()
@@ -151,22 +157,34 @@ impl<'v> MonomialTable<'v> {
 /// A polynomial as a list of (exponents, coefficient) terms.
 type Terms<'p> = Vec<(&'p [u32], &'p Q)>;
 
-/// Multivariate Horner: `p = sum_k x_0^k q_k(x_1, ...)`, Horner in `x_0`
-/// with the `q_k` done the same way in the remaining variables.
-fn horner(b: &mut Builder, p: &Poly, vars: &[Reg]) -> Reg {
-    let terms: Terms = p.terms().collect();
-    horner_terms(b, &terms, vars, 0)
+/// The variables ordered for Horner, the one whose value is ready last
+/// first (ties in index order): the outermost variable of a Horner form
+/// enters only its last chain of multiply-adds, while every inner
+/// polynomial can be computed before it is known, so a chain coordinate
+/// behind a `sin` or a division no longer delays the whole nest.
+fn latest_first(b: &Builder, vars: &[Reg]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..vars.len()).collect();
+    order.sort_by_key(|&k| std::cmp::Reverse(b.depth(vars[k])));
+    order
 }
 
-fn horner_terms(b: &mut Builder, terms: &Terms, vars: &[Reg], var: usize) -> Reg {
+/// Multivariate Horner: `p = sum_k x_0^k q_k(x_1, ...)`, Horner in `x_0`
+/// with the `q_k` done the same way in the remaining variables, the
+/// variables taken in `order`.
+fn horner(b: &mut Builder, p: &Poly, vars: &[Reg], order: &[usize]) -> Reg {
+    let terms: Terms = p.terms().collect();
+    horner_terms(b, &terms, vars, order)
+}
+
+fn horner_terms(b: &mut Builder, terms: &Terms, vars: &[Reg], order: &[usize]) -> Reg {
     if terms.is_empty() {
         return b.constant(0.0);
     }
-    if var >= vars.len() {
+    let Some((&var, rest)) = order.split_first() else {
         // Only the constant term is left.
         let c: Q = terms.iter().map(|t| t.1.clone()).sum();
         return b.constant_q(&c);
-    }
+    };
     let mut groups: BTreeMap<u32, Terms> = BTreeMap::new();
     for &(e, c) in terms {
         groups.entry(e[var]).or_default().push((e, c));
@@ -175,7 +193,7 @@ fn horner_terms(b: &mut Builder, terms: &Terms, vars: &[Reg], var: usize) -> Reg
     // From the highest power down: acc = acc * x^(gap) + q_k.
     let mut acc: Option<(Reg, u32)> = None;
     for (&k, group) in groups.iter().rev() {
-        let q = horner_terms(b, group, vars, var + 1);
+        let q = horner_terms(b, group, vars, rest);
         acc = Some(match acc {
             None => (q, k),
             Some((a, prev)) => {
@@ -196,21 +214,21 @@ fn horner_terms(b: &mut Builder, terms: &Terms, vars: &[Reg], var: usize) -> Reg
 }
 
 /// Multivariate Estrin over the variables from `var` on.
-fn estrin_terms(b: &mut Builder, terms: &Terms, vars: &[Reg], var: usize) -> Reg {
+fn estrin_terms(b: &mut Builder, terms: &Terms, vars: &[Reg], order: &[usize]) -> Reg {
     if terms.is_empty() {
         return b.constant(0.0);
     }
-    if var >= vars.len() {
+    let Some((&var, rest)) = order.split_first() else {
         let c: Q = terms.iter().map(|t| t.1.clone()).sum();
         return b.constant_q(&c);
-    }
+    };
     let mut groups: BTreeMap<u32, Terms> = BTreeMap::new();
     for &(e, c) in terms {
         groups.entry(e[var]).or_default().push((e, c));
     }
     let items: Vec<(u32, Reg)> = groups
         .iter()
-        .map(|(&k, group)| (k, estrin_terms(b, group, vars, var + 1)))
+        .map(|(&k, group)| (k, estrin_terms(b, group, vars, rest)))
         .collect();
     estrin_combine(b, &items, vars[var])
 }
