@@ -9,18 +9,22 @@
 /* Relative pivot threshold of the solve. */
 #define arm2_searched_PIVOT_TOL 1e-12
 
+/* Whether v is NaN or infinite: the exponent bits, not isfinite(), which -ffast-math folds away. */
+static int arm2_searched_nonfinite(double v)
+{
+    union { double d; unsigned long long u; } bits;
+    bits.d = v;
+    return ((bits.u >> 52) & 0x7ffULL) == 0x7ffULL;
+}
+
+/* Whether every v[i] is finite, tested all at once. */
 static int arm2_searched_all_finite(const double *v, int n)
 {
-    int i;
+    int i, bad = 0;
     for (i = 0; i < n; ++i) {
-        /* The exponent bits, not isfinite(), which -ffast-math folds away. */
-        union { double d; unsigned long long u; } bits;
-        bits.d = v[i];
-        if (((bits.u >> 52) & 0x7ffULL) == 0x7ffULL) {
-            return 0;
-        }
+        bad |= arm2_searched_nonfinite(v[i]);
     }
-    return 1;
+    return !bad;
 }
 
 static int arm2_searched_fail(double *u, int status)
@@ -33,18 +37,19 @@ static int arm2_searched_fail(double *u, int status)
 }
 
 /*
- * Solves a w = b for the 2x2 matrix a (row-major) by Cramer's rule, with
- * no data-dependent branch on the way. Returns 1 when |det a| is at most
- * arm2_searched_PIVOT_TOL times the square of the largest |a_ij| (A(x) singular for
- * the controller), 2 when det a overflows.
+ * Solves (a0 a1; a2 a3) u = (b0, b1) by Cramer's rule. Returns 2 when b or
+ * det a is not finite (a non-finite a_ij makes det a non-finite), 1 when
+ * |det a| is at most arm2_searched_PIVOT_TOL times the square of the largest |a_ij|
+ * (A(x) singular for the controller), 2 when u is not finite, else 0; u is
+ * zeroed unless 0 is returned. Each test is one branch, for all its values.
  */
-static int arm2_searched_solve(const double *a, const double *b, double *w)
+static int arm2_searched_solve(double a0, double a1, double a2, double a3, double b0, double b1, double *u)
 {
-    double scale = fabs(a[0]);
-    const double e1 = fabs(a[1]);
-    const double e2 = fabs(a[2]);
-    const double e3 = fabs(a[3]);
-    const double det = a[0] * a[3] - a[1] * a[2];
+    const double det = a0 * a3 - a1 * a2;
+    double scale = fabs(a0);
+    const double e1 = fabs(a1);
+    const double e2 = fabs(a2);
+    const double e3 = fabs(a3);
     if (e1 > scale) {
         scale = e1;
     }
@@ -54,27 +59,27 @@ static int arm2_searched_solve(const double *a, const double *b, double *w)
     if (e3 > scale) {
         scale = e3;
     }
-    if (!arm2_searched_all_finite(&det, 1)) {
-        return 2;
+    if (arm2_searched_nonfinite(b0) | arm2_searched_nonfinite(b1) | arm2_searched_nonfinite(det)) {
+        return arm2_searched_fail(u, 2);
     }
     if (fabs(det) <= arm2_searched_PIVOT_TOL * scale * scale) {
-        return 1;
+        return arm2_searched_fail(u, 1);
     }
     {
-        /* One division, which can start before b is known. */
         const double inv = 1.0 / det;
-        w[0] = (a[3] * b[0] - a[1] * b[1]) * inv;
-        w[1] = (a[0] * b[1] - a[2] * b[0]) * inv;
+        const double w0 = (a3 * b0 - a1 * b1) * inv;
+        const double w1 = (a0 * b1 - a2 * b0) * inv;
+        if (arm2_searched_nonfinite(w0) | arm2_searched_nonfinite(w1)) {
+            return arm2_searched_fail(u, 2);
+        }
+        u[0] = w0;
+        u[1] = w1;
     }
     return 0;
 }
 
 int arm2_searched_control(const double *x, double *u)
 {
-    double a[arm2_searched_NU * arm2_searched_NU];
-    double b[arm2_searched_NU];
-    double w[arm2_searched_NU];
-    int i;
     if (!arm2_searched_all_finite(x, arm2_searched_NX)) {
         return arm2_searched_fail(u, 2);
     }
@@ -93,72 +98,57 @@ int arm2_searched_control(const double *x, double *u)
     const double t12 = x[2] * t11;
     const double t13 = t2 * x[3];
     const double t14 = 4.0 * t12 + 4.0 * t13;
-    const double t15 = t3 * (0.337 + 0.072 * t10 - 0.0288 * t3);
-    const double t16 = 0.4614 * t10;
-    const double t17 = t10 * (2.9883748484848485 + t10 * (t16 - 0.1914));
-    const double t18 = t3 * (t15 - (2.0044618181818183 + t10 * (0.4976 + 0.0728 * t10)));
-    const double t19 = 5.901143636363637 - 0.06045030303030303 * t14 + t17 + 0.04117090909090909 * t9 + t18;
-    const double t20 = t10 * (0.17992444444444444 + t10 * (1.312 + 1.1276 * t10));
-    const double t21 = t10 * (7.343047575757576 + 0.22209777777777778 * t14 + t20);
-    const double t22 = t9 * (0.5693745454545455 - 0.12090060606060606 * t10);
-    const double t23 = 0.6355048484848485 * t14 - 650.4002040909091 - t21 - t22 + t3 * t19;
-    const double t24 = t10 * (321.4602349074074 + t10 * (2.0936 + 0.7556 * t10));
-    const double t25 = t10 * (3.023951388888889 + 0.6098094444444444 * t14 + t24);
-    const double t26 = t10 * (7.342353636363637 + 1.7774055555555555 * t14 + t25);
-    const double t27 = t9 * (t10 * (0.6355048484848485 - 0.11104888888888889 * t10) - 2.666008181818182);
-    const double t28 = 1287.2009759090909 - 1.0128927272727273 * t14 + t26 - t27 + t3 * t23;
+    const double t15 = t3 * (0.5693745454545455 - 0.12090060606060606 * t10 - 0.04117090909090909 * t3);
+    const double t16 = t3 * (0.6355048484848485 - 0.22209777777777778 * t10 - 0.06045030303030303 * t3);
+    const double t17 = t3 * (0.337 + 0.072 * t10 - 0.0288 * t3);
+    const double t18 = 0.4614 * t10;
+    const double t19 = t3 * (t17 - (2.0044618181818183 + t10 * (0.4976 + 0.0728 * t10)));
+    const double t20 = 5.901143636363637 + t10 * (2.9883748484848485 + t10 * (t18 - 0.1914)) + t19;
+    const double t21 = 7.343047575757576 + t10 * (0.17992444444444444 + t10 * (1.312 + 1.1276 * t10));
+    const double t22 = 3.023951388888889 + t10 * (321.4602349074074 + t10 * (2.0936 + 0.7556 * t10));
+    const double t23 = t3 * (t3 * t20 - (650.4002040909091 + t10 * t21));
+    const double t24 = t14 * (t10 * (1.7774055555555555 + 0.6098094444444444 * t10) - 1.0128927272727273 + t16);
+    const double t25 = 1287.2009759090909 + t10 * (7.342353636363637 + t10 * t22) + t23 + t24;
+    const double t26 = t9 * (t10 * (0.6355048484848485 - 0.11104888888888889 * t10) - 2.666008181818182 + t15);
+    const double t27 = t3 * (0.16865652892561983 - 0.06582809917355371 * t10 - 0.0012257851239669422 * t3);
+    const double t28 = t3 * (0.13477933884297522 + 0.013179393939393939 * t10 - 0.03291404958677686 * t3);
     const double t29 = t3 * (0.0144 * t3 - (0.1244 + 0.0364 * t10));
-    const double t30 = t10 * (0.14085702479338844 + t10 * (1.968 + 2.2552 * t10));
-    const double t31 = t3 * (1.005995702479339 + t10 * (t16 - 0.1276) + t29);
-    const double t32 = 0.0012257851239669422 * t9 - (3.788235867768595 + 0.03291404958677686 * t14 + t30) + t31;
-    const double t33 = t10 * (964.0790948484848 + t10 * (8.3744 + 3.778 * t10));
-    const double t34 = t10 * (5.226589669421488 + 0.013179393939393939 * t14 + t33);
-    const double t35 = t9 * (0.16865652892561983 - 0.06582809917355371 * t10);
-    const double t36 = 7.9142208264462806 + 0.13477933884297522 * t14 + t34 - t35 + t3 * t32;
-    const double t37 = t10 * (9.17309611111111 + t10 * (6.419 + 482.3964 * t10));
-    const double t38 = t10 * (1882.214672121212 + 0.33297666666666664 * t14 + t37);
-    const double t39 = t10 * (9.07539276859504 + 0.6994884848484848 * t14 + t38);
-    const double t40 = t9 * (0.13084165289256197 + t10 * (0.13477933884297522 + 0.006589696969696969 * t10));
-    const double t41 = t3 * t36 - (4.170000743801653 + 1.2251855371900826 * t14 + t39 + t40);
-    const double t42 = cos(x[1]);
-    const double t43 = 0.5025 + t42;
-    const double t44 = 1.0 / (1.5025 + (t42 - 0.9950248756218906 * (t43 * t43)));
-    const double t45 = t43 * t44;
-    const double t46 = 1.5025 + t42;
-    const double t47 = t44 * t46;
-    const double t48 = sin(x[1]);
-    const double t49 = 0.13591573224600748 * ((x[2] + x[3]) * (x[3] * t48));
-    const double t50 = 0.13591573224600748 * (t48 * (x[2] * x[3])) + t49;
-    const double t51 = t0 + 0.3333333333333333 * t2 - t50;
-    const double t52 = t2 + 0.4077471967380224 * (t48 * (x[2] * x[2]));
-    const double t53 = t44 * t51 - 0.6633499170812603 * (t45 * t52);
-    const double t54 = t45 * t51 - 0.6666666666666666 * (t47 * t52);
-    const double t55 = 4.0 * (x[3] * (t13 + t2 * x[2]));
-    const double t56 = 14.715 * (t6 * t53) - 29.28358208955224 * (t5 * t54);
-    const double t57 = 4.0 * (x[3] * (t8 + x[2] * t5));
-    const double t58 = 29.28358208955224 * (t2 * t54) - 14.715 * (t11 * t53);
+    const double t30 = 3.788235867768595 + t10 * (0.14085702479338844 + t10 * (1.968 + 2.2552 * t10));
+    const double t31 = t3 * (1.005995702479339 + t10 * (t18 - 0.1276) + t29) - t30;
+    const double t32 = 5.226589669421488 + t10 * (964.0790948484848 + t10 * (8.3744 + 3.778 * t10));
+    const double t33 = 1882.214672121212 + t10 * (9.17309611111111 + t10 * (6.419 + 482.3964 * t10));
+    const double t34 = t3 * (7.9142208264462806 + t10 * t32 + t3 * t31);
+    const double t35 = t14 * (t28 - (1.2251855371900826 + t10 * (0.6994884848484848 + 0.33297666666666664 * t10)));
+    const double t36 = t34 - (4.170000743801653 + t10 * (9.07539276859504 + t10 * t33)) + t35;
+    const double t37 = t9 * (0.13084165289256197 + t10 * (0.13477933884297522 + 0.006589696969696969 * t10) + t27);
+    const double t38 = cos(x[1]);
+    const double t39 = 0.5025 + t38;
+    const double t40 = 1.0 / (1.5025 + (t38 - 0.9950248756218906 * (t39 * t39)));
+    const double t41 = t39 * t40;
+    const double t42 = 1.5025 + t38;
+    const double t43 = t40 * t42;
+    const double t44 = sin(x[1]);
+    const double t45 = 0.13591573224600748 * ((x[2] + x[3]) * (x[3] * t44));
+    const double t46 = 0.13591573224600748 * (t44 * (x[2] * x[3])) + t45;
+    const double t47 = t0 + 0.3333333333333333 * t2 - t46;
+    const double t48 = t2 + 0.4077471967380224 * (t44 * (x[2] * x[2]));
+    const double t49 = t40 * t47 - 0.6633499170812603 * (t41 * t48);
+    const double t50 = t41 * t47 - 0.6666666666666666 * (t43 * t48);
+    const double t51 = 4.0 * (x[3] * (t13 + t2 * x[2]));
+    const double t52 = 14.715 * (t6 * t49) - 29.28358208955224 * (t5 * t50);
+    const double t53 = t52 - (4.0 * (x[2] * (t12 + t13)) + t51);
+    const double t54 = 4.0 * (x[3] * (t8 + x[2] * t5));
+    const double t55 = 29.28358208955224 * (t2 * t50) - 14.715 * (t11 * t49);
+    const double t56 = t55 - (4.0 * (x[2] * (t7 + t8)) + t54);
     /* decoupling matrix A(x), row-major */
-    a[0] = 0.4975124378109453 * (t5 * t45) - 0.25 * (t6 * t44);
-    a[1] = 0.4975124378109453 * (t6 * t45) - 0.9950248756218906 * (t5 * t47);
-    a[2] = 0.25 * (t11 * t44) - 0.4975124378109453 * (t44 * (t2 * t43));
-    a[3] = 0.9950248756218906 * (t44 * (t2 * t46)) - 0.4975124378109453 * (t11 * t45);
+    const double a0 = 0.4975124378109453 * (t5 * t41) - 0.25 * (t6 * t40);
+    const double a1 = 0.4975124378109453 * (t6 * t41) - 0.9950248756218906 * (t5 * t43);
+    const double a2 = 0.25 * (t11 * t40) - 0.4975124378109453 * (t40 * (t2 * t39));
+    const double a3 = 0.9950248756218906 * (t40 * (t2 * t42)) - 0.4975124378109453 * (t11 * t41);
     /* v(eta(x)) - alpha(x) */
-    b[0] = t28 - (t56 - (4.0 * (x[2] * (t12 + t13)) + t55));
-    b[1] = t41 - (t58 - (4.0 * (x[2] * (t7 + t8)) + t57));
-    if (!arm2_searched_all_finite(a, arm2_searched_NU * arm2_searched_NU) || !arm2_searched_all_finite(b, arm2_searched_NU)) {
-        return arm2_searched_fail(u, 2);
-    }
-    i = arm2_searched_solve(a, b, w);
-    if (i != 0) {
-        return arm2_searched_fail(u, i);
-    }
-    if (!arm2_searched_all_finite(w, arm2_searched_NU)) {
-        return arm2_searched_fail(u, 2);
-    }
-    for (i = 0; i < arm2_searched_NU; ++i) {
-        u[i] = w[i];
-    }
-    return 0;
+    const double b0 = t25 - t26 - t53;
+    const double b1 = t36 - t37 - t56;
+    return arm2_searched_solve(a0, a1, a2, a3, b0, b1, u);
 }
 
 double arm2_searched_certificate(const double *x)
@@ -175,26 +165,23 @@ double arm2_searched_certificate(const double *x)
     const double t6 = 4.0 * (x[2] * (t4 + t5)) + 4.0 * (x[3] * t5);
     const double t7 = 4.0 * t4 + 4.0 * t5;
     const double t8 = 4.0 * (x[2] * (t0 + t2)) + 4.0 * (t2 * x[3]);
-    const double t9 = t3 * (0.0035670700359483644 + 0.0006778476752844751 * t7 - 0.0002447126286237279 * t3);
-    const double t10 = t7 * (0.03365439745825581 + t7 * (0.0011082216056429053 + 0.007502410238945377 * t7));
-    const double t11 = t3 * (t9 - (0.02865755485587323 + t7 * (0.004781923789960613 + 0.0011045044475259734 * t7)));
-    const double t12 = 0.12855445379487604 - 2.0429752066115703e-5 * t8 + t10 + 0.0006861818181818182 * t6 + t11;
-    const double t13 = t7 * (0.041160923010240116 + t7 * (0.02963068712744233 + 0.02806765607591521 * t7));
-    const double t14 = t7 * (0.09483689631699428 + 0.001645702479338843 * t8 + t13);
-    const double t15 = t6 * (0.014234363636363637 - 0.0030225151515151515 * t7);
-    const double t16 = 0.004216413223140496 * t8 - 16.401064956128565 - t14 - t15 + t3 * t12;
-    const double t17 = t7 * (16.059403400122363 + t7 * (0.10401873350307775 + 0.038945214609513654 * t7));
-    const double t18 = t7 * (0.2827844391555422 + 0.00032948484848484847 * t8 + t17);
-    const double t19 = t7 * (0.17693063136068393 + 0.00673896694214876 * t8 + t18);
-    const double t20 = t6 * (t7 * (0.03177524242424242 - 0.005552444444444444 * t7) - 0.10830040909090909);
-    const double t21 = 64.63186812097017 + 0.0065420826446280994 * t8 + t19 - t20 + t3 * t16;
-    const double t22 = 0.1660775909090909 + t7 * (t7 * (0.04443513888888889 + 0.01016349074074074 * t7) - 0.050644636363636364);
-    const double t23 = t7 * (0.1305028134182783 + t7 * (0.07516326698701974 + 4.021310947275217 * t7));
-    const double t24 = t7 * (31.364633103038102 + 0.005549611111111111 * t8 + t23);
-    const double t25 = t7 * (0.3911993000711946 + 0.017487212121212122 * t8 + t24);
-    const double t26 = t7 * (0.03190436796115566 + 0.036259276859504135 * t8 + t25);
-    const double t27 = t8 * (0.03719992561983471 - 0.025 * t8) - 54.448196006682885 - t26;
-    return t27 - t6 * (t22 + 0.025 * t6) + t3 * t21;
+    const double t9 = t3 * (0.014234363636363637 - 0.0030225151515151515 * t7 - 0.0006861818181818182 * t3);
+    const double t10 = 0.1660775909090909 + t7 * (t7 * (0.04443513888888889 + 0.01016349074074074 * t7) - 0.050644636363636364);
+    const double t11 = t3 * (t7 * (0.03177524242424242 - 0.005552444444444444 * t7) - 0.10830040909090909 + t9);
+    const double t12 = t3 * (0.004216413223140496 - 0.001645702479338843 * t7 - 2.0429752066115703e-5 * t3);
+    const double t13 = 0.03719992561983471 - t7 * (0.036259276859504135 + t7 * (0.017487212121212122 + 0.005549611111111111 * t7));
+    const double t14 = t3 * (0.0065420826446280994 + t7 * (0.00673896694214876 + 0.00032948484848484847 * t7) + t12);
+    const double t15 = t3 * (0.0035670700359483644 + 0.0006778476752844751 * t7 - 0.0002447126286237279 * t3);
+    const double t16 = 0.12855445379487604 + t7 * (0.03365439745825581 + t7 * (0.0011082216056429053 + 0.007502410238945377 * t7));
+    const double t17 = t3 * (t15 - (0.02865755485587323 + t7 * (0.004781923789960613 + 0.0011045044475259734 * t7)));
+    const double t18 = 0.09483689631699428 + t7 * (0.041160923010240116 + t7 * (0.02963068712744233 + 0.02806765607591521 * t7));
+    const double t19 = 0.2827844391555422 + t7 * (16.059403400122363 + t7 * (0.10401873350307775 + 0.038945214609513654 * t7));
+    const double t20 = t3 * (t3 * (t16 + t17) - (16.401064956128565 + t7 * t18));
+    const double t21 = 31.364633103038102 + t7 * (0.1305028134182783 + t7 * (0.07516326698701974 + 4.021310947275217 * t7));
+    const double t22 = 54.448196006682885 + t7 * (0.03190436796115566 + t7 * (0.3911993000711946 + t7 * t21));
+    const double t23 = t3 * (64.63186812097017 + t7 * (0.17693063136068393 + t7 * t19) + t20);
+    const double t24 = t23 - t22 + t8 * (t13 + t14 - 0.025 * t8);
+    return t24 - t6 * (t10 + t11 + 0.025 * t6);
 }
 
 void arm2_searched_eta(const double *x, double *eta)

@@ -9,18 +9,22 @@
 /* Relative pivot threshold of the solve. */
 #define dubins_guided_PIVOT_TOL 1e-12
 
+/* Whether v is NaN or infinite: the exponent bits, not isfinite(), which -ffast-math folds away. */
+static int dubins_guided_nonfinite(double v)
+{
+    union { double d; unsigned long long u; } bits;
+    bits.d = v;
+    return ((bits.u >> 52) & 0x7ffULL) == 0x7ffULL;
+}
+
+/* Whether every v[i] is finite, tested all at once. */
 static int dubins_guided_all_finite(const double *v, int n)
 {
-    int i;
+    int i, bad = 0;
     for (i = 0; i < n; ++i) {
-        /* The exponent bits, not isfinite(), which -ffast-math folds away. */
-        union { double d; unsigned long long u; } bits;
-        bits.d = v[i];
-        if (((bits.u >> 52) & 0x7ffULL) == 0x7ffULL) {
-            return 0;
-        }
+        bad |= dubins_guided_nonfinite(v[i]);
     }
-    return 1;
+    return !bad;
 }
 
 static int dubins_guided_fail(double *u, int status)
@@ -33,18 +37,19 @@ static int dubins_guided_fail(double *u, int status)
 }
 
 /*
- * Solves a w = b for the 2x2 matrix a (row-major) by Cramer's rule, with
- * no data-dependent branch on the way. Returns 1 when |det a| is at most
- * dubins_guided_PIVOT_TOL times the square of the largest |a_ij| (A(x) singular for
- * the controller), 2 when det a overflows.
+ * Solves (a0 a1; a2 a3) u = (b0, b1) by Cramer's rule. Returns 2 when b or
+ * det a is not finite (a non-finite a_ij makes det a non-finite), 1 when
+ * |det a| is at most dubins_guided_PIVOT_TOL times the square of the largest |a_ij|
+ * (A(x) singular for the controller), 2 when u is not finite, else 0; u is
+ * zeroed unless 0 is returned. Each test is one branch, for all its values.
  */
-static int dubins_guided_solve(const double *a, const double *b, double *w)
+static int dubins_guided_solve(double a0, double a1, double a2, double a3, double b0, double b1, double *u)
 {
-    double scale = fabs(a[0]);
-    const double e1 = fabs(a[1]);
-    const double e2 = fabs(a[2]);
-    const double e3 = fabs(a[3]);
-    const double det = a[0] * a[3] - a[1] * a[2];
+    const double det = a0 * a3 - a1 * a2;
+    double scale = fabs(a0);
+    const double e1 = fabs(a1);
+    const double e2 = fabs(a2);
+    const double e3 = fabs(a3);
     if (e1 > scale) {
         scale = e1;
     }
@@ -54,27 +59,27 @@ static int dubins_guided_solve(const double *a, const double *b, double *w)
     if (e3 > scale) {
         scale = e3;
     }
-    if (!dubins_guided_all_finite(&det, 1)) {
-        return 2;
+    if (dubins_guided_nonfinite(b0) | dubins_guided_nonfinite(b1) | dubins_guided_nonfinite(det)) {
+        return dubins_guided_fail(u, 2);
     }
     if (fabs(det) <= dubins_guided_PIVOT_TOL * scale * scale) {
-        return 1;
+        return dubins_guided_fail(u, 1);
     }
     {
-        /* One division, which can start before b is known. */
         const double inv = 1.0 / det;
-        w[0] = (a[3] * b[0] - a[1] * b[1]) * inv;
-        w[1] = (a[0] * b[1] - a[2] * b[0]) * inv;
+        const double w0 = (a3 * b0 - a1 * b1) * inv;
+        const double w1 = (a0 * b1 - a2 * b0) * inv;
+        if (dubins_guided_nonfinite(w0) | dubins_guided_nonfinite(w1)) {
+            return dubins_guided_fail(u, 2);
+        }
+        u[0] = w0;
+        u[1] = w1;
     }
     return 0;
 }
 
 int dubins_guided_control(const double *x, double *u)
 {
-    double a[dubins_guided_NU * dubins_guided_NU];
-    double b[dubins_guided_NU];
-    double w[dubins_guided_NU];
-    int i;
     if (!dubins_guided_all_finite(x, dubins_guided_NX)) {
         return dubins_guided_fail(u, 2);
     }
@@ -82,61 +87,48 @@ int dubins_guided_control(const double *x, double *u)
     const double t1 = x[3] * t0;
     const double t2 = sin(x[2]);
     const double t3 = x[3] * t2;
-    const double t4 = x[0] * (1.5988 + 1.6429 * x[1] + 9.4576 * x[0]);
-    const double t5 = 11.7295 + x[1] * (12.4085 - x[1] * (1.317 + 2.062 * x[1]));
-    const double t6 = x[0] * (15.1488 - x[1] * (1.2858 + 3.1578 * x[1]) - t4);
-    const double t7 = 9.808 * x[1];
-    const double t8 = x[1] * (6.7692 + x[1] * (21.75 - x[1] * (0.758 + t7)));
-    const double t9 = 5.01 + x[1] * (8.5986 + x[1] * (0.0291 - 0.5184 * x[1]));
-    const double t10 = 0.03625943786982248 * t3 - 23.794855192307693 + x[1] * (x[1] * t9 - 26.129870281065088);
-    const double t11 = x[0] * (43.35234021449704 + t8 + x[0] * (t5 + t6));
-    const double t12 = 1.6862 + x[1] * (6.1784 - x[1] * (0.0392 + 0.2956 * x[1]));
-    const double t13 = x[1] * (x[1] * t12 - 38.34816878698225) - (7.3634474807692305 + 0.20947514792899408 * t3);
-    const double t14 = 67.8727608 + 0.15790503846153847 * t3 + x[1] * t13;
-    const double t15 = x[0] * (t10 - 0.4347587130177515 * t1 + t11);
+    const double t4 = x[0] * (0.14497923076923078 + 0.07251887573964497 * x[1] - 0.4347587130177515 * x[0]);
+    const double t5 = x[0] * (0.15790503846153847 - 0.20947514792899408 * x[1] + 0.03625943786982248 * x[0]);
+    const double t6 = x[0] * (1.5988 + 1.6429 * x[1] + 9.4576 * x[0]);
+    const double t7 = 11.7295 + x[1] * (12.4085 - x[1] * (1.317 + 2.062 * x[1]));
+    const double t8 = x[0] * (15.1488 - x[1] * (1.2858 + 3.1578 * x[1]) - t6);
+    const double t9 = 9.808 * x[1];
+    const double t10 = x[1] * (6.7692 + x[1] * (21.75 - x[1] * (0.758 + t9)));
+    const double t11 = 5.01 + x[1] * (8.5986 + x[1] * (0.0291 - 0.5184 * x[1]));
+    const double t12 = x[0] * (43.35234021449704 + t10 + x[0] * (t7 + t8));
+    const double t13 = 1.6862 + x[1] * (6.1784 - x[1] * (0.0392 + 0.2956 * x[1]));
+    const double t14 = 67.8727608 + x[1] * (x[1] * (x[1] * t13 - 38.34816878698225) - 7.3634474807692305);
+    const double t15 = x[0] * (x[1] * (x[1] * t11 - 26.129870281065088) - 23.794855192307693 + t12);
     const double t16 = x[1] * (0.5606 + x[1] * (0.0098 - 0.0029 * x[1])) - 0.0946;
-    const double t17 = 0.06416658284023669 * t3 - 2.57045675 + x[1] * (x[1] * t16 - 4.9112055695266275);
-    const double t18 = x[1] * (10.0930128 - 0.099027 * t3 + x[1] * t17);
-    const double t19 = t1 * (x[1] * (0.15790503846153847 - 0.10473757396449704 * x[1]) - 0.0032784);
-    const double t20 = x[0] * (t14 + t1 * (0.14497923076923078 + 0.07251887573964497 * x[1]) + t15);
-    const double t21 = x[0] * (0.2143 + 1.0526 * x[1] + 0.2347 * x[0]);
-    const double t22 = x[0] * (2.4817 - x[1] * (0.5268 + 1.2372 * x[1]) - t21);
-    const double t23 = 1.6923 + x[1] * (10.875 - x[1] * (0.5685 + t7)) + t22;
-    const double t24 = 3.34 + x[1] * (8.5986 + x[1] * (0.0388 - 0.864 * x[1]));
-    const double t25 = 2.5293 + x[1] * (12.3568 - x[1] * (0.098 + 0.8868 * x[1]));
-    const double t26 = 0.007001316568047337 * t3 - 3.7814509807692307 + x[1] * (x[1] * t25 - 38.292299341715974);
-    const double t27 = x[0] * (x[1] * t24 - 8.706113690828403 + x[0] * t23);
-    const double t28 = x[1] * (2.803 + x[1] * (0.0588 - 0.0203 * x[1])) - 0.3784;
-    const double t29 = 0.1034228698224852 * t3 - 5.0603039807692305 + x[1] * (x[1] * t28 - 14.739844282544379);
-    const double t30 = 10.0136696 + 0.06219203846153846 * t3 + x[1] * t29;
-    const double t31 = x[0] * (t26 + 0.0593178550295858 * t1 + t27);
+    const double t17 = 10.0930128 + x[1] * (x[1] * (x[1] * t16 - 4.9112055695266275) - 2.57045675);
+    const double t18 = t3 * (x[1] * (0.06416658284023669 * x[1] - 0.099027) - 0.0815744 + t5);
+    const double t19 = 7.26561054 + x[1] * t17 + x[0] * (t14 + t15) + t18;
+    const double t20 = t1 * (x[1] * (0.15790503846153847 - 0.10473757396449704 * x[1]) - 0.0032784 + t4);
+    const double t21 = x[0] * (0.014002633136094674 * x[1] - 0.2410039230769231 + 0.0593178550295858 * x[0]);
+    const double t22 = x[0] * (0.06219203846153846 + 0.1034228698224852 * x[1] + 0.007001316568047337 * x[0]);
+    const double t23 = x[0] * (0.2143 + 1.0526 * x[1] + 0.2347 * x[0]);
+    const double t24 = x[0] * (2.4817 - x[1] * (0.5268 + 1.2372 * x[1]) - t23);
+    const double t25 = 1.6923 + x[1] * (10.875 - x[1] * (0.5685 + t9)) + t24;
+    const double t26 = 3.34 + x[1] * (8.5986 + x[1] * (0.0388 - 0.864 * x[1]));
+    const double t27 = 2.5293 + x[1] * (12.3568 - x[1] * (0.098 + 0.8868 * x[1]));
+    const double t28 = x[0] * (x[1] * t26 - 8.706113690828403 + x[0] * t25);
+    const double t29 = x[1] * (2.803 + x[1] * (0.0588 - 0.0203 * x[1])) - 0.3784;
+    const double t30 = 10.0136696 + x[1] * (x[1] * (x[1] * t29 - 14.739844282544379) - 5.0603039807692305);
+    const double t31 = x[0] * (x[1] * (x[1] * t27 - 38.292299341715974) - 3.7814509807692307 + t28);
     const double t32 = x[1] * (3.2394 + x[1] * (0.0938 - 8.2272 * x[1])) - 0.366;
-    const double t33 = x[1] * (75.89228661982249 + x[1] * t32) - (0.9628457307692307 + 0.43268028106508877 * t3);
-    const double t34 = x[1] * (50.24118045 + 0.3330170769230769 * t3 + x[1] * t33);
-    const double t35 = t1 * (x[1] * (0.06219203846153846 + 0.0517114349112426 * x[1]) - 0.2402608);
-    const double t36 = x[0] * (t30 + t1 * (0.014002633136094674 * x[1] - 0.2410039230769231) + t31);
+    const double t33 = 50.24118045 + x[1] * (x[1] * (75.89228661982249 + x[1] * t32) - 0.9628457307692307);
+    const double t34 = t3 * (x[1] * (0.3330170769230769 - 0.43268028106508877 * x[1]) - 0.0204391 + t22);
+    const double t35 = x[1] * t33 - 12.7976175 + x[0] * (t30 + t31) + t34;
+    const double t36 = t1 * (x[1] * (0.06219203846153846 + 0.0517114349112426 * x[1]) - 0.2402608 + t21);
     /* decoupling matrix A(x), row-major */
-    a[0] = -t3;
-    a[1] = t0;
-    a[2] = t1;
-    a[3] = t2;
+    const double a0 = -t3;
+    const double a1 = t0;
+    const double a2 = t1;
+    const double a3 = t2;
     /* v(eta(x)) - alpha(x) */
-    b[0] = 7.26561054 - 0.0815744 * t3 + t18 + t19 + t20;
-    b[1] = t34 - (12.7976175 + 0.0204391 * t3) + t35 + t36;
-    if (!dubins_guided_all_finite(a, dubins_guided_NU * dubins_guided_NU) || !dubins_guided_all_finite(b, dubins_guided_NU)) {
-        return dubins_guided_fail(u, 2);
-    }
-    i = dubins_guided_solve(a, b, w);
-    if (i != 0) {
-        return dubins_guided_fail(u, i);
-    }
-    if (!dubins_guided_all_finite(w, dubins_guided_NU)) {
-        return dubins_guided_fail(u, 2);
-    }
-    for (i = 0; i < dubins_guided_NU; ++i) {
-        u[i] = w[i];
-    }
-    return 0;
+    const double b0 = t19 + t20;
+    const double b1 = t35 + t36;
+    return dubins_guided_solve(a0, a1, a2, a3, b0, b1, u);
 }
 
 double dubins_guided_certificate(const double *x)
@@ -146,30 +138,29 @@ double dubins_guided_certificate(const double *x)
     }
     const double t0 = x[3] * cos(x[2]);
     const double t1 = x[3] * sin(x[2]);
-    const double t2 = x[0] * (0.2284 + 0.2347 * x[1] + 1.1822 * x[0]);
-    const double t3 = 2.3587878032590286 + x[1] * (2.4868162678206103 - x[1] * (0.2634 + 0.4124 * x[1]));
-    const double t4 = x[0] * (2.5141036807516577 - x[1] * (0.2143 + 0.5263 * x[1]) - t2);
-    const double t5 = 1.7121690706675894 + x[1] * (5.420617122612224 - x[1] * (0.1895 + 2.452 * x[1]));
-    const double t6 = 1.667194956752183 + x[1] * (2.8755870826698833 + x[1] * (0.0097 - 0.1728 * x[1]));
-    const double t7 = 0.019772618343195266 * t1 - 8.033429662826862 + x[1] * (x[1] * t6 - 8.75758481865387);
-    const double t8 = x[0] * (10.92304753274599 + x[1] * t5 + x[0] * (t3 + t4));
-    const double t9 = 0.8381220259515828 + x[1] * (3.0826122131819504 - x[1] * (0.0196 + 0.1478 * x[1]));
-    const double t10 = 0.007001316568047337 * t1 - 3.708658727280104 + x[1] * (x[1] * t9 - 19.07459717508621);
-    const double t11 = 33.6155697446425 - 0.12050196153846154 * t1 + x[1] * t10;
-    const double t12 = x[0] * (t7 - 0.14491957100591715 * t0 + t8);
-    const double t13 = x[1] * (0.5702983901359846 + x[1] * (0.0098 - 0.0029 * x[1])) - 0.10280397200057237;
-    const double t14 = 0.0517114349112426 * t1 - 2.4967330484425037 + x[1] * (x[1] * t13 - 5.003056107382198);
-    const double t15 = x[1] * (10.35952280686828 + 0.06219203846153846 * t1 + x[1] * t14);
-    const double t16 = t0 * (0.4967216 + x[1] * (0.15790503846153847 - 0.10473757396449704 * x[1]));
-    const double t17 = x[0] * (t11 + t0 * (0.07248961538461539 + 0.03625943786982248 * x[1]) + t12);
-    const double t18 = x[1] * (x[1] * (0.021388860946745563 * x[1] - 0.0495135) - 0.0815744) - 0.24097892;
+    const double t2 = x[0] * (0.07248961538461539 + 0.03625943786982248 * x[1] - 0.14491957100591715 * x[0]);
+    const double t3 = x[1] * (x[1] * (0.021388860946745563 * x[1] - 0.0495135) - 0.0815744) - 0.24097892;
+    const double t4 = x[0] * (0.4967216 + x[1] * (0.15790503846153847 - 0.10473757396449704 * x[1]) + t2);
+    const double t5 = x[0] * (0.007001316568047337 * x[1] - 0.12050196153846154 + 0.019772618343195266 * x[0]);
+    const double t6 = x[1] * (0.4795609 + x[1] * (0.16650853846153846 - 0.1442267603550296 * x[1])) - 0.513435;
+    const double t7 = x[0] * (x[1] * (0.06219203846153846 + 0.0517114349112426 * x[1]) - 0.2402608 + t5);
+    const double t8 = x[0] * (0.2284 + 0.2347 * x[1] + 1.1822 * x[0]);
+    const double t9 = 2.3587878032590286 + x[1] * (2.4868162678206103 - x[1] * (0.2634 + 0.4124 * x[1]));
+    const double t10 = x[0] * (2.5141036807516577 - x[1] * (0.2143 + 0.5263 * x[1]) - t8);
+    const double t11 = 1.7121690706675894 + x[1] * (5.420617122612224 - x[1] * (0.1895 + 2.452 * x[1]));
+    const double t12 = 1.667194956752183 + x[1] * (2.8755870826698833 + x[1] * (0.0097 - 0.1728 * x[1]));
+    const double t13 = x[0] * (10.92304753274599 + x[1] * t11 + x[0] * (t9 + t10));
+    const double t14 = 0.8381220259515828 + x[1] * (3.0826122131819504 - x[1] * (0.0196 + 0.1478 * x[1]));
+    const double t15 = 33.6155697446425 + x[1] * (x[1] * (x[1] * t14 - 19.07459717508621) - 3.708658727280104);
+    const double t16 = x[0] * (x[1] * (x[1] * t12 - 8.75758481865387) - 8.033429662826862 + t13);
+    const double t17 = x[1] * (0.5702983901359846 + x[1] * (0.0098 - 0.0029 * x[1])) - 0.10280397200057237;
+    const double t18 = 10.35952280686828 + x[1] * (x[1] * (x[1] * t17 - 5.003056107382198) - 2.4967330484425037);
     const double t19 = x[1] * (0.5292705791124468 + x[1] * (0.0134 - 1.0284 * x[1])) - 0.04812597555975478;
-    const double t20 = x[1] * (19.046921958466932 + x[1] * t19) - (0.5014868207086077 + 0.1442267603550296 * t1);
-    const double t21 = x[1] * (24.955943081917496 + 0.16650853846153846 * t1 + x[1] * t20);
-    const double t22 = x[1] * (0.4795609 * t1 - 12.314334360120148 + t21);
-    const double t23 = t22 - (158.1695431695547 + t1 * (0.513435 + 0.5 * t1));
-    const double t24 = x[0] * (7.382441130860672 - 0.2402608 * t1 + t15 + t16 + t17);
-    return t23 + t0 * (t18 - 0.5 * t0) + t24;
+    const double t20 = 24.955943081917496 + x[1] * (x[1] * (19.046921958466932 + x[1] * t19) - 0.5014868207086077);
+    const double t21 = x[0] * (7.382441130860672 + x[1] * t18 + x[0] * (t15 + t16));
+    const double t22 = x[1] * (x[1] * t20 - 12.314334360120148) - 158.1695431695547 + t21;
+    const double t23 = t22 + t1 * (t6 + t7 - 0.5 * t1);
+    return t23 + t0 * (t3 + t4 - 0.5 * t0);
 }
 
 void dubins_guided_eta(const double *x, double *eta)

@@ -9,18 +9,22 @@
 /* Relative pivot threshold of the solve. */
 #define mixed13_PIVOT_TOL 1e-12
 
+/* Whether v is NaN or infinite: the exponent bits, not isfinite(), which -ffast-math folds away. */
+static int mixed13_nonfinite(double v)
+{
+    union { double d; unsigned long long u; } bits;
+    bits.d = v;
+    return ((bits.u >> 52) & 0x7ffULL) == 0x7ffULL;
+}
+
+/* Whether every v[i] is finite, tested all at once. */
 static int mixed13_all_finite(const double *v, int n)
 {
-    int i;
+    int i, bad = 0;
     for (i = 0; i < n; ++i) {
-        /* The exponent bits, not isfinite(), which -ffast-math folds away. */
-        union { double d; unsigned long long u; } bits;
-        bits.d = v[i];
-        if (((bits.u >> 52) & 0x7ffULL) == 0x7ffULL) {
-            return 0;
-        }
+        bad |= mixed13_nonfinite(v[i]);
     }
-    return 1;
+    return !bad;
 }
 
 static int mixed13_fail(double *u, int status)
@@ -33,18 +37,19 @@ static int mixed13_fail(double *u, int status)
 }
 
 /*
- * Solves a w = b for the 2x2 matrix a (row-major) by Cramer's rule, with
- * no data-dependent branch on the way. Returns 1 when |det a| is at most
- * mixed13_PIVOT_TOL times the square of the largest |a_ij| (A(x) singular for
- * the controller), 2 when det a overflows.
+ * Solves (a0 a1; a2 a3) u = (b0, b1) by Cramer's rule. Returns 2 when b or
+ * det a is not finite (a non-finite a_ij makes det a non-finite), 1 when
+ * |det a| is at most mixed13_PIVOT_TOL times the square of the largest |a_ij|
+ * (A(x) singular for the controller), 2 when u is not finite, else 0; u is
+ * zeroed unless 0 is returned. Each test is one branch, for all its values.
  */
-static int mixed13_solve(const double *a, const double *b, double *w)
+static int mixed13_solve(double a0, double a1, double a2, double a3, double b0, double b1, double *u)
 {
-    double scale = fabs(a[0]);
-    const double e1 = fabs(a[1]);
-    const double e2 = fabs(a[2]);
-    const double e3 = fabs(a[3]);
-    const double det = a[0] * a[3] - a[1] * a[2];
+    const double det = a0 * a3 - a1 * a2;
+    double scale = fabs(a0);
+    const double e1 = fabs(a1);
+    const double e2 = fabs(a2);
+    const double e3 = fabs(a3);
     if (e1 > scale) {
         scale = e1;
     }
@@ -54,27 +59,27 @@ static int mixed13_solve(const double *a, const double *b, double *w)
     if (e3 > scale) {
         scale = e3;
     }
-    if (!mixed13_all_finite(&det, 1)) {
-        return 2;
+    if (mixed13_nonfinite(b0) | mixed13_nonfinite(b1) | mixed13_nonfinite(det)) {
+        return mixed13_fail(u, 2);
     }
     if (fabs(det) <= mixed13_PIVOT_TOL * scale * scale) {
-        return 1;
+        return mixed13_fail(u, 1);
     }
     {
-        /* One division, which can start before b is known. */
         const double inv = 1.0 / det;
-        w[0] = (a[3] * b[0] - a[1] * b[1]) * inv;
-        w[1] = (a[0] * b[1] - a[2] * b[0]) * inv;
+        const double w0 = (a3 * b0 - a1 * b1) * inv;
+        const double w1 = (a0 * b1 - a2 * b0) * inv;
+        if (mixed13_nonfinite(w0) | mixed13_nonfinite(w1)) {
+            return mixed13_fail(u, 2);
+        }
+        u[0] = w0;
+        u[1] = w1;
     }
     return 0;
 }
 
 int mixed13_control(const double *x, double *u)
 {
-    double a[mixed13_NU * mixed13_NU];
-    double b[mixed13_NU];
-    double w[mixed13_NU];
-    int i;
     if (!mixed13_all_finite(x, mixed13_NX)) {
         return mixed13_fail(u, 2);
     }
@@ -105,27 +110,14 @@ int mixed13_control(const double *x, double *u)
     const double t24 = 0.1388428886528 - 1.933 * x[3] - x[2] * (10.39168768 + 0.95925 * x[2]);
     const double t25 = x[0] * (t17 + t18 + x[0] * t13);
     /* decoupling matrix A(x), row-major */
-    a[0] = 1.0 + x[1] * x[1];
-    a[1] = 0.0;
-    a[2] = x[2];
-    a[3] = 1.0;
+    const double a0 = 1.0 + x[1] * x[1];
+    const double a1 = 0.0;
+    const double a2 = x[2];
+    const double a3 = 1.0;
     /* v(eta(x)) - alpha(x) */
-    b[0] = t1 - t2 - x[3];
-    b[1] = t24 + x[1] * (t23 - t22) + t25 - x[0] * x[0];
-    if (!mixed13_all_finite(a, mixed13_NU * mixed13_NU) || !mixed13_all_finite(b, mixed13_NU)) {
-        return mixed13_fail(u, 2);
-    }
-    i = mixed13_solve(a, b, w);
-    if (i != 0) {
-        return mixed13_fail(u, i);
-    }
-    if (!mixed13_all_finite(w, mixed13_NU)) {
-        return mixed13_fail(u, 2);
-    }
-    for (i = 0; i < mixed13_NU; ++i) {
-        u[i] = w[i];
-    }
-    return 0;
+    const double b0 = t1 - t2 - x[3];
+    const double b1 = t24 + x[1] * (t23 - t22) + t25 - x[0] * x[0];
+    return mixed13_solve(a0, a1, a2, a3, b0, b1, u);
 }
 
 double mixed13_certificate(const double *x)

@@ -9,18 +9,22 @@
 /* Relative pivot threshold of the solve. */
 #define pointmass3_PIVOT_TOL 1e-12
 
+/* Whether v is NaN or infinite: the exponent bits, not isfinite(), which -ffast-math folds away. */
+static int pointmass3_nonfinite(double v)
+{
+    union { double d; unsigned long long u; } bits;
+    bits.d = v;
+    return ((bits.u >> 52) & 0x7ffULL) == 0x7ffULL;
+}
+
+/* Whether every v[i] is finite, tested all at once. */
 static int pointmass3_all_finite(const double *v, int n)
 {
-    int i;
+    int i, bad = 0;
     for (i = 0; i < n; ++i) {
-        /* The exponent bits, not isfinite(), which -ffast-math folds away. */
-        union { double d; unsigned long long u; } bits;
-        bits.d = v[i];
-        if (((bits.u >> 52) & 0x7ffULL) == 0x7ffULL) {
-            return 0;
-        }
+        bad |= pointmass3_nonfinite(v[i]);
     }
-    return 1;
+    return !bad;
 }
 
 static int pointmass3_fail(double *u, int status)

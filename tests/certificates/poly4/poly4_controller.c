@@ -9,18 +9,22 @@
 /* Relative pivot threshold of the solve. */
 #define poly4_PIVOT_TOL 1e-12
 
+/* Whether v is NaN or infinite: the exponent bits, not isfinite(), which -ffast-math folds away. */
+static int poly4_nonfinite(double v)
+{
+    union { double d; unsigned long long u; } bits;
+    bits.d = v;
+    return ((bits.u >> 52) & 0x7ffULL) == 0x7ffULL;
+}
+
+/* Whether every v[i] is finite, tested all at once. */
 static int poly4_all_finite(const double *v, int n)
 {
-    int i;
+    int i, bad = 0;
     for (i = 0; i < n; ++i) {
-        /* The exponent bits, not isfinite(), which -ffast-math folds away. */
-        union { double d; unsigned long long u; } bits;
-        bits.d = v[i];
-        if (((bits.u >> 52) & 0x7ffULL) == 0x7ffULL) {
-            return 0;
-        }
+        bad |= poly4_nonfinite(v[i]);
     }
-    return 1;
+    return !bad;
 }
 
 static int poly4_fail(double *u, int status)
@@ -33,18 +37,19 @@ static int poly4_fail(double *u, int status)
 }
 
 /*
- * Solves a w = b for the 2x2 matrix a (row-major) by Cramer's rule, with
- * no data-dependent branch on the way. Returns 1 when |det a| is at most
- * poly4_PIVOT_TOL times the square of the largest |a_ij| (A(x) singular for
- * the controller), 2 when det a overflows.
+ * Solves (a0 a1; a2 a3) u = (b0, b1) by Cramer's rule. Returns 2 when b or
+ * det a is not finite (a non-finite a_ij makes det a non-finite), 1 when
+ * |det a| is at most poly4_PIVOT_TOL times the square of the largest |a_ij|
+ * (A(x) singular for the controller), 2 when u is not finite, else 0; u is
+ * zeroed unless 0 is returned. Each test is one branch, for all its values.
  */
-static int poly4_solve(const double *a, const double *b, double *w)
+static int poly4_solve(double a0, double a1, double a2, double a3, double b0, double b1, double *u)
 {
-    double scale = fabs(a[0]);
-    const double e1 = fabs(a[1]);
-    const double e2 = fabs(a[2]);
-    const double e3 = fabs(a[3]);
-    const double det = a[0] * a[3] - a[1] * a[2];
+    const double det = a0 * a3 - a1 * a2;
+    double scale = fabs(a0);
+    const double e1 = fabs(a1);
+    const double e2 = fabs(a2);
+    const double e3 = fabs(a3);
     if (e1 > scale) {
         scale = e1;
     }
@@ -54,27 +59,27 @@ static int poly4_solve(const double *a, const double *b, double *w)
     if (e3 > scale) {
         scale = e3;
     }
-    if (!poly4_all_finite(&det, 1)) {
-        return 2;
+    if (poly4_nonfinite(b0) | poly4_nonfinite(b1) | poly4_nonfinite(det)) {
+        return poly4_fail(u, 2);
     }
     if (fabs(det) <= poly4_PIVOT_TOL * scale * scale) {
-        return 1;
+        return poly4_fail(u, 1);
     }
     {
-        /* One division, which can start before b is known. */
         const double inv = 1.0 / det;
-        w[0] = (a[3] * b[0] - a[1] * b[1]) * inv;
-        w[1] = (a[0] * b[1] - a[2] * b[0]) * inv;
+        const double w0 = (a3 * b0 - a1 * b1) * inv;
+        const double w1 = (a0 * b1 - a2 * b0) * inv;
+        if (poly4_nonfinite(w0) | poly4_nonfinite(w1)) {
+            return poly4_fail(u, 2);
+        }
+        u[0] = w0;
+        u[1] = w1;
     }
     return 0;
 }
 
 int poly4_control(const double *x, double *u)
 {
-    double a[poly4_NU * poly4_NU];
-    double b[poly4_NU];
-    double w[poly4_NU];
-    int i;
     if (!poly4_all_finite(x, poly4_NX)) {
         return poly4_fail(u, 2);
     }
@@ -104,27 +109,14 @@ int poly4_control(const double *x, double *u)
     const double t23 = 2.0 * (x[1] * x[2]) + (t21 - 7.0 * x[0]);
     const double t24 = 0.001078 + 1.49998 * x[3] + t16 + t17 + t18 + t23;
     /* decoupling matrix A(x), row-major */
-    a[0] = 5.0 * t20 + (2.0 * t19 - 9.0 * x[0]);
-    a[1] = 3.0 * (x[1] * t19) + (t21 - 10.0 * x[0]);
-    a[2] = 2.0 * (x[1] * t22) + (t21 + 7.0 * x[1]);
-    a[3] = t21 + 7.0 * (x[2] * t19);
+    const double a0 = 5.0 * t20 + (2.0 * t19 - 9.0 * x[0]);
+    const double a1 = 3.0 * (x[1] * t19) + (t21 - 10.0 * x[0]);
+    const double a2 = 2.0 * (x[1] * t22) + (t21 + 7.0 * x[1]);
+    const double a3 = t21 + 7.0 * (x[2] * t19);
     /* v(eta(x)) - alpha(x) */
-    b[0] = t10 - (x[3] - 5.0 * x[0] + (t22 - t19));
-    b[1] = -t24;
-    if (!poly4_all_finite(a, poly4_NU * poly4_NU) || !poly4_all_finite(b, poly4_NU)) {
-        return poly4_fail(u, 2);
-    }
-    i = poly4_solve(a, b, w);
-    if (i != 0) {
-        return poly4_fail(u, i);
-    }
-    if (!poly4_all_finite(w, poly4_NU)) {
-        return poly4_fail(u, 2);
-    }
-    for (i = 0; i < poly4_NU; ++i) {
-        u[i] = w[i];
-    }
-    return 0;
+    const double b0 = t10 - (x[3] - 5.0 * x[0] + (t22 - t19));
+    const double b1 = -t24;
+    return poly4_solve(a0, a1, a2, a3, b0, b1, u);
 }
 
 double poly4_certificate(const double *x)
