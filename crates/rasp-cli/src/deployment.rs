@@ -65,6 +65,7 @@ impl Deployed {
                 "|det A(x)| >= {:.4e} on the certified set",
                 self.level.bounds.det_lower
             )),
+            det_lower: Some(self.level.bounds.det_lower),
         }
     }
 

@@ -185,6 +185,11 @@ fn source(law: &LoweredLaw, id: &str) -> String {
         "#define {id}_PIVOT_TOL {}",
         literal(prec.round(law.config().pivot_tolerance), prec)
     ));
+    f.line(det_min_comment(law));
+    f.line(format!(
+        "#define {id}_DET_MIN {}",
+        literal(law.det_min(), prec)
+    ));
     f.blank();
 
     finiteness(&mut f, id, prec);
@@ -313,6 +318,15 @@ fn source(law: &LoweredLaw, id: &str) -> String {
     f.finish()
 }
 
+/// The comment above the absolute determinant threshold: where it comes from.
+pub(crate) fn det_min_comment(law: &LoweredLaw) -> String {
+    if law.info().deployment.as_ref().and_then(|d| d.det_lower).is_some_and(|d| d > 0.0) {
+        "/* Absolute threshold on |det A(x)|: half the proven clearance on the certified set. */".into()
+    } else {
+        "/* Absolute threshold on |det A(x)| (the default; no proven clearance). */".into()
+    }
+}
+
 /// `NAME_nonfinite(v)` on the exponent bits and `NAME_all_finite(v, n)`.
 fn finiteness(f: &mut Formatter, id: &str, prec: Precision) {
     let fl = prec.c_type();
@@ -414,8 +428,10 @@ fn solve2(f: &mut Formatter, id: &str, prec: Precision) {
     f.line(format!(
         " * |det a| is at most {id}_PIVOT_TOL times the square of the largest |a_ij|"
     ));
-    f.line(" * (A(x) singular for the controller), 2 when u is not finite, else 0; u is");
-    f.line(" * zeroed unless 0 is returned. Each test is one branch, for all its values.");
+    f.line(format!(
+        " * or at most {id}_DET_MIN (A(x) singular for the controller), 2 when u is not"
+    ));
+    f.line(" * finite, else 0; u is zeroed unless 0 is returned. Each test is one branch.");
     f.line(" */");
     f.block(
         format!(
@@ -439,7 +455,9 @@ fn solve2(f: &mut Formatter, id: &str, prec: Precision) {
                 |f| f.line(format!("return {id}_fail(u, 2);")),
             );
             f.block(
-                format!("if ({fabs}(det) <= {id}_PIVOT_TOL * scale * scale) {{"),
+                format!(
+                    "if (({fabs}(det) <= {id}_PIVOT_TOL * scale * scale) | ({fabs}(det) <= {id}_DET_MIN)) {{"
+                ),
                 "}",
                 |f| f.line(format!("return {id}_fail(u, 1);")),
             );
@@ -473,7 +491,10 @@ fn solve(f: &mut Formatter, id: &str, prec: Precision) {
     f.line(" * Solves a w = b (a row-major) by Gaussian elimination with partial");
     f.line(" * pivoting, overwriting a and b. Returns 1 when a pivot is at most");
     f.line(format!(
-        " * {id}_PIVOT_TOL times the largest |a_ij| (A(x) singular for the controller)."
+        " * {id}_PIVOT_TOL times the largest |a_ij|, or the product of the pivots (det a"
+    ));
+    f.line(format!(
+        " * up to its sign) at most {id}_DET_MIN in magnitude (A(x) singular for the controller)."
     ));
     f.line(" */");
     f.block(
@@ -481,6 +502,7 @@ fn solve(f: &mut Formatter, id: &str, prec: Precision) {
         "}",
         |f| {
             f.line(format!("{fl} scale = {};", literal(0.0, prec)));
+            f.line(format!("{fl} det = {};", literal(1.0, prec)));
             f.line("int i, j, k;");
             f.block(format!("for (i = 0; i < {nu} * {nu}; ++i) {{"), "}", |f| {
                 f.line(format!("const {fl} e = {fabs}(a[i]);"));
@@ -514,6 +536,7 @@ fn solve(f: &mut Formatter, id: &str, prec: Precision) {
                     f.line("b[k] = b[p];");
                     f.line("b[p] = t;");
                 });
+                f.line(format!("det *= {};", at("k", "k")));
                 f.block(format!("for (i = k + 1; i < {nu}; ++i) {{"), "}", |f| {
                     f.line(format!(
                         "const {fl} g = {} / {};",
@@ -525,6 +548,9 @@ fn solve(f: &mut Formatter, id: &str, prec: Precision) {
                     });
                     f.line("b[i] -= g * b[k];");
                 });
+            });
+            f.block(format!("if ({fabs}(det) <= {id}_DET_MIN) {{"), "}", |f| {
+                f.line("return 1;");
             });
             f.block(format!("for (k = {nu} - 1; k >= 0; --k) {{"), "}", |f| {
                 f.line(format!("{fl} s = b[k];"));

@@ -17,6 +17,9 @@ pub struct Deployment {
     pub input_bounds: Vec<InputBound>,
     /// Proven clearance from the singular set, as text for the header (e.g. "|det A(x)| >= 0.031").
     pub clearance: Option<String>,
+    /// The proven lower bound `d` of `|det A(x)|` on the certified set; the
+    /// solve then counts `|det A(x)| <= d / 2` as singular.
+    pub det_lower: Option<f64>,
 }
 
 /// A proven bound on one input over the certified set.

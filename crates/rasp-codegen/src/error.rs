@@ -55,6 +55,9 @@ pub enum CodegenError {
     /// The pivot tolerance is not a finite number in `[0, 1)`.
     #[error("the pivot tolerance must be finite and in [0, 1), got {0}")]
     PivotTolerance(f64),
+    /// The absolute determinant threshold is not a finite number `>= 0`.
+    #[error("the determinant threshold must be finite and at least 0, got {0}")]
+    DetTolerance(f64),
     /// A program was evaluated with the wrong number of inputs or outputs.
     #[error("the program has {want} {what}, but {got} were given")]
     Arity {

@@ -100,6 +100,27 @@ pub(crate) fn header_lines(law: &LoweredLaw, file: &str, names: &FnNames) -> Vec
             }
         ),
     );
+    let clearance = info
+        .deployment
+        .as_ref()
+        .and_then(|d| d.det_lower)
+        .filter(|&d| d > 0.0);
+    para(
+        &mut out,
+        &format!(
+            "A(x) is also singular when |det A(x)| is at most {} ({}), so that a state \
+             approaching the singular set along a ray, where A(x) -> 0 and the relative \
+             test never fires, returns 1 rather than an enormous u.",
+            shortest_in(law.det_min(), prec),
+            match clearance {
+                Some(d) => format!(
+                    "half the proven clearance |det A(x)| >= {} on the certified set",
+                    shortest(d)
+                ),
+                None => "the default absolute threshold; no clearance is proven".to_string(),
+            }
+        ),
+    );
     if let Some(d) = &info.deployment {
         deployment_lines(&mut out, d, names.control, prec);
     }

@@ -43,7 +43,7 @@ pub use polyeval::PolyStrategy;
 pub use precision::Precision;
 pub use program::{BinOp, Func, Inst, OpCounts, Program, Reg};
 pub use round::{f64_to_q, q_to_f32, q_to_f64};
-pub use solve::PIVOT_TOLERANCE;
+pub use solve::{DET_TOLERANCE, PIVOT_TOLERANCE};
 pub use write::{Lang, sources, write_lowered, write_sources};
 
 /// The C header and source, `(NAME_controller.h, NAME_controller.c)`.

@@ -12,7 +12,7 @@ use crate::lower::CasLowerer;
 use crate::polyeval::{PolyStrategy, lower_polys};
 use crate::precision::Precision;
 use crate::program::{Program, Reg};
-use crate::solve::{PIVOT_TOLERANCE, Solved, solve};
+use crate::solve::{DET_TOLERANCE, PIVOT_TOLERANCE, Solved, solve};
 
 /// Outcome of one evaluation of the control law (the C status codes).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -47,6 +47,9 @@ pub struct Config {
     pub poly: PolyStrategy,
     /// Relative pivot threshold of the solve.
     pub pivot_tolerance: f64,
+    /// Absolute threshold on `|det A(x)|` when the law has no deployment
+    /// (with one, half its proven clearance is used).
+    pub det_tolerance: f64,
     /// The floating-point type of the generated code and the interpreter.
     pub precision: Precision,
 }
@@ -56,6 +59,7 @@ impl Default for Config {
         Config {
             poly: PolyStrategy::default(),
             pivot_tolerance: PIVOT_TOLERANCE,
+            det_tolerance: DET_TOLERANCE,
             precision: Precision::Double,
         }
     }
@@ -98,6 +102,9 @@ pub struct LoweredLaw {
     info: LawInfo,
     /// The deployment's level rounded down, kept for the interpreter.
     level: Option<f64>,
+    /// The absolute determinant threshold in force, rounded down to the
+    /// precision.
+    det_min: f64,
     config: Config,
     control: Program,
     certificate: Program,
@@ -128,6 +135,10 @@ impl LoweredLaw {
         let tol = config.pivot_tolerance;
         if !(tol.is_finite() && (0.0..1.0).contains(&tol)) {
             return Err(CodegenError::PivotTolerance(tol));
+        }
+        let det_tol = config.det_tolerance;
+        if !(det_tol.is_finite() && det_tol >= 0.0) {
+            return Err(CodegenError::DetTolerance(det_tol));
         }
         let states: Vec<Id> = law.states.iter().map(|s| s.1).collect();
         let nx = states.len();
@@ -195,6 +206,7 @@ impl LoweredLaw {
         Ok(LoweredLaw {
             info,
             level: None,
+            det_min: round_down(det_tol, config.precision),
             config,
             control,
             certificate,
@@ -218,7 +230,18 @@ impl LoweredLaw {
     pub fn set_deployment(&mut self, d: Option<Deployment>) {
         let precision = self.config.precision;
         self.level = d.as_ref().map(|d| d.level_in(precision));
+        let clearance = d.as_ref().and_then(|d| d.det_lower);
+        self.det_min = round_down(
+            det_threshold(clearance, self.config.det_tolerance),
+            precision,
+        );
         self.info.deployment = d;
+    }
+
+    /// The absolute threshold on `|det A(x)|` of the solve (a determinant
+    /// no larger is singular), as the generated code states it.
+    pub fn det_min(&self) -> f64 {
+        self.det_min
     }
 
     /// The configuration it was lowered with.
@@ -299,7 +322,7 @@ impl LoweredLaw {
         s.w.resize(m, 0.0);
         let (a, b) = s.out.split_at_mut(m * m);
         let (tol, precision) = (self.config.pivot_tolerance, self.config.precision);
-        match solve(a, b, m, tol, &mut s.w, precision) {
+        match solve(a, b, m, (tol, self.det_min), &mut s.w, precision) {
             Solved::Ok => {}
             Solved::Singular => return Status::Singular,
             Solved::NonFinite => return Status::NonFinite,
@@ -350,6 +373,32 @@ impl LoweredLaw {
 
 fn lower_all(low: &mut CasLowerer, b: &mut Builder, ids: &[Id]) -> Result<Vec<Reg>, CodegenError> {
     ids.iter().map(|&id| low.lower(b, id)).collect()
+}
+
+/// The threshold for a proven clearance `|det A(x)| >= d` on the certified
+/// set: `d / 2`. No state of the set is then reported singular while the
+/// computed determinant is within `d / 2` of the exact one (rounding errors
+/// of the code are many orders smaller on the shipped laws), and a state
+/// outside it with a determinant below `d / 2` gets status 1 instead of an
+/// input the certificate says nothing about.
+/// Without a positive clearance, `default`.
+fn det_threshold(clearance: Option<f64>, default: f64) -> f64 {
+    match clearance {
+        Some(d) if d.is_finite() && d > 0.0 => d / 2.0,
+        _ => default,
+    }
+}
+
+/// `x` rounded down to `precision`, so that the generated code's test is
+/// never stricter than the stated threshold.
+fn round_down(x: f64, precision: Precision) -> f64 {
+    match precision {
+        Precision::Double => x,
+        Precision::Single => {
+            let f = x as f32;
+            f64::from(if f64::from(f) > x { f.next_down() } else { f })
+        }
+    }
 }
 
 fn all_finite(v: &[f64]) -> bool {

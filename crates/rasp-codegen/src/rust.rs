@@ -103,6 +103,15 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
         "const PIVOT_TOL: {ty} = {};",
         shortest_in(prec.round(law.config().pivot_tolerance), prec)
     ));
+    f.line(
+        crate::c::det_min_comment(law)
+            .replace("/* ", "/// ")
+            .replace(" */", ""),
+    );
+    f.line(format!(
+        "const DET_MIN: {ty} = {};",
+        shortest_in(law.det_min(), prec)
+    ));
     f.blank();
     if let Some(d) = &info.deployment {
         f.line("/// The certified set is `Psi(x) >= LEVEL` (the exact level rounded down).");
@@ -280,8 +289,8 @@ pub(crate) fn emit(law: &LoweredLaw) -> String {
 fn solve2(f: &mut Formatter, ty: &str) {
     f.line("/// Solves `a w = b` for a 2x2 matrix by Cramer's rule, with no");
     f.line("/// data-dependent branch on the way: `Singular` when `|det a|` is at most");
-    f.line("/// `PIVOT_TOL` times the square of the largest `|a_ij|`, `NonFinite` when");
-    f.line("/// `det a` overflows.");
+    f.line("/// `PIVOT_TOL` times the square of the largest `|a_ij|` or at most `DET_MIN`,");
+    f.line("/// `NonFinite` when `det a` overflows.");
     f.block(
         format!("fn solve(a: &[[{ty}; NU]; NU], b: &[{ty}; NU], w: &mut [{ty}; NU]) -> Status {{"),
         "}",
@@ -298,7 +307,7 @@ fn solve2(f: &mut Formatter, ty: &str) {
             f.block("if !det.is_finite() {", "}", |f| {
                 f.line("return Status::NonFinite;");
             });
-            f.block("if det.abs() <= PIVOT_TOL * scale * scale {", "}", |f| {
+            f.block("if det.abs() <= PIVOT_TOL * scale * scale || det.abs() <= DET_MIN {", "}", |f| {
                 f.line("return Status::Singular;");
             });
             f.line("// One division, which can start before b is known.");
@@ -314,7 +323,8 @@ fn solve2(f: &mut Formatter, ty: &str) {
 fn solve(f: &mut Formatter, ty: &str) {
     f.line("/// Solves `a w = b` by Gaussian elimination with partial pivoting,");
     f.line("/// overwriting `a` and `b`; `false` when a pivot is at most `PIVOT_TOL`");
-    f.line("/// times the largest `|a_ij|` (A(x) singular for the controller).");
+    f.line("/// times the largest `|a_ij|`, or the product of the pivots (`det a` up to");
+    f.line("/// its sign) at most `DET_MIN` in magnitude (A(x) singular for the controller).");
     f.line("// The same row and column numbers index `a`, `b` and `w`, which reads");
     f.line("// more plainly than zipped iterators and matches the C version.");
     f.line("#[allow(clippy::needless_range_loop)]");
@@ -325,6 +335,7 @@ fn solve(f: &mut Formatter, ty: &str) {
         "}",
         |f| {
             f.line(format!("let mut scale = 0.0_{ty};"));
+            f.line(format!("let mut det = 1.0_{ty};"));
             f.block("for row in a.iter() {", "}", |f| {
                 f.block("for e in row {", "}", |f| {
                     f.line("let e = e.abs();");
@@ -348,6 +359,7 @@ fn solve(f: &mut Formatter, ty: &str) {
                     f.line("a.swap(k, p);");
                     f.line("b.swap(k, p);");
                 });
+                f.line("det *= a[k][k];");
                 f.block("for i in k + 1..NU {", "}", |f| {
                     f.line("let g = a[i][k] / a[k][k];");
                     f.block("for j in k + 1..NU {", "}", |f| {
@@ -356,6 +368,7 @@ fn solve(f: &mut Formatter, ty: &str) {
                     f.line("b[i] -= g * b[k];");
                 });
             });
+            f.block("if det.abs() <= DET_MIN {", "}", |f| f.line("return false;"));
             f.block("for k in (0..NU).rev() {", "}", |f| {
                 f.line("let mut s = b[k];");
                 f.block("for j in k + 1..NU {", "}", |f| {

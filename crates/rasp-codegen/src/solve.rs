@@ -16,6 +16,15 @@
 /// largest entry of `A(x)` makes the matrix singular for the controller.
 pub const PIVOT_TOLERANCE: f64 = 1e-12;
 
+/// Default absolute threshold on `|det A(x)|`: a determinant no larger is
+/// singular for the controller whatever the scale of `A(x)`. The relative
+/// test alone lets `A(x) -> 0` along a ray (poly4 towards its singular
+/// plane) pass with `|u|` growing like `1 / |x|`, up to 1e296; `1e-12` is
+/// the relative threshold applied as if the entries of `A(x)` were of
+/// order one, which is how rasp's examples are scaled. A law with a proven
+/// clearance uses half of it instead ([`crate::Deployment::det_lower`]).
+pub const DET_TOLERANCE: f64 = 1e-12;
+
 use crate::precision::Precision;
 
 /// What the solve found.
@@ -37,14 +46,14 @@ pub(crate) fn solve(
     a: &mut [f64],
     b: &mut [f64],
     m: usize,
-    tol: f64,
+    (tol, det_min): (f64, f64),
     w: &mut [f64],
     precision: Precision,
 ) -> Solved {
     if m == 2 {
-        return solve2(a, b, tol, w, precision);
+        return solve2(a, b, (tol, det_min), w, precision);
     }
-    if solve_lu(a, b, m, tol, w, precision) {
+    if solve_lu(a, b, m, (tol, det_min), w, precision) {
         Solved::Ok
     } else {
         Solved::Singular
@@ -52,11 +61,12 @@ pub(crate) fn solve(
 }
 
 /// Cramer's rule for `m = 2`: singular when `|det| <= (tol * s) * s` with
-/// `s = max |a_ij|`; a non-finite determinant is reported as such.
+/// `s = max |a_ij|`, or `|det| <= det_min`; a non-finite determinant is
+/// reported as such.
 pub(crate) fn solve2(
     a: &[f64],
     b: &[f64],
-    tol: f64,
+    (tol, det_min): (f64, f64),
     w: &mut [f64],
     precision: Precision,
 ) -> Solved {
@@ -73,7 +83,7 @@ pub(crate) fn solve2(
     if !det.is_finite() {
         return Solved::NonFinite;
     }
-    if det.abs() <= r(r(tol * scale) * scale) {
+    if det.abs() <= r(r(tol * scale) * scale) || det.abs() <= r(det_min) {
         return Solved::Singular;
     }
     // One division, which can start as soon as A(x) is known, while the
@@ -85,12 +95,13 @@ pub(crate) fn solve2(
 }
 
 /// Gaussian elimination with partial pivoting, in place; `false` when a
-/// pivot is at most `tol * max |a_ij|`.
+/// pivot is at most `tol * max |a_ij|` or the product of the pivots (the
+/// determinant up to its sign) is at most `det_min` in magnitude.
 pub(crate) fn solve_lu(
     a: &mut [f64],
     b: &mut [f64],
     m: usize,
-    tol: f64,
+    (tol, det_min): (f64, f64),
     w: &mut [f64],
     precision: Precision,
 ) -> bool {
@@ -103,6 +114,7 @@ pub(crate) fn solve_lu(
             scale = e;
         }
     }
+    let mut det = 1.0f64;
     for k in 0..m {
         let mut p = k;
         let mut best = a[k * m + k].abs();
@@ -122,6 +134,7 @@ pub(crate) fn solve_lu(
             }
             b.swap(k, p);
         }
+        det = r(det * a[k * m + k]);
         for i in k + 1..m {
             let f = r(a[i * m + k] / a[k * m + k]);
             for j in k + 1..m {
@@ -129,6 +142,9 @@ pub(crate) fn solve_lu(
             }
             b[i] = r(b[i] - r(f * b[k]));
         }
+    }
+    if det.abs() <= r(det_min) {
+        return false;
     }
     for k in (0..m).rev() {
         let mut s = b[k];
@@ -152,7 +168,7 @@ mod tests {
             &mut a2,
             &mut b2,
             m,
-            PIVOT_TOLERANCE,
+            (PIVOT_TOLERANCE, DET_TOLERANCE),
             &mut w,
             Precision::Double,
         ) == Solved::Ok;
@@ -162,7 +178,7 @@ mod tests {
             &mut a3,
             &mut b3,
             m,
-            PIVOT_TOLERANCE,
+            (PIVOT_TOLERANCE, DET_TOLERANCE),
             &mut w3,
             Precision::Double,
         );
@@ -214,7 +230,7 @@ mod tests {
                 &mut big.clone(),
                 &mut [1.0, 1.0],
                 2,
-                PIVOT_TOLERANCE,
+                (PIVOT_TOLERANCE, DET_TOLERANCE),
                 &mut w,
                 Precision::Double
             ),

@@ -538,6 +538,7 @@ fn deployment_check(name: &str) {
             })
             .collect(),
         clearance: Some("|det A(x)| >= 0.031".into()),
+        det_lower: Some(0.031),
     }));
     let dir = tempfile::tempdir().expect("temp dir");
     let (c_exe, rs_exe) = build(&ex, &law, dir.path());
@@ -567,7 +568,14 @@ fn deployment_check(name: &str) {
                 assert!(mine.psi >= level_f64, "{name} at {x:?}");
                 assert_eq!(mine.u, without.u, "{name} at {x:?}");
             }
-            s => assert_eq!(s, without.status, "{name}: 1 and 2 take precedence"),
+            // The deployment's clearance also raises the determinant
+            // threshold to half of it, which can make a state singular
+            // that the law without a deployment answers.
+            s => assert!(
+                s == without.status || (s == 1 && without.status == 0),
+                "{name}: 1 and 2 take precedence ({s} vs {})",
+                without.status
+            ),
         }
     }
     eprintln!("{name} with a deployment: statuses 0..3 {counts:?}");
@@ -673,4 +681,66 @@ fn single_precision_compiles_and_stays_close_to_double() {
     for name in ["poly4", "dubins", "arm2"] {
         single_check(name);
     }
+}
+
+/// Largest `|u|` accepted with status 0 on the ray below: the default
+/// threshold `|det A| > 1e-12` keeps `|u|` to about `|b| / 1e-12`.
+const RAY_U_BOUND: f64 = 1e15;
+
+/// States `r d` on a ray into poly4's singular origin (on the plane
+/// `x2 = x4 = 0` where `A(x)` is singular), `r = 10^-k` for `k = 0..300`.
+fn ray() -> Vec<Vec<f64>> {
+    let d = [0.3, -0.7, 0.5, 0.2];
+    (0..=300)
+        .map(|k| d.iter().map(|v| v * 10f64.powi(-k)).collect())
+        .collect()
+}
+
+/// Along a ray into poly4's singular origin `A(x) -> 0` entry by entry, so
+/// the relative test alone never fires and `|u|` grows without bound (to
+/// 7.6e152 on this test law, 1e296 on the shipped one); with the absolute threshold on `|det A(x)|` the generated
+/// C and Rust return status 1 there instead, agreeing with the interpreter
+/// bit for bit, and no state of the ray gets status 0 with an enormous `u`.
+#[test]
+fn a_ray_into_the_singular_set_is_singular_not_enormous() {
+    let ex = example("poly4");
+    let xs = ray();
+    let relative_only = LoweredLaw::with_config(
+        &ex.law(),
+        Config {
+            det_tolerance: 0.0,
+            ..Config::default()
+        },
+    )
+    .expect("lowers");
+    let worst = xs
+        .iter()
+        .map(|x| interpret(&relative_only, x))
+        .filter(|a| a.status == 0)
+        .flat_map(|a| a.u)
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(worst > 1e100, "the relative test alone gave |u| <= {worst:e}");
+
+    let law = LoweredLaw::new(&ex.law()).expect("lowers");
+    assert_eq!(law.det_min(), rasp_codegen::DET_TOLERANCE);
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (c_exe, rs_exe) = build(&ex, &law, dir.path());
+    let input = hex_lines(&xs);
+    let c = drive(&c_exe, &input, law.nu(), law.neta());
+    let rs = drive(&rs_exe, &input, law.nu(), law.neta());
+    for ((x, c), rs) in xs.iter().zip(&c).zip(&rs) {
+        let mine = interpret(&law, x);
+        assert!(identical(c, &mine), "C at {x:?}: {c:?} vs {mine:?}");
+        assert!(identical(rs, &mine), "Rust at {x:?}: {rs:?} vs {mine:?}");
+        if c.status == 0 {
+            assert!(
+                c.u.iter().all(|v| v.abs() <= RAY_U_BOUND),
+                "status 0 with u = {:?} at {x:?}",
+                c.u
+            );
+        }
+    }
+    assert_eq!(c[300].status, Status::Singular.code(), "at r = 1e-300");
+    let singular = c.iter().filter(|a| a.status == 1).count();
+    assert!(singular > 250, "only {singular} of 301 states are singular");
 }

@@ -200,6 +200,7 @@ fn snapshot_of_a_header_with_a_deployment() {
             },
         ],
         clearance: Some("|det A(x)| >= 0.031".into()),
+        det_lower: Some(0.031),
     }));
     let (h, c) = emit_c_lowered(&law);
     let rs = emit_rust_lowered(&law);

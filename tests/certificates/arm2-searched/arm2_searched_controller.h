@@ -28,6 +28,10 @@
  * determinant of at most 1e-12 times the square of its largest entry; or
  * non-finite (2) for a NaN or infinite state, intermediate value or result.
  * Unless ok, u is set to zero.
+ * A(x) is also singular when |det A(x)| is at most 1e-12 (the default
+ * absolute threshold; no clearance is proven), so that a state approaching
+ * the singular set along a ray, where A(x) -> 0 and the relative test never
+ * fires, returns 1 rather than an enormous u.
  * arm2_searched_certificate(x) is the certificate Psi(x), positive on the
  * certified region; arm2_searched_eta(x, eta) writes the chain coordinates.
  * Both give NaN for a non-finite state.

@@ -8,6 +8,8 @@
 
 /* Relative pivot threshold of the solve. */
 #define dubins_guided_PIVOT_TOL 1e-12
+/* Absolute threshold on |det A(x)| (the default; no proven clearance). */
+#define dubins_guided_DET_MIN 1e-12
 
 /* Whether v is NaN or infinite: the exponent bits, not isfinite(), which -ffast-math folds away. */
 static int dubins_guided_nonfinite(double v)
@@ -40,8 +42,8 @@ static int dubins_guided_fail(double *u, int status)
  * Solves (a0 a1; a2 a3) u = (b0, b1) by Cramer's rule. Returns 2 when b or
  * det a is not finite (a non-finite a_ij makes det a non-finite), 1 when
  * |det a| is at most dubins_guided_PIVOT_TOL times the square of the largest |a_ij|
- * (A(x) singular for the controller), 2 when u is not finite, else 0; u is
- * zeroed unless 0 is returned. Each test is one branch, for all its values.
+ * or at most dubins_guided_DET_MIN (A(x) singular for the controller), 2 when u is not
+ * finite, else 0; u is zeroed unless 0 is returned. Each test is one branch.
  */
 static int dubins_guided_solve(double a0, double a1, double a2, double a3, double b0, double b1, double *u)
 {
@@ -62,7 +64,7 @@ static int dubins_guided_solve(double a0, double a1, double a2, double a3, doubl
     if (dubins_guided_nonfinite(b0) | dubins_guided_nonfinite(b1) | dubins_guided_nonfinite(det)) {
         return dubins_guided_fail(u, 2);
     }
-    if (fabs(det) <= dubins_guided_PIVOT_TOL * scale * scale) {
+    if ((fabs(det) <= dubins_guided_PIVOT_TOL * scale * scale) | (fabs(det) <= dubins_guided_DET_MIN)) {
         return dubins_guided_fail(u, 1);
     }
     {

@@ -27,6 +27,10 @@
 //! 1e-12 times the square of its largest entry; or non-finite (2) for a NaN
 //! or infinite state, intermediate value or result. Unless ok, u is set to
 //! zero.
+//! A(x) is also singular when |det A(x)| is at most 1e-12 (the default
+//! absolute threshold; no clearance is proven), so that a state approaching
+//! the singular set along a ray, where A(x) -> 0 and the relative test never
+//! fires, returns 1 rather than an enormous u.
 //! certificate(x) is the certificate Psi(x), positive on the certified
 //! region; eta(x, eta) writes the chain coordinates. Both give NaN for a
 //! non-finite state.
@@ -44,6 +48,8 @@ pub const NETA: usize = 4;
 
 /// Relative pivot threshold of the solve.
 const PIVOT_TOL: f64 = 1e-12;
+/// Absolute threshold on |det A(x)| (the default; no proven clearance).
+const DET_MIN: f64 = 1e-12;
 
 /// Outcome of [`control`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -135,8 +141,8 @@ fn finish(a: &mut [[f64; NU]; NU], b: &mut [f64; NU], u: &mut [f64; NU]) -> Stat
 
 /// Solves `a w = b` for a 2x2 matrix by Cramer's rule, with no
 /// data-dependent branch on the way: `Singular` when `|det a|` is at most
-/// `PIVOT_TOL` times the square of the largest `|a_ij|`, `NonFinite` when
-/// `det a` overflows.
+/// `PIVOT_TOL` times the square of the largest `|a_ij|` or at most `DET_MIN`,
+/// `NonFinite` when `det a` overflows.
 fn solve(a: &[[f64; NU]; NU], b: &[f64; NU], w: &mut [f64; NU]) -> Status {
     let mut scale = a[0][0].abs();
     let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
@@ -148,7 +154,7 @@ fn solve(a: &[[f64; NU]; NU], b: &[f64; NU], w: &mut [f64; NU]) -> Status {
     if !det.is_finite() {
         return Status::NonFinite;
     }
-    if det.abs() <= PIVOT_TOL * scale * scale {
+    if det.abs() <= PIVOT_TOL * scale * scale || det.abs() <= DET_MIN {
         return Status::Singular;
     }
     // One division, which can start before b is known.

@@ -8,6 +8,8 @@
 
 /* Relative pivot threshold of the solve. */
 #define mixed13_PIVOT_TOL 1e-12
+/* Absolute threshold on |det A(x)| (the default; no proven clearance). */
+#define mixed13_DET_MIN 1e-12
 
 /* Whether v is NaN or infinite: the exponent bits, not isfinite(), which -ffast-math folds away. */
 static int mixed13_nonfinite(double v)
@@ -40,8 +42,8 @@ static int mixed13_fail(double *u, int status)
  * Solves (a0 a1; a2 a3) u = (b0, b1) by Cramer's rule. Returns 2 when b or
  * det a is not finite (a non-finite a_ij makes det a non-finite), 1 when
  * |det a| is at most mixed13_PIVOT_TOL times the square of the largest |a_ij|
- * (A(x) singular for the controller), 2 when u is not finite, else 0; u is
- * zeroed unless 0 is returned. Each test is one branch, for all its values.
+ * or at most mixed13_DET_MIN (A(x) singular for the controller), 2 when u is not
+ * finite, else 0; u is zeroed unless 0 is returned. Each test is one branch.
  */
 static int mixed13_solve(double a0, double a1, double a2, double a3, double b0, double b1, double *u)
 {
@@ -62,7 +64,7 @@ static int mixed13_solve(double a0, double a1, double a2, double a3, double b0, 
     if (mixed13_nonfinite(b0) | mixed13_nonfinite(b1) | mixed13_nonfinite(det)) {
         return mixed13_fail(u, 2);
     }
-    if (fabs(det) <= mixed13_PIVOT_TOL * scale * scale) {
+    if ((fabs(det) <= mixed13_PIVOT_TOL * scale * scale) | (fabs(det) <= mixed13_DET_MIN)) {
         return mixed13_fail(u, 1);
     }
     {

@@ -8,6 +8,8 @@
 
 /* Relative pivot threshold of the solve. */
 #define pointmass3_PIVOT_TOL 1e-12
+/* Absolute threshold on |det A(x)| (the default; no proven clearance). */
+#define pointmass3_DET_MIN 1e-12
 
 /* Whether v is NaN or infinite: the exponent bits, not isfinite(), which -ffast-math folds away. */
 static int pointmass3_nonfinite(double v)
@@ -39,11 +41,13 @@ static int pointmass3_fail(double *u, int status)
 /*
  * Solves a w = b (a row-major) by Gaussian elimination with partial
  * pivoting, overwriting a and b. Returns 1 when a pivot is at most
- * pointmass3_PIVOT_TOL times the largest |a_ij| (A(x) singular for the controller).
+ * pointmass3_PIVOT_TOL times the largest |a_ij|, or the product of the pivots (det a
+ * up to its sign) at most pointmass3_DET_MIN in magnitude (A(x) singular for the controller).
  */
 static int pointmass3_solve(double *a, double *b, double *w)
 {
     double scale = 0.0;
+    double det = 1.0;
     int i, j, k;
     for (i = 0; i < pointmass3_NU * pointmass3_NU; ++i) {
         const double e = fabs(a[i]);
@@ -75,6 +79,7 @@ static int pointmass3_solve(double *a, double *b, double *w)
             b[k] = b[p];
             b[p] = t;
         }
+        det *= a[k * pointmass3_NU + k];
         for (i = k + 1; i < pointmass3_NU; ++i) {
             const double g = a[i * pointmass3_NU + k] / a[k * pointmass3_NU + k];
             for (j = k + 1; j < pointmass3_NU; ++j) {
@@ -82,6 +87,9 @@ static int pointmass3_solve(double *a, double *b, double *w)
             }
             b[i] -= g * b[k];
         }
+    }
+    if (fabs(det) <= pointmass3_DET_MIN) {
+        return 1;
     }
     for (k = pointmass3_NU - 1; k >= 0; --k) {
         double s = b[k];

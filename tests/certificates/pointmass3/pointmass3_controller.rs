@@ -31,6 +31,10 @@
 //! singular (1) when the decoupling matrix A(x) has a pivot at most 1e-12
 //! times its largest entry; or non-finite (2) for a NaN or infinite state,
 //! intermediate value or result. Unless ok, u is set to zero.
+//! A(x) is also singular when |det A(x)| is at most 1e-12 (the default
+//! absolute threshold; no clearance is proven), so that a state approaching
+//! the singular set along a ray, where A(x) -> 0 and the relative test never
+//! fires, returns 1 rather than an enormous u.
 //! certificate(x) is the certificate Psi(x), positive on the certified
 //! region; eta(x, eta) writes the chain coordinates. Both give NaN for a
 //! non-finite state.
@@ -48,6 +52,8 @@ pub const NETA: usize = 6;
 
 /// Relative pivot threshold of the solve.
 const PIVOT_TOL: f64 = 1e-12;
+/// Absolute threshold on |det A(x)| (the default; no proven clearance).
+const DET_MIN: f64 = 1e-12;
 
 /// Outcome of [`control`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -147,12 +153,14 @@ fn finish(a: &mut [[f64; NU]; NU], b: &mut [f64; NU], u: &mut [f64; NU]) -> Stat
 
 /// Solves `a w = b` by Gaussian elimination with partial pivoting,
 /// overwriting `a` and `b`; `false` when a pivot is at most `PIVOT_TOL`
-/// times the largest `|a_ij|` (A(x) singular for the controller).
+/// times the largest `|a_ij|`, or the product of the pivots (`det a` up to
+/// its sign) at most `DET_MIN` in magnitude (A(x) singular for the controller).
 // The same row and column numbers index `a`, `b` and `w`, which reads
 // more plainly than zipped iterators and matches the C version.
 #[allow(clippy::needless_range_loop)]
 fn solve(a: &mut [[f64; NU]; NU], b: &mut [f64; NU], w: &mut [f64; NU]) -> bool {
     let mut scale = 0.0_f64;
+    let mut det = 1.0_f64;
     for row in a.iter() {
         for e in row {
             let e = e.abs();
@@ -178,6 +186,7 @@ fn solve(a: &mut [[f64; NU]; NU], b: &mut [f64; NU], w: &mut [f64; NU]) -> bool 
             a.swap(k, p);
             b.swap(k, p);
         }
+        det *= a[k][k];
         for i in k + 1..NU {
             let g = a[i][k] / a[k][k];
             for j in k + 1..NU {
@@ -185,6 +194,9 @@ fn solve(a: &mut [[f64; NU]; NU], b: &mut [f64; NU], w: &mut [f64; NU]) -> bool 
             }
             b[i] -= g * b[k];
         }
+    }
+    if det.abs() <= DET_MIN {
+        return false;
     }
     for k in (0..NU).rev() {
         let mut s = b[k];
