@@ -3,19 +3,37 @@
 //! map lowered the same way, and the sets as polynomials.
 
 use rasp_cas::{Cas, Id};
-use rasp_codegen::{Certification, ControlLaw, LoweredLaw, Program, Status, lower};
+use rasp_codegen::{Certification, ControlLaw, FlatProgram, LoweredLaw, Scratch, Status, lower};
 use rasp_poly::{F64Poly, Poly};
 use rasp_sim::{ClosedLoop, ControlStatus};
 use rasp_synth::Synthesis;
 use std::cell::RefCell;
 
-thread_local! {
-    static SCRATCH: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
+/// Per-thread buffers, so that no evaluation allocates: the simulator
+/// calls these millions of times from every Monte Carlo thread.
+#[derive(Default)]
+struct Buffers {
+    /// Register file of the compiled programs.
+    regs: Vec<f64>,
+    /// `(x, u)` or `(x, xdot)`, the inputs of the dynamics and of the rate.
+    joined: Vec<f64>,
+    /// The law's buffers.
+    law: Scratch,
 }
 
-fn run(p: &Program, inputs: &[f64], out: &mut [f64]) {
-    SCRATCH.with(|s| {
-        if p.eval(inputs, out, &mut s.borrow_mut()).is_err() {
+thread_local! {
+    static BUFFERS: RefCell<Buffers> = RefCell::new(Buffers::default());
+}
+
+/// Evaluates `p` at `(a, b)` joined (`b` may be empty) into `out`; NaN on
+/// an arity mismatch.
+fn run(p: &FlatProgram, (a, b): (&[f64], &[f64]), out: &mut [f64]) {
+    BUFFERS.with(|s| {
+        let s = &mut *s.borrow_mut();
+        s.joined.clear();
+        s.joined.extend_from_slice(a);
+        s.joined.extend_from_slice(b);
+        if p.eval(&s.joined, out, &mut s.regs).is_err() {
             out.iter_mut().for_each(|v| *v = f64::NAN);
         }
     });
@@ -49,9 +67,9 @@ pub fn control_law<'a>(s: &'a Synthesis, name: &str, source: &str) -> Option<Con
 /// A synthesised closed loop.
 pub struct Loop {
     law: LoweredLaw,
-    xdot: Program,
-    outputs: Program,
-    rate: Program,
+    xdot: FlatProgram,
+    outputs: FlatProgram,
+    rate: FlatProgram,
     psi: F64Poly,
     phi: F64Poly,
     guide: Option<F64Poly>,
@@ -95,10 +113,11 @@ impl Loop {
         let all: Vec<Id> = states.iter().chain(&inputs).copied().collect();
         let with_rates: Vec<Id> = states.iter().chain(&rate_syms).copied().collect();
         let err = |e: rasp_codegen::CodegenError| e.to_string();
+        let flat = |p: rasp_codegen::Program| FlatProgram::new(&p);
         Ok(Loop {
-            xdot: lower(cas, &xdot, &all).map_err(err)?,
-            outputs: lower(cas, &a.h, &states).map_err(err)?,
-            rate: lower(cas, &[rate], &with_rates).map_err(err)?,
+            xdot: lower(cas, &xdot, &all).map(flat).map_err(err)?,
+            outputs: lower(cas, &a.h, &states).map(flat).map_err(err)?,
+            rate: lower(cas, &[rate], &with_rates).map(flat).map_err(err)?,
             law,
             psi: s.analysis.psi.to_f64_poly(),
             phi: s.analysis.phi.to_f64_poly(),
@@ -146,7 +165,8 @@ impl ClosedLoop for Loop {
         self.names.len()
     }
     fn control(&self, x: &[f64], u: &mut [f64]) -> ControlStatus {
-        match self.law.control(x, u) {
+        let status = BUFFERS.with(|s| self.law.control_with(x, u, &mut s.borrow_mut().law));
+        match status {
             // Outside the certified level set u is still the law's input.
             Status::Ok | Status::Outside => ControlStatus::Ok,
             Status::Singular => ControlStatus::Singular,
@@ -154,11 +174,10 @@ impl ClosedLoop for Loop {
         }
     }
     fn dynamics(&self, x: &[f64], u: &[f64], xdot: &mut [f64]) {
-        let input: Vec<f64> = x.iter().chain(u).copied().collect();
-        run(&self.xdot, &input, xdot);
+        run(&self.xdot, (x, u), xdot);
     }
     fn outputs(&self, x: &[f64], y: &mut [f64]) {
-        run(&self.outputs, x, y);
+        run(&self.outputs, (x, &[]), y);
     }
     fn psi(&self, y: &[f64]) -> f64 {
         self.psi.eval(y)
@@ -167,12 +186,11 @@ impl ClosedLoop for Loop {
         self.phi.eval(y)
     }
     fn certificate(&self, x: &[f64]) -> f64 {
-        self.law.certificate(x)
+        BUFFERS.with(|s| self.law.certificate_with(x, &mut s.borrow_mut().law))
     }
     fn certificate_rate(&self, x: &[f64], xdot: &[f64]) -> f64 {
-        let input: Vec<f64> = x.iter().chain(xdot).copied().collect();
         let mut out = [0.0];
-        run(&self.rate, &input, &mut out);
+        run(&self.rate, (x, xdot), &mut out);
         out[0]
     }
     fn lambda(&self) -> f64 {

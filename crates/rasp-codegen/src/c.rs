@@ -221,61 +221,63 @@ fn source(law: &LoweredLaw, id: &str) -> String {
         control2(&mut f, law, id, p, &pl);
     } else {
         f.block(
-        format!("int {id}_control(const {fl} *x, {fl} *u)\n{{"),
-        "}",
-        |f| {
-            f.line(format!("{fl} a[{nu} * {nu}];"));
-            f.line(format!("{fl} b[{nu}];"));
-            f.line(format!("{fl} w[{nu}];"));
-            f.line("int i;");
-            f.block(format!("if (!{id}_all_finite(x, {id}_NX)) {{"), "}", |f| {
-                f.line(format!("return {id}_fail(u, 2);"));
-            });
-            mark_used(f, p);
-            temps(f, &pl, prec);
-            f.line("/* decoupling matrix A(x), row-major */");
-            for (k, e) in pl.outputs[..m * m].iter().enumerate() {
-                f.line(format!("a[{k}] = {};", expr(e, prec)));
-            }
-            f.line("/* v(eta(x)) - alpha(x) */");
-            for (k, e) in pl.outputs[m * m..].iter().enumerate() {
-                f.line(format!("b[{k}] = {};", expr(e, prec)));
-            }
-            f.block(
-                format!("if (!{id}_all_finite(a, {nu} * {nu}) || !{id}_all_finite(b, {nu})) {{"),
-                "}",
-                |f| f.line(format!("return {id}_fail(u, 2);")),
-            );
-            if m == 2 {
-                f.line(format!("i = {id}_solve(a, b, w);"));
-                f.block("if (i != 0) {", "}", |f| {
-                    f.line(format!("return {id}_fail(u, i);"));
+            format!("int {id}_control(const {fl} *x, {fl} *u)\n{{"),
+            "}",
+            |f| {
+                f.line(format!("{fl} a[{nu} * {nu}];"));
+                f.line(format!("{fl} b[{nu}];"));
+                f.line(format!("{fl} w[{nu}];"));
+                f.line("int i;");
+                f.block(format!("if (!{id}_all_finite(x, {id}_NX)) {{"), "}", |f| {
+                    f.line(format!("return {id}_fail(u, 2);"));
                 });
-            } else {
-                f.block(format!("if ({id}_solve(a, b, w) != 0) {{"), "}", |f| {
-                    f.line(format!("return {id}_fail(u, 1);"));
-                });
-            }
-            f.block(format!("if (!{id}_all_finite(w, {nu})) {{"), "}", |f| {
-                f.line(format!("return {id}_fail(u, 2);"));
-            });
-            f.block(format!("for (i = 0; i < {nu}; ++i) {{"), "}", |f| {
-                f.line("u[i] = w[i];");
-            });
-            if law.info().deployment.is_some() {
-                f.block("{", "}", |f| {
-                    f.line(format!("const {fl} psi = {id}_certificate(x);"));
-                    f.block(format!("if (!{id}_all_finite(&psi, 1)) {{"), "}", |f| {
-                        f.line(format!("return {id}_fail(u, 2);"));
+                mark_used(f, p);
+                temps(f, &pl, prec);
+                f.line("/* decoupling matrix A(x), row-major */");
+                for (k, e) in pl.outputs[..m * m].iter().enumerate() {
+                    f.line(format!("a[{k}] = {};", expr(e, prec)));
+                }
+                f.line("/* v(eta(x)) - alpha(x) */");
+                for (k, e) in pl.outputs[m * m..].iter().enumerate() {
+                    f.line(format!("b[{k}] = {};", expr(e, prec)));
+                }
+                f.block(
+                    format!(
+                        "if (!{id}_all_finite(a, {nu} * {nu}) || !{id}_all_finite(b, {nu})) {{"
+                    ),
+                    "}",
+                    |f| f.line(format!("return {id}_fail(u, 2);")),
+                );
+                if m == 2 {
+                    f.line(format!("i = {id}_solve(a, b, w);"));
+                    f.block("if (i != 0) {", "}", |f| {
+                        f.line(format!("return {id}_fail(u, i);"));
                     });
-                    f.block(format!("if (psi < {id}_LEVEL) {{"), "}", |f| {
-                        f.line("return 3;");
+                } else {
+                    f.block(format!("if ({id}_solve(a, b, w) != 0) {{"), "}", |f| {
+                        f.line(format!("return {id}_fail(u, 1);"));
                     });
+                }
+                f.block(format!("if (!{id}_all_finite(w, {nu})) {{"), "}", |f| {
+                    f.line(format!("return {id}_fail(u, 2);"));
                 });
-            }
-            f.line("return 0;");
-        },
-    );
+                f.block(format!("for (i = 0; i < {nu}; ++i) {{"), "}", |f| {
+                    f.line("u[i] = w[i];");
+                });
+                if law.info().deployment.is_some() {
+                    f.block("{", "}", |f| {
+                        f.line(format!("const {fl} psi = {id}_certificate(x);"));
+                        f.block(format!("if (!{id}_all_finite(&psi, 1)) {{"), "}", |f| {
+                            f.line(format!("return {id}_fail(u, 2);"));
+                        });
+                        f.block(format!("if (psi < {id}_LEVEL) {{"), "}", |f| {
+                            f.line("return 3;");
+                        });
+                    });
+                }
+                f.line("return 0;");
+            },
+        );
     }
     f.blank();
 
@@ -320,8 +322,15 @@ fn source(law: &LoweredLaw, id: &str) -> String {
 
 /// The comment above the absolute determinant threshold: where it comes from.
 pub(crate) fn det_min_comment(law: &LoweredLaw) -> String {
-    if law.info().deployment.as_ref().and_then(|d| d.det_lower).is_some_and(|d| d > 0.0) {
-        "/* Absolute threshold on |det A(x)|: half the proven clearance on the certified set. */".into()
+    if law
+        .info()
+        .deployment
+        .as_ref()
+        .and_then(|d| d.det_lower)
+        .is_some_and(|d| d > 0.0)
+    {
+        "/* Absolute threshold on |det A(x)|: half the proven clearance on the certified set. */"
+            .into()
     } else {
         "/* Absolute threshold on |det A(x)| (the default; no proven clearance). */".into()
     }

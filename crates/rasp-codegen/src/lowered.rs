@@ -7,6 +7,7 @@ use rasp_poly::Poly;
 use crate::builder::Builder;
 use crate::deployment::Deployment;
 use crate::error::CodegenError;
+use crate::flat::FlatProgram;
 use crate::law::{Certification, ControlLaw};
 use crate::lower::CasLowerer;
 use crate::polyeval::{PolyStrategy, lower_polys};
@@ -109,6 +110,9 @@ pub struct LoweredLaw {
     control: Program,
     certificate: Program,
     eta: Program,
+    /// The control and certificate programs compiled for evaluation.
+    control_flat: FlatProgram,
+    certificate_flat: FlatProgram,
 }
 
 /// Reusable buffers for evaluations without allocation.
@@ -208,6 +212,8 @@ impl LoweredLaw {
             level: None,
             det_min: round_down(det_tol, config.precision),
             config,
+            control_flat: FlatProgram::new(&control),
+            certificate_flat: FlatProgram::new(&certificate),
             control,
             certificate,
             eta,
@@ -315,7 +321,7 @@ impl LoweredLaw {
         }
         s.out.clear();
         s.out.resize(self.control.n_outputs(), 0.0);
-        if self.control.eval(x, &mut s.out, &mut s.regs).is_err() || !all_finite(&s.out) {
+        if self.control_flat.eval(x, &mut s.out, &mut s.regs).is_err() || !all_finite(&s.out) {
             return Status::NonFinite;
         }
         s.w.clear();
@@ -344,7 +350,7 @@ impl LoweredLaw {
             return f64::NAN;
         }
         let mut out = [0.0];
-        match self.certificate.eval(x, &mut out, &mut s.regs) {
+        match self.certificate_flat.eval(x, &mut out, &mut s.regs) {
             Ok(()) => out[0],
             Err(_) => f64::NAN,
         }

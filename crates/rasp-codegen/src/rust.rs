@@ -307,9 +307,13 @@ fn solve2(f: &mut Formatter, ty: &str) {
             f.block("if !det.is_finite() {", "}", |f| {
                 f.line("return Status::NonFinite;");
             });
-            f.block("if det.abs() <= PIVOT_TOL * scale * scale || det.abs() <= DET_MIN {", "}", |f| {
-                f.line("return Status::Singular;");
-            });
+            f.block(
+                "if det.abs() <= PIVOT_TOL * scale * scale || det.abs() <= DET_MIN {",
+                "}",
+                |f| {
+                    f.line("return Status::Singular;");
+                },
+            );
             f.line("// One division, which can start before b is known.");
             f.line("let inv = 1.0 / det;");
             f.line("w[0] = (a[1][1] * b[0] - a[0][1] * b[1]) * inv;");
@@ -368,7 +372,9 @@ fn solve(f: &mut Formatter, ty: &str) {
                     f.line("b[i] -= g * b[k];");
                 });
             });
-            f.block("if det.abs() <= DET_MIN {", "}", |f| f.line("return false;"));
+            f.block("if det.abs() <= DET_MIN {", "}", |f| {
+                f.line("return false;")
+            });
             f.block("for k in (0..NU).rev() {", "}", |f| {
                 f.line("let mut s = b[k];");
                 f.block("for j in k + 1..NU {", "}", |f| {

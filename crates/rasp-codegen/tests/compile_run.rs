@@ -719,7 +719,10 @@ fn a_ray_into_the_singular_set_is_singular_not_enormous() {
         .filter(|a| a.status == 0)
         .flat_map(|a| a.u)
         .fold(0.0f64, |m, v| m.max(v.abs()));
-    assert!(worst > 1e100, "the relative test alone gave |u| <= {worst:e}");
+    assert!(
+        worst > 1e100,
+        "the relative test alone gave |u| <= {worst:e}"
+    );
 
     let law = LoweredLaw::new(&ex.law()).expect("lowers");
     assert_eq!(law.det_min(), rasp_codegen::DET_TOLERANCE);

@@ -1,0 +1,233 @@
+//! A [`Program`] compiled for repeated evaluation (the simulator calls the
+//! law millions of times): one flat list of operations, each naming its
+//! destination, with constant operands folded into the operation, so that
+//! evaluating it is one `match` per arithmetic operation and nothing else.
+//!
+//! [`Program::eval`] pays for an enum of inputs, constants and operations,
+//! a second dispatch on the binary operator, and a growing `Vec` (a
+//! capacity check per value); constants are never recomputed here, and the
+//! register file is sized once and reused. The values are the same, bit
+//! for bit, as [`Program::eval`]'s (a test checks it at random states of
+//! random and real programs): the same IEEE operations on the same
+//! operands, in the same order, only `c op a` for commutative `op` is
+//! computed as `a op c`, which IEEE arithmetic defines to be the same.
+
+use crate::error::CodegenError;
+use crate::precision::Precision;
+use crate::program::{BinOp, Func, Inst, Program};
+
+/// One operation: destination register first.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Op {
+    Input(u32, u32),
+    Const(u32, f64),
+    Neg(u32, u32),
+    Add(u32, u32, u32),
+    Sub(u32, u32, u32),
+    Mul(u32, u32, u32),
+    Div(u32, u32, u32),
+    /// `a + c` (also `c + a`).
+    AddC(u32, u32, f64),
+    /// `a * c` (also `c * a`).
+    MulC(u32, u32, f64),
+    /// `a - c`.
+    SubC(u32, u32, f64),
+    /// `c - a`.
+    CSub(u32, f64, u32),
+    /// `a / c`.
+    DivC(u32, u32, f64),
+    /// `c / a`.
+    CDiv(u32, f64, u32),
+    Call(u32, Func, u32),
+}
+
+/// A program compiled for fast repeated evaluation, with the same results
+/// as [`Program::eval`] bit for bit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FlatProgram {
+    precision: Precision,
+    n_inputs: usize,
+    n_regs: usize,
+    ops: Vec<Op>,
+    outputs: Vec<u32>,
+}
+
+impl FlatProgram {
+    /// Compiles `p`: constants that feed arithmetic go into the operation;
+    /// only constants that are outputs or arguments of a negation or a
+    /// call keep a register.
+    pub fn new(p: &Program) -> FlatProgram {
+        let insts = p.insts();
+        let konst = |r: crate::program::Reg| match insts[r.index()] {
+            Inst::Const(c) => Some(c),
+            _ => None,
+        };
+        // Constants needed in a register: read by anything but a binary
+        // operation with a non-constant other operand, or an output.
+        let mut needs_reg = vec![false; insts.len()];
+        for inst in insts {
+            match *inst {
+                Inst::Neg(a) | Inst::Call(_, a) => needs_reg[a.index()] = true,
+                Inst::Bin(_, a, b) if konst(a).is_some() && konst(b).is_some() => {
+                    needs_reg[a.index()] = true;
+                    needs_reg[b.index()] = true;
+                }
+                _ => {}
+            }
+        }
+        for r in p.outputs() {
+            needs_reg[r.index()] = true;
+        }
+        let mut ops = Vec::with_capacity(insts.len());
+        for (k, inst) in insts.iter().enumerate() {
+            let d = k as u32;
+            let op = match *inst {
+                Inst::Input(i) => Op::Input(d, i),
+                Inst::Const(c) if needs_reg[k] => Op::Const(d, c),
+                Inst::Const(_) => continue,
+                Inst::Neg(a) => Op::Neg(d, a.0),
+                Inst::Call(f, a) => Op::Call(d, f, a.0),
+                Inst::Bin(op, a, b) => match (op, konst(a), konst(b)) {
+                    (_, Some(_), Some(_)) | (_, None, None) => match op {
+                        BinOp::Add => Op::Add(d, a.0, b.0),
+                        BinOp::Sub => Op::Sub(d, a.0, b.0),
+                        BinOp::Mul => Op::Mul(d, a.0, b.0),
+                        BinOp::Div => Op::Div(d, a.0, b.0),
+                    },
+                    (BinOp::Add, Some(c), None) => Op::AddC(d, b.0, c),
+                    (BinOp::Add, None, Some(c)) => Op::AddC(d, a.0, c),
+                    (BinOp::Mul, Some(c), None) => Op::MulC(d, b.0, c),
+                    (BinOp::Mul, None, Some(c)) => Op::MulC(d, a.0, c),
+                    (BinOp::Sub, Some(c), None) => Op::CSub(d, c, b.0),
+                    (BinOp::Sub, None, Some(c)) => Op::SubC(d, a.0, c),
+                    (BinOp::Div, Some(c), None) => Op::CDiv(d, c, b.0),
+                    (BinOp::Div, None, Some(c)) => Op::DivC(d, a.0, c),
+                },
+            };
+            ops.push(op);
+        }
+        FlatProgram {
+            precision: p.precision(),
+            n_inputs: p.n_inputs(),
+            n_regs: insts.len(),
+            ops,
+            outputs: p.outputs().iter().map(|r| r.0).collect(),
+        }
+    }
+
+    /// Number of inputs it reads.
+    pub fn n_inputs(&self) -> usize {
+        self.n_inputs
+    }
+
+    /// Number of outputs it writes.
+    pub fn n_outputs(&self) -> usize {
+        self.outputs.len()
+    }
+
+    /// Evaluates into `outputs`; `regs` is the register file, sized on the
+    /// first call and reused (no allocation after that).
+    pub fn eval(
+        &self,
+        inputs: &[f64],
+        outputs: &mut [f64],
+        regs: &mut Vec<f64>,
+    ) -> Result<(), CodegenError> {
+        if inputs.len() != self.n_inputs {
+            return Err(CodegenError::Arity {
+                what: "inputs",
+                got: inputs.len(),
+                want: self.n_inputs,
+            });
+        }
+        if outputs.len() != self.outputs.len() {
+            return Err(CodegenError::Arity {
+                what: "outputs",
+                got: outputs.len(),
+                want: self.outputs.len(),
+            });
+        }
+        if regs.len() < self.n_regs {
+            regs.resize(self.n_regs, 0.0);
+        }
+        match self.precision {
+            Precision::Double => self.run::<false>(inputs, regs),
+            Precision::Single => self.run::<true>(inputs, regs),
+        }
+        for (o, &r) in outputs.iter_mut().zip(&self.outputs) {
+            *o = regs[r as usize];
+        }
+        Ok(())
+    }
+
+    /// The operations in order; `SINGLE` rounds every value to f32 as
+    /// [`Program::eval`] does for single precision.
+    fn run<const SINGLE: bool>(&self, inputs: &[f64], regs: &mut [f64]) {
+        let r = |x: f64| if SINGLE { f64::from(x as f32) } else { x };
+        for op in &self.ops {
+            let (d, v) = match *op {
+                Op::Input(d, k) => (d, r(inputs.get(k as usize).copied().unwrap_or(f64::NAN))),
+                Op::Const(d, c) => (d, c),
+                Op::Neg(d, a) => (d, -regs[a as usize]),
+                Op::Add(d, a, b) => (d, r(regs[a as usize] + regs[b as usize])),
+                Op::Sub(d, a, b) => (d, r(regs[a as usize] - regs[b as usize])),
+                Op::Mul(d, a, b) => (d, r(regs[a as usize] * regs[b as usize])),
+                Op::Div(d, a, b) => (d, r(regs[a as usize] / regs[b as usize])),
+                Op::AddC(d, a, c) => (d, r(regs[a as usize] + c)),
+                Op::MulC(d, a, c) => (d, r(regs[a as usize] * c)),
+                Op::SubC(d, a, c) => (d, r(regs[a as usize] - c)),
+                Op::CSub(d, c, a) => (d, r(c - regs[a as usize])),
+                Op::DivC(d, a, c) => (d, r(regs[a as usize] / c)),
+                Op::CDiv(d, c, a) => (d, r(c / regs[a as usize])),
+                Op::Call(d, f, a) => {
+                    let x = regs[a as usize];
+                    let v = if SINGLE {
+                        Precision::Single.call(f, x)
+                    } else {
+                        f.apply(x)
+                    };
+                    (d, v)
+                }
+            };
+            regs[d as usize] = v;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::builder::Builder;
+
+    /// Every kind of operation, constants on either side and on both.
+    #[test]
+    fn every_operation_matches_the_interpreter() {
+        for precision in [Precision::Double, Precision::Single] {
+            let mut b = Builder::with_precision(2, precision);
+            let (x, y) = (b.input(0), b.input(1));
+            let (c, k) = (b.constant(0.3), b.constant(-7.25));
+            let mut outs = vec![c];
+            for (p, q) in [(x, y), (c, x), (x, c), (y, k)] {
+                for op in [BinOp::Add, BinOp::Sub, BinOp::Mul, BinOp::Div] {
+                    outs.push(b.bin(op, p, q));
+                }
+            }
+            let s = b.call(Func::Sin, x);
+            let n = b.neg(s);
+            let e = b.call(Func::Exp, k);
+            outs.extend([n, e, b.mul(n, e)]);
+            let p = b.finish(&outs);
+            let flat = FlatProgram::new(&p);
+            assert!(flat.ops.iter().any(|o| matches!(o, Op::CDiv(..))));
+            assert!(flat.ops.iter().any(|o| matches!(o, Op::CSub(..))));
+            let (mut want, mut got) = (vec![0.0; outs.len()], vec![0.0; outs.len()]);
+            for xy in [[0.5, -1.5], [3.0, 0.0], [-0.0, 1e-310], [f64::NAN, 2.0]] {
+                p.eval(&xy, &mut want, &mut Vec::new()).expect("arity");
+                flat.eval(&xy, &mut got, &mut Vec::new()).expect("arity");
+                for (g, w) in got.iter().zip(&want) {
+                    assert!(g.to_bits() == w.to_bits() || (g.is_nan() && w.is_nan()));
+                }
+            }
+        }
+    }
+}
