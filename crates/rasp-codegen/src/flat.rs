@@ -39,6 +39,131 @@ enum Op {
     /// `c / a`.
     CDiv(u32, f64, u32),
     Call(u32, Func, u32),
+    /// `a * b + e`: a product used only by one sum, fused into it (a
+    /// Horner step), each operation still rounded on its own.
+    MulAdd(u32, [u32; 3]),
+    /// `a * c + e`.
+    MulCAdd(u32, u32, f64, u32),
+    /// `a * b + k`.
+    MulAddC(u32, u32, u32, f64),
+    /// `a * c + k`.
+    MulCAddC(u32, u32, f64, f64),
+    /// `a * b - e`.
+    MulSub(u32, [u32; 3]),
+    /// `e - a * b`.
+    SubMul(u32, [u32; 3]),
+    /// `a * c - e`.
+    MulCSub(u32, u32, f64, u32),
+    /// `e - a * c`.
+    SubMulC(u32, u32, u32, f64),
+}
+
+/// A product as an operand of a fused operation: `a * b` or `a * c`.
+#[derive(Clone, Copy)]
+enum Product {
+    Regs(u32, u32),
+    Konst(u32, f64),
+}
+
+/// Replaces each sum or difference with a product operand that nothing
+/// else reads by one fused operation, and drops the product: half the
+/// dispatches of a Horner chain. Moving the product down to its single use
+/// changes no value (registers are written once, operations have no side
+/// effects).
+fn fuse(ops: Vec<Op>, n_regs: usize, outputs: &[u32]) -> Vec<Op> {
+    let mut uses = vec![0usize; n_regs];
+    let mut def = vec![usize::MAX; n_regs];
+    for (i, op) in ops.iter().enumerate() {
+        let (d, reads) = operands(op);
+        def[d as usize] = i;
+        for r in reads.into_iter().flatten() {
+            uses[r as usize] += 1;
+        }
+    }
+    for &r in outputs {
+        uses[r as usize] += 1;
+    }
+    let mut dead = vec![false; ops.len()];
+    let mut fused = ops.clone();
+    // The product behind register `r`, if `r` is read once and is one.
+    let product = |r: u32, dead: &mut [bool]| -> Option<Product> {
+        if uses[r as usize] != 1 {
+            return None;
+        }
+        let i = def[r as usize];
+        let p = match ops.get(i)? {
+            Op::Mul(_, a, b) => Product::Regs(*a, *b),
+            Op::MulC(_, a, c) => Product::Konst(*a, *c),
+            _ => return None,
+        };
+        dead[i] = true;
+        Some(p)
+    };
+    for (i, op) in ops.iter().enumerate() {
+        let new = match *op {
+            Op::Add(d, x, y) => match (product(x, &mut dead), y) {
+                (Some(p), e) => Some(plus(d, p, e)),
+                (None, _) => product(y, &mut dead).map(|p| plus(d, p, x)),
+            },
+            Op::AddC(d, x, k) => product(x, &mut dead).map(|p| match p {
+                Product::Regs(a, b) => Op::MulAddC(d, a, b, k),
+                Product::Konst(a, c) => Op::MulCAddC(d, a, c, k),
+            }),
+            Op::Sub(d, x, y) => match product(x, &mut dead) {
+                Some(Product::Regs(a, b)) => Some(Op::MulSub(d, [a, b, y])),
+                Some(Product::Konst(a, c)) => Some(Op::MulCSub(d, a, c, y)),
+                None => product(y, &mut dead).map(|p| match p {
+                    Product::Regs(a, b) => Op::SubMul(d, [x, a, b]),
+                    Product::Konst(a, c) => Op::SubMulC(d, x, a, c),
+                }),
+            },
+            _ => None,
+        };
+        if let Some(new) = new {
+            fused[i] = new;
+        }
+    }
+    fused
+        .into_iter()
+        .zip(dead)
+        .filter(|(_, dead)| !dead)
+        .map(|(op, _)| op)
+        .collect()
+}
+
+/// `p + e`.
+fn plus(d: u32, p: Product, e: u32) -> Op {
+    match p {
+        Product::Regs(a, b) => Op::MulAdd(d, [a, b, e]),
+        Product::Konst(a, c) => Op::MulCAdd(d, a, c, e),
+    }
+}
+
+/// The destination and the registers read, of an unfused operation.
+fn operands(op: &Op) -> (u32, [Option<u32>; 2]) {
+    match *op {
+        Op::Input(d, _) | Op::Const(d, _) => (d, [None, None]),
+        Op::Neg(d, a)
+        | Op::Call(d, _, a)
+        | Op::AddC(d, a, _)
+        | Op::MulC(d, a, _)
+        | Op::SubC(d, a, _)
+        | Op::CSub(d, _, a)
+        | Op::DivC(d, a, _)
+        | Op::CDiv(d, _, a) => (d, [Some(a), None]),
+        Op::Add(d, a, b) | Op::Sub(d, a, b) | Op::Mul(d, a, b) | Op::Div(d, a, b) => {
+            (d, [Some(a), Some(b)])
+        }
+        // Fusion runs once, on unfused operations only.
+        Op::MulAdd(d, _)
+        | Op::MulCAdd(d, ..)
+        | Op::MulAddC(d, ..)
+        | Op::MulCAddC(d, ..)
+        | Op::MulSub(d, _)
+        | Op::SubMul(d, _)
+        | Op::MulCSub(d, ..)
+        | Op::SubMulC(d, ..) => (d, [None, None]),
+    }
 }
 
 /// A program compiled for fast repeated evaluation, with the same results
@@ -106,12 +231,13 @@ impl FlatProgram {
             };
             ops.push(op);
         }
+        let outputs: Vec<u32> = p.outputs().iter().map(|r| r.0).collect();
         FlatProgram {
             precision: p.precision(),
             n_inputs: p.n_inputs(),
             n_regs: insts.len(),
-            ops,
-            outputs: p.outputs().iter().map(|r| r.0).collect(),
+            ops: fuse(ops, insts.len(), &outputs),
+            outputs,
         }
     }
 
@@ -179,6 +305,23 @@ impl FlatProgram {
                 Op::CSub(d, c, a) => (d, r(c - regs[a as usize])),
                 Op::DivC(d, a, c) => (d, r(regs[a as usize] / c)),
                 Op::CDiv(d, c, a) => (d, r(c / regs[a as usize])),
+                Op::MulAdd(d, [a, b, e]) => (
+                    d,
+                    r(r(regs[a as usize] * regs[b as usize]) + regs[e as usize]),
+                ),
+                Op::MulCAdd(d, a, c, e) => (d, r(r(regs[a as usize] * c) + regs[e as usize])),
+                Op::MulAddC(d, a, b, k) => (d, r(r(regs[a as usize] * regs[b as usize]) + k)),
+                Op::MulCAddC(d, a, c, k) => (d, r(r(regs[a as usize] * c) + k)),
+                Op::MulSub(d, [a, b, e]) => (
+                    d,
+                    r(r(regs[a as usize] * regs[b as usize]) - regs[e as usize]),
+                ),
+                Op::SubMul(d, [e, a, b]) => (
+                    d,
+                    r(regs[e as usize] - r(regs[a as usize] * regs[b as usize])),
+                ),
+                Op::MulCSub(d, a, c, e) => (d, r(r(regs[a as usize] * c) - regs[e as usize])),
+                Op::SubMulC(d, e, a, c) => (d, r(regs[e as usize] - r(regs[a as usize] * c))),
                 Op::Call(d, f, a) => {
                     let x = regs[a as usize];
                     let v = if SINGLE {
@@ -228,6 +371,45 @@ mod tests {
                     assert!(g.to_bits() == w.to_bits() || (g.is_nan() && w.is_nan()));
                 }
             }
+        }
+    }
+
+    /// Products read once by a sum or a difference become one operation.
+    #[test]
+    fn products_read_once_are_fused() {
+        let mut b = Builder::new(3);
+        let (x, y, z) = (b.input(0), b.input(1), b.input(2));
+        let half = b.constant(0.5);
+        let three = b.constant(3.0);
+        let xy = b.mul(x, y);
+        let p1 = b.add(xy, half);
+        let x3 = b.mul(three, x);
+        let p2 = b.sub(x3, z);
+        let zz = b.mul(z, z);
+        let p3 = b.sub(y, zz);
+        let yz = b.mul(y, z);
+        let p4 = b.add(x, yz);
+        let shared = b.mul(x, z);
+        let p5 = b.add(shared, y);
+        let p6 = b.sub(shared, y);
+        let outs = [p1, p2, p3, p4, p5, p6];
+        let p = b.finish(&outs);
+        let flat = FlatProgram::new(&p);
+        let count = |f: fn(&Op) -> bool| flat.ops.iter().filter(|o| f(o)).count();
+        assert_eq!(count(|o| matches!(o, Op::MulAddC(..))), 1, "{:?}", flat.ops);
+        assert_eq!(count(|o| matches!(o, Op::MulCSub(..))), 1, "{:?}", flat.ops);
+        assert_eq!(count(|o| matches!(o, Op::SubMul(..))), 1, "{:?}", flat.ops);
+        assert_eq!(count(|o| matches!(o, Op::MulAdd(..))), 1, "{:?}", flat.ops);
+        // x * z has two readers: computed once, not fused.
+        assert_eq!(count(|o| matches!(o, Op::Mul(..))), 1, "{:?}", flat.ops);
+        let (mut want, mut got) = (vec![0.0; 6], vec![0.0; 6]);
+        for xyz in [[0.5, -1.5, 2.25], [1e308, 3.0, -1e-300]] {
+            p.eval(&xyz, &mut want, &mut Vec::new()).expect("arity");
+            flat.eval(&xyz, &mut got, &mut Vec::new()).expect("arity");
+            assert_eq!(
+                got.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                want.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+            );
         }
     }
 }
