@@ -237,4 +237,40 @@ mod tests {
             Solved::NonFinite
         );
     }
+
+    /// A well-conditioned matrix scaled towards zero passes the relative
+    /// test at every scale; the absolute threshold on `|det|` stops it, for
+    /// Cramer and for elimination alike.
+    #[test]
+    fn tiny_matrices_are_singular_by_the_absolute_threshold() {
+        let base3 = [4.0, -2.0, 1.0, -2.0, 4.0, -2.0, 1.0, -2.0, 4.0];
+        let base2 = [2.0, 1.0, 1.0, 3.0];
+        for (base, m) in [(&base3[..], 3), (&base2[..], 2)] {
+            for (scale, singular) in [(1.0, false), (1e-3, false), (1e-7, true), (1e-100, true)] {
+                let a: Vec<f64> = base.iter().map(|v| v * scale).collect();
+                let run = |det_min: f64| {
+                    let (mut a, mut b, mut w) = (a.clone(), vec![1.0; m], vec![0.0; m]);
+                    solve(
+                        &mut a,
+                        &mut b,
+                        m,
+                        (PIVOT_TOLERANCE, det_min),
+                        &mut w,
+                        Precision::Double,
+                    )
+                };
+                assert_eq!(
+                    run(0.0),
+                    Solved::Ok,
+                    "relative test alone, {m}x{m} at {scale:e}"
+                );
+                let want = if singular {
+                    Solved::Singular
+                } else {
+                    Solved::Ok
+                };
+                assert_eq!(run(DET_TOLERANCE), want, "{m}x{m} at {scale:e}");
+            }
+        }
+    }
 }
