@@ -18,6 +18,7 @@ mod casadi;
 mod deployment;
 mod error;
 mod fits;
+mod flat;
 mod formatter;
 mod header;
 mod law;
@@ -36,6 +37,7 @@ mod write;
 pub use casadi::emit_casadi;
 pub use deployment::{Deployment, InputBound, q_to_f64_down};
 pub use error::CodegenError;
+pub use flat::FlatProgram;
 pub use law::{Certification, ControlLaw, sanitise_ident};
 pub use lower::lower;
 pub use lowered::{Config, LawInfo, LoweredLaw, Scratch, Status};
@@ -43,7 +45,7 @@ pub use polyeval::PolyStrategy;
 pub use precision::Precision;
 pub use program::{BinOp, Func, Inst, OpCounts, Program, Reg};
 pub use round::{f64_to_q, q_to_f32, q_to_f64};
-pub use solve::PIVOT_TOLERANCE;
+pub use solve::{DET_TOLERANCE, PIVOT_TOLERANCE};
 pub use write::{Lang, sources, write_lowered, write_sources};
 
 /// The C header and source, `(NAME_controller.h, NAME_controller.c)`.
