@@ -419,7 +419,9 @@ pub fn write_artifacts(run: &mut Run, outputs: &Outputs, args: &SynthArgs) -> st
     let (mut law, single) =
         crate::emit::law_in(run, &closed, cfg_all.as_ref(), args.precision).map_err(io)?;
     if let Some(d) = deployed.filter(|_| run.synthesis.certified) {
-        law.set_deployment(Some(d.for_code()));
+        law.set_deployment(Some(
+            d.for_code(crate::disturbance::code_notes(&run.report)),
+        ));
     }
     if let Some(single) = single {
         run.report["single_precision"] = json!(single);

@@ -47,8 +47,8 @@ pub struct Deployed {
 
 impl Deployed {
     /// What the generated code states: the level, the proven input bounds,
-    /// the reach-time bound and the clearance.
-    pub fn for_code(&self) -> rasp_codegen::Deployment {
+    /// the reach-time bound, the clearance and the run's further `notes`.
+    pub fn for_code(&self, notes: Vec<String>) -> rasp_codegen::Deployment {
         rasp_codegen::Deployment {
             level: self.level.level.clone(),
             reach_time_bound: self.level.reach_time_bound,
@@ -66,6 +66,7 @@ impl Deployed {
                 self.level.bounds.det_lower
             )),
             det_lower: Some(self.level.bounds.det_lower),
+            notes,
         }
     }
 

@@ -161,3 +161,40 @@ pub fn simulated_box(run: &crate::synth::Run) -> Result<Vec<f64>, String> {
         })
         .collect()
 }
+
+/// What the generated code's header states about disturbances and the
+/// sampling period, from the report.
+pub fn code_notes(report: &Value) -> Vec<String> {
+    let mut notes = Vec::new();
+    let t = &report["disturbance_tolerance"];
+    if let Some(ws) = t["per_disturbance"].as_array() {
+        let each: Vec<String> = ws
+            .iter()
+            .map(|w| {
+                let d = w["proven"]
+                    .as_f64()
+                    .map_or("any size".to_string(), |v| format!("{v:.4e}"));
+                format!("|{}| <= {d}", w["disturbance"].as_str().unwrap_or("?"))
+            })
+            .collect();
+        notes.push(format!(
+            "Proven disturbance tolerance, each alone: {}; then dPsi/dt >= {:.4e} Psi on the certified set, which stays invariant, and the target is reached within {:.4e} time units.",
+            each.join(", "),
+            t["rate_kept"].as_f64().unwrap_or(f64::NAN),
+            t["reach_time_bound"].as_f64().unwrap_or(f64::NAN)
+        ));
+    }
+    let p = &report["sampled_data"];
+    match p["max_period_simulated"].as_f64() {
+        Some(h) => notes.push(format!(
+            "Simulated, not proven: with u held over each period (zero-order hold), all {} simulated trajectories from the certified set stayed safe and reached the target at periods up to {h:.4e} time units.",
+            p["trajectories"]
+        )),
+        None if p.is_object() => notes.push(format!(
+            "Simulated, not proven: with u held over each period, some trajectory from the certified set failed already at a period of {:.4e} time units.",
+            p["first_failing_period"].as_f64().unwrap_or(f64::NAN)
+        )),
+        None => {}
+    }
+    notes
+}

@@ -20,6 +20,9 @@ pub struct Deployment {
     /// The proven lower bound `d` of `|det A(x)|` on the certified set; the
     /// solve then counts `|det A(x)| <= d / 2` as singular.
     pub det_lower: Option<f64>,
+    /// Further statements about the certified set, one sentence each (the
+    /// certified disturbance tolerance, the simulated sampling period).
+    pub notes: Vec<String>,
 }
 
 /// A proven bound on one input over the certified set.

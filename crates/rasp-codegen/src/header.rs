@@ -198,6 +198,9 @@ fn deployment_lines(out: &mut Vec<String>, d: &Deployment, control: &str, prec: 
         ),
         None => "Clearance from the singular set: not stated.".to_string(),
     });
+    for note in &d.notes {
+        out.extend(wrap(&clean(note), WIDTH));
+    }
 }
 
 fn numbered(array: &str, names: &[String]) -> Vec<String> {

@@ -539,6 +539,7 @@ fn deployment_check(name: &str) {
             .collect(),
         clearance: Some("|det A(x)| >= 0.031".into()),
         det_lower: Some(0.031),
+        notes: Vec::new(),
     }));
     let dir = tempfile::tempdir().expect("temp dir");
     let (c_exe, rs_exe) = build(&ex, &law, dir.path());

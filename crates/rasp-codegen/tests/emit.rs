@@ -201,8 +201,13 @@ fn snapshot_of_a_header_with_a_deployment() {
         ],
         clearance: Some("|det A(x)| >= 0.031".into()),
         det_lower: Some(0.031),
+        notes: vec!["Simulated, not proven: a note the header states.".into()],
     }));
     let (h, c) = emit_c_lowered(&law);
+    assert!(
+        h.contains("Simulated, not proven: a note the header states."),
+        "{h}"
+    );
     let rs = emit_rust_lowered(&law);
     assert_ne!(h, h_plain);
     assert_ne!(c, c_plain);
