@@ -65,6 +65,10 @@ pub enum AttemptError {
         /// Its nonzero coefficient.
         coeff: Q,
     },
+    /// No Gram matrix on the constraint's face represents its polynomial
+    /// (the face is too small for the rounded values).
+    #[error("{0}: no Gram matrix on its face represents the polynomial")]
+    NotOnFace(String),
     /// The exact check of the rounded, projected candidate failed.
     #[error("{0}")]
     Verify(VerifyError),
@@ -79,6 +83,9 @@ pub enum NumericalOnly {
     /// The solution belongs to another program.
     #[error("numerical only: the solution does not belong to this program")]
     Mismatch,
+    /// Facial reduction found no face to restrict to, or could not re-solve on it.
+    #[error("numerical only: {0}")]
+    Face(String),
     /// Every rounding denominator failed; the reason of each.
     #[error("numerical only: {}", .0.iter().map(|(n, e)| format!("N={n}: {e}")).collect::<Vec<_>>().join("; "))]
     Failed(Vec<(u64, AttemptError)>),
@@ -157,6 +164,95 @@ fn project(
         }
     }
     Ok(())
+}
+
+/// On a face `Q = V W V^T`: rounds `W`, moves it to the nearest (Frobenius,
+/// in packed coordinates) `W` with `m^T V W V^T m == p` exactly, and returns
+/// `Q`. The coefficient classes no longer split by monomial, so this is one
+/// exact least-norm solve.
+fn project_face(
+    what: &str,
+    basis: &[Vec<u32>],
+    v: &[Vec<Q>],
+    w: &[Vec<f64>],
+    n: u64,
+    p: &rasp_poly::Poly,
+) -> Result<Vec<Vec<Q>>, AttemptError> {
+    let k = w.len();
+    let mut w0 = round_matrix(w, n).ok_or_else(|| AttemptError::NonFinite(what.to_string()))?;
+    let mut rows: HashMap<Vec<u32>, crate::exact::Row> = HashMap::new();
+    let live: Vec<usize> = (0..basis.len())
+        .filter(|&i| v[i].iter().any(|x| !x.is_zero()))
+        .collect();
+    for &i in &live {
+        for &j in &live {
+            let e: Vec<u32> = basis[i].iter().zip(&basis[j]).map(|(a, b)| a + b).collect();
+            let row = rows.entry(e).or_default();
+            for (a, b) in psd::packed_entries(k) {
+                let x = if a == b {
+                    &v[i][a] * &v[j][a]
+                } else {
+                    &v[i][a] * &v[j][b] + &v[i][b] * &v[j][a]
+                };
+                if !x.is_zero() {
+                    *row.entry(psd::packed_index(a, b)).or_insert_with(Q::zero) += x;
+                }
+            }
+        }
+    }
+    for (e, c) in p.terms() {
+        if !rows.contains_key(e) && !c.is_zero() {
+            return Err(AttemptError::Unrepresentable {
+                what: what.to_string(),
+                monomial: e.to_vec(),
+                coeff: c.clone(),
+            });
+        }
+    }
+    let entries: Vec<(usize, usize)> = psd::packed_entries(k).collect();
+    let (mut a, mut b) = (
+        Vec::with_capacity(rows.len()),
+        Vec::with_capacity(rows.len()),
+    );
+    for (e, row) in rows {
+        let mut r = p.coeff(&e);
+        for (&col, x) in &row {
+            let (i, j) = entries[col];
+            r -= x * &w0[i][j];
+        }
+        a.push(row);
+        b.push(r);
+    }
+    let d = crate::exact::least_norm(&a, &b, psd::packed_len(k))
+        .ok_or_else(|| AttemptError::NotOnFace(what.to_string()))?;
+    for (&(i, j), dx) in entries.iter().zip(d) {
+        w0[i][j] += &dx;
+        if i != j {
+            w0[j][i] = w0[i][j].clone();
+        }
+    }
+    // Q = V W V^T.
+    let vw: Vec<Vec<Q>> = v
+        .iter()
+        .map(|row| {
+            (0..k)
+                .map(|c| {
+                    row.iter()
+                        .zip(&w0)
+                        .filter(|(x, _)| !x.is_zero())
+                        .fold(Q::zero(), |s, (x, wr)| s + x * &wr[c])
+                })
+                .collect()
+        })
+        .collect();
+    Ok(vw
+        .iter()
+        .map(|r| {
+            v.iter()
+                .map(|vr| r.iter().zip(vr).fold(Q::zero(), |s, (x, y)| s + x * y))
+                .collect()
+        })
+        .collect())
 }
 
 /// Moves the rounded free variables so that every equality constraint
@@ -338,13 +434,20 @@ impl SosProgram {
             });
         }
         let mut sos_constraints = Vec::with_capacity(self.sos.len());
-        for (c, g) in self.sos.iter().zip(&sol.sos_grams) {
+        for (k, (c, g)) in self.sos.iter().zip(&sol.sos_grams).enumerate() {
             let what = format!("SOS constraint {}", c.name);
-            let mut q = round_matrix(g, n).ok_or_else(|| AttemptError::NonFinite(what.clone()))?;
             let p =
                 c.p.eval(&values)
                     .ok_or(AttemptError::NonFinite(what.clone()))?;
-            project(&what, &c.basis, &mut q, &p)?;
+            let q = match (&c.face, sol.face_grams.get(k).and_then(|w| w.as_ref())) {
+                (Some(v), Some(w)) => project_face(&what, &c.basis, v, w, n, &p)?,
+                _ => {
+                    let mut q =
+                        round_matrix(g, n).ok_or_else(|| AttemptError::NonFinite(what.clone()))?;
+                    project(&what, &c.basis, &mut q, &p)?;
+                    q
+                }
+            };
             sos_constraints.push(CertSos {
                 name: c.name.clone(),
                 p: cert_linpoly(&c.p),

@@ -43,6 +43,9 @@ pub enum SosError {
     /// Clarabel rejected the problem data or the settings.
     #[error("solver set-up failed: {0}")]
     Solver(String),
+    /// A handle, matrix or variable list the operation cannot use.
+    #[error("invalid argument: {0}")]
+    Invalid(String),
     /// The solution does not belong to this program.
     #[error("solution does not match the program: {0}")]
     Mismatch(String),

@@ -29,15 +29,21 @@ use rasp_lapack as _;
 
 mod certificate;
 mod certify;
+mod cone;
+mod eig;
 mod error;
 mod exact;
 mod expr;
+mod face;
 pub mod ldl;
+mod matrix;
+mod moments;
 pub mod newton;
 mod program;
 pub mod psd;
 mod solution;
 mod solve;
+mod sprocedure;
 mod standard;
 
 pub use certificate::{
@@ -45,11 +51,15 @@ pub use certificate::{
     Certificate, FORMAT, JsonError, VerifyError, verify,
 };
 pub use certify::{AttemptError, CertifyOptions, NumericalOnly};
+pub use cone::GramCone;
 pub use error::SosError;
 pub use expr::{LinExpr, LinPoly, Var};
-pub use program::{GramId, PolyVar, SProcedure, ScalarKind, Sense, SosId, SosProgram, SosVar};
+pub use face::{BoundaryCertificate, FACE_ROUNDS, FaceError, FaceOptions, FaceReport};
+pub use moments::ExtractError;
+pub use program::{GramId, PolyVar, ScalarKind, Sense, SosId, SosProgram, SosVar};
 pub use rasp_poly::{Poly, Q};
 pub use solution::{Attempt, SdpSize, Solution, Status};
 pub use solve::{
     DirectSolver, FAER_FROM_SIDE, Margin, Progress, ProgressEvent, SdpForm, SolveOptions,
 };
+pub use sprocedure::{Domain, DomainOptions, SProcedure};

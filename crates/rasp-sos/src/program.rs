@@ -1,5 +1,6 @@
 //! The SOS program: decision variables, constraints and objective.
 
+use crate::cone::{GramCone, Shape};
 use crate::error::SosError;
 use crate::expr::{LinExpr, LinPoly, Var};
 use crate::newton::newton_basis;
@@ -29,6 +30,7 @@ pub(crate) struct GramVar {
     pub basis: Vec<Vec<u32>>,
     /// Entry variables in packed order (see [`psd`]).
     pub entries: Vec<Var>,
+    pub shape: Shape,
 }
 
 /// "`p` is SOS", with the basis of its (internal) Gram matrix.
@@ -37,6 +39,9 @@ pub(crate) struct SosConstraint {
     pub name: String,
     pub p: LinPoly,
     pub basis: Vec<Vec<u32>>,
+    pub shape: Shape,
+    /// The exact `V` of a face `Q = V W V^T` ([`crate::face`]).
+    pub face: Option<std::sync::Arc<Vec<Vec<Q>>>>,
 }
 
 /// Kind of a scalar constraint.
@@ -60,6 +65,13 @@ pub(crate) struct ScalarConstraint {
 #[derive(Copy, Clone, PartialEq, Eq, Hash, Debug)]
 pub struct SosId(pub(crate) usize);
 
+impl SosId {
+    /// Position of the constraint (in [`crate::Solution::sos_grams`] and the certificate).
+    pub fn index(self) -> usize {
+        self.0
+    }
+}
+
 /// Handle of an SOS variable's Gram matrix.
 #[derive(Copy, Clone, PartialEq, Eq, Hash, Debug)]
 pub struct GramId(pub(crate) usize);
@@ -82,15 +94,6 @@ pub struct SosVar {
     pub gram: GramId,
     /// The monomial basis `m`.
     pub basis: Vec<Vec<u32>>,
-}
-
-/// What the S-procedure helper added.
-#[derive(Clone, Debug)]
-pub struct SProcedure {
-    /// The SOS constraint `p - sum s_i g_i`.
-    pub sos: SosId,
-    /// The multipliers `s_i`, one per `g_i`.
-    pub multipliers: Vec<SosVar>,
 }
 
 /// Direction of the objective.
@@ -170,7 +173,7 @@ impl SosProgram {
         Ok(())
     }
 
-    fn push_poly(&mut self, name: &str, monos: &[Vec<u32>]) -> PolyVar {
+    pub(crate) fn push_poly(&mut self, name: &str, monos: &[Vec<u32>]) -> PolyVar {
         let mut poly = LinPoly::zero(self.nvars);
         let mut coeffs = Vec::with_capacity(monos.len());
         for m in monos {
@@ -212,6 +215,7 @@ impl SosProgram {
             name: name.to_string(),
             basis: basis.to_vec(),
             entries,
+            shape: Shape::Cone(GramCone::Psd),
         });
         SosVar {
             poly,
@@ -237,7 +241,7 @@ impl SosProgram {
         Ok(())
     }
 
-    fn check_linpoly(&self, p: &LinPoly) -> Result<(), SosError> {
+    pub(crate) fn check_linpoly(&self, p: &LinPoly) -> Result<(), SosError> {
         if p.nvars() != self.nvars {
             return Err(SosError::WrongNvars {
                 expected: self.nvars,
@@ -285,7 +289,7 @@ impl SosProgram {
         self.push_sos(name, p, basis.to_vec())
     }
 
-    fn push_sos(
+    pub(crate) fn push_sos(
         &mut self,
         name: &str,
         p: LinPoly,
@@ -295,36 +299,40 @@ impl SosProgram {
             name: name.to_string(),
             p,
             basis,
+            shape: Shape::Cone(GramCone::Psd),
+            face: None,
         });
         Ok(SosId(self.sos.len() - 1))
     }
 
-    /// The S-procedure: `p >= 0` wherever every `g_i >= 0`, by SOS
-    /// multipliers `s_i` of degree at most `mult_degree` and
-    /// `p - sum s_i g_i` SOS.
-    pub fn add_nonneg_on(
-        &mut self,
-        name: &str,
-        p: LinPoly,
-        gs: &[Poly],
-        mult_degree: u32,
-    ) -> Result<SProcedure, SosError> {
-        self.check_linpoly(&p)?;
-        if let Some(g) = gs.iter().find(|g| g.nvars() != self.nvars) {
-            return Err(SosError::WrongNvars {
-                expected: self.nvars,
-                found: g.nvars(),
-            });
+    /// Keeps an SOS constraint's Gram matrix in `cone` (DSOS and SDSOS are
+    /// inner approximations: a solution still proves the polynomial SOS).
+    pub fn set_cone(&mut self, id: SosId, cone: GramCone) -> Result<(), SosError> {
+        let c = self
+            .sos
+            .get_mut(id.0)
+            .ok_or_else(|| SosError::Invalid(format!("no SOS constraint #{}", id.0)))?;
+        c.shape = Shape::Cone(cone);
+        c.face = None;
+        Ok(())
+    }
+
+    /// Keeps an SOS variable's Gram matrix in `cone`.
+    pub fn set_var_cone(&mut self, id: GramId, cone: GramCone) -> Result<(), SosError> {
+        let g = self
+            .grams
+            .get_mut(id.0)
+            .ok_or_else(|| SosError::Invalid(format!("no SOS variable #{}", id.0)))?;
+        g.shape = Shape::Cone(cone);
+        Ok(())
+    }
+
+    /// The cone of an SOS constraint's Gram matrix (`None` when restricted to a face).
+    pub fn cone(&self, id: SosId) -> Option<GramCone> {
+        match self.sos.get(id.0)?.shape {
+            Shape::Cone(c) => Some(c),
+            Shape::Face(_) => None,
         }
-        let mut rest = p;
-        let mut multipliers = Vec::with_capacity(gs.len());
-        for (k, g) in gs.iter().enumerate() {
-            let s = self.new_sos_deg(&format!("{name}.s{k}"), mult_degree);
-            rest -= s.poly.mul_poly(g);
-            multipliers.push(s);
-        }
-        let sos = self.add_sos(name, rest)?;
-        Ok(SProcedure { sos, multipliers })
     }
 
     /// Requires `p == q` coefficient by coefficient.

@@ -151,6 +151,11 @@ pub struct Solution {
     pub var_grams: Vec<Vec<Vec<f64>>>,
     /// Per SOS constraint: largest coefficient of `p - m^T G m`.
     pub residuals: Vec<f64>,
+    /// Per SOS constraint: the dual moment matrix `M_ij = y(m_i m_j)`, where
+    /// `y(a)` is the multiplier of the coefficient of `a` (NaN when not solved).
+    pub moment_matrices: Vec<Vec<Vec<f64>>>,
+    /// Per SOS constraint restricted to a face `Q = V W V^T`, the matrix `W`.
+    pub face_grams: Vec<Option<Vec<Vec<f64>>>>,
     /// Building the SDP and Clarabel's set-up, over all attempts.
     pub setup_time: Duration,
     /// Clarabel's iterations, over all attempts.
@@ -183,6 +188,8 @@ impl Solution {
                 .map(|g| nan_matrix(g.basis.len()))
                 .collect(),
             residuals: vec![f64::NAN; prog.sos.len()],
+            moment_matrices: prog.sos.iter().map(|c| nan_matrix(c.basis.len())).collect(),
+            face_grams: vec![None; prog.sos.len()],
             setup_time,
             solve_time: Duration::ZERO,
             size,
@@ -194,6 +201,7 @@ impl Solution {
         prog: &SosProgram,
         sf: &StandardForm,
         w: &[f64],
+        y: &[f64],
         status: Status,
         clarabel_status: String,
         iterations: u32,
@@ -217,6 +225,33 @@ impl Solution {
             .zip(&sos_grams)
             .map(|(c, g)| gram_residual(&c.p, &c.basis, g, &values))
             .collect();
+        let moment_matrices = prog
+            .sos
+            .iter()
+            .zip(&sf.sos_rows)
+            .map(|(c, rows)| {
+                let n = c.basis.len();
+                let mut m = nan_matrix(n);
+                for (i, j) in crate::psd::packed_entries(n) {
+                    let e: Vec<u32> = c.basis[i]
+                        .iter()
+                        .zip(&c.basis[j])
+                        .map(|(a, b)| a + b)
+                        .collect();
+                    let x = rows
+                        .get(&e)
+                        .and_then(|&r| y.get(r))
+                        .copied()
+                        .unwrap_or(f64::NAN);
+                    m[i][j] = x;
+                    m[j][i] = x;
+                }
+                m
+            })
+            .collect();
+        let face_grams = (0..prog.sos.len())
+            .map(|k| lay.face_matrix(prog.grams.len() + k, w))
+            .collect();
         let objective = prog
             .objective
             .as_ref()
@@ -234,6 +269,8 @@ impl Solution {
             sos_grams,
             var_grams,
             residuals,
+            moment_matrices,
+            face_grams,
             setup_time,
             solve_time,
             size,

@@ -19,8 +19,8 @@ use crate::solution::{Attempt, SdpSize, Solution, Status};
 use crate::standard::StandardForm;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultInfo, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT,
-    PSDTriangleConeT, SolverStatus, SupportedConeT, ZeroConeT,
+    DefaultInfo, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+    SupportedConeT, ZeroConeT,
 };
 use std::panic::AssertUnwindSafe;
 use std::time::{Duration, Instant};
@@ -181,10 +181,8 @@ fn cones_of(sf: &StandardForm, leading_zero: usize) -> Vec<SupportedConeT<f64>> 
     if lay.n_nonneg > 0 {
         cones.push(NonnegativeConeT(lay.n_nonneg));
     }
-    for &(_, n) in &lay.blocks {
-        if n > 0 {
-            cones.push(PSDTriangleConeT(n));
-        }
+    for blk in &lay.blocks {
+        blk.shape.cones(blk.side, &mut cones);
     }
     cones
 }
@@ -275,6 +273,8 @@ fn status_of(s: SolverStatus, swap: bool) -> Status {
 /// What one Clarabel run returned.
 struct RunOutput {
     w: Vec<f64>,
+    /// Multipliers of the equalities `F w = g` (our dual: `c - F^T y` in the dual cone).
+    y: Vec<f64>,
     status: Status,
     clarabel_status: String,
     iterations: u32,
@@ -293,7 +293,7 @@ fn sdp_size(sf: &StandardForm, form: SdpForm) -> SdpSize {
             SdpForm::Kernel => sf.rows.len() + sf.layout.dim - sf.layout.n_free,
             SdpForm::Image => sf.layout.dim,
         },
-        psd_sides: sf.layout.blocks.iter().map(|&(_, n)| n).collect(),
+        psd_sides: sf.layout.blocks.iter().map(|b| b.side).collect(),
     }
 }
 
@@ -400,6 +400,10 @@ fn run_clarabel(
             SdpForm::Kernel => sol.x.clone(),
             SdpForm::Image => sol.z.clone(),
         },
+        y: match form {
+            SdpForm::Kernel => sol.z[..sf.rows.len()].iter().map(|z| -z).collect(),
+            SdpForm::Image => sol.x.clone(),
+        },
         status: status_of(sol.status, form == SdpForm::Image),
         clarabel_status: format!("{:?}", sol.status),
         iterations: sol.iterations,
@@ -459,6 +463,7 @@ impl SosProgram {
                 self,
                 &sf,
                 &w,
+                &vec![f64::NAN; sf.rows.len()],
                 status,
                 why,
                 0,
@@ -467,7 +472,13 @@ impl SosProgram {
                 Duration::ZERO,
             ));
         }
-        let side = size.psd_sides.iter().copied().max().unwrap_or(0);
+        let side = sf
+            .layout
+            .blocks
+            .iter()
+            .map(|b| b.shape.psd_side(b.side))
+            .max()
+            .unwrap_or(0);
         let solver = opts.solver.resolve(side);
         let mut plan = vec![(form, solver)];
         if opts.retry {
@@ -544,6 +555,7 @@ impl SosProgram {
             self,
             &sf,
             &out.w,
+            &out.y,
             status,
             out.clarabel_status,
             iterations,

@@ -6,11 +6,20 @@
 //! matrices of SOS variables, then those of SOS constraints. With a margin,
 //! a block holds `G - t I`, and `t` is the last free entry.
 
+use crate::cone::{GramCone, Shape};
 use crate::error::SosError;
 use crate::expr::{LinExpr, Var, q_to_f64};
 use crate::program::{ScalarKind, Sense, SosProgram, VarKind};
 use crate::psd;
 use std::collections::HashMap;
+
+/// One Gram block: where its slots start in `w`, its side and its shape.
+#[derive(Clone, Debug)]
+pub(crate) struct Block {
+    pub off: usize,
+    pub side: usize,
+    pub shape: Shape,
+}
 
 /// Where each part of the program lives in `w`.
 #[derive(Clone, Debug)]
@@ -19,8 +28,8 @@ pub(crate) struct Layout {
     pub free_slot: Vec<usize>,
     pub t_slot: Option<usize>,
     pub n_nonneg: usize,
-    /// `(offset in w, side)` of every PSD block.
-    pub blocks: Vec<(usize, usize)>,
+    /// Every Gram block: SOS variables first, then SOS constraints.
+    pub blocks: Vec<Block>,
     pub dim: usize,
 }
 
@@ -46,14 +55,18 @@ impl Layout {
             + usize::from(margin);
         let mut off = n_free + n_nonneg;
         let mut blocks = Vec::new();
-        for n in prog
+        for (side, shape) in prog
             .grams
             .iter()
-            .map(|g| g.basis.len())
-            .chain(prog.sos.iter().map(|c| c.basis.len()))
+            .map(|g| (g.basis.len(), &g.shape))
+            .chain(prog.sos.iter().map(|c| (c.basis.len(), &c.shape)))
         {
-            blocks.push((off, n));
-            off += psd::packed_len(n);
+            blocks.push(Block {
+                off,
+                side,
+                shape: shape.clone(),
+            });
+            off += shape.slots(side);
         }
         Layout {
             n_free,
@@ -65,13 +78,10 @@ impl Layout {
         }
     }
 
-    /// Entry `(i, j)` of PSD block `b` as a combination of `w`.
-    fn gram_entry(&self, b: usize, i: usize, j: usize, out: &mut Vec<(usize, f64)>) {
-        let (off, _) = self.blocks[b];
-        out.push((off + psd::packed_index(i, j), 1.0 / psd::packed_scale(i, j)));
-        if let (Some(t), true) = (self.t_slot, i == j) {
-            out.push((t, 1.0));
-        }
+    /// Entry `(i, j)` of Gram block `b` as a combination of `w`.
+    pub fn gram_entry(&self, b: usize, i: usize, j: usize, out: &mut Vec<(usize, f64)>) {
+        let blk = &self.blocks[b];
+        blk.shape.entry(blk.off, blk.side, i, j, self.t_slot, out);
     }
 
     /// A decision variable as a combination of `w`.
@@ -89,14 +99,43 @@ impl Layout {
         cols.iter().map(|&(k, a)| a * w[k]).sum()
     }
 
-    /// The full matrix of PSD block `b` (shift by the margin included).
-    pub fn block_matrix(&self, b: usize, w: &[f64]) -> Vec<Vec<f64>> {
-        let (off, n) = self.blocks[b];
-        let mut m = psd::unpack(&w[off..off + psd::packed_len(n)]).unwrap_or_default();
+    /// The matrix `W` of a block restricted to a face `Q = V W V^T` (margin included).
+    pub fn face_matrix(&self, b: usize, w: &[f64]) -> Option<Vec<Vec<f64>>> {
+        let blk = &self.blocks[b];
+        let Shape::Face(_) = blk.shape else {
+            return None;
+        };
+        let len = blk.shape.slots(blk.side);
+        let mut m = psd::unpack(&w[blk.off..blk.off + len]).unwrap_or_default();
         if let Some(t) = self.t_slot {
             for (i, row) in m.iter_mut().enumerate() {
                 row[i] += w[t];
             }
+        }
+        Some(m)
+    }
+
+    /// The full Gram matrix of block `b` (shift by the margin included).
+    pub fn block_matrix(&self, b: usize, w: &[f64]) -> Vec<Vec<f64>> {
+        let blk = &self.blocks[b];
+        let n = blk.side;
+        if let Shape::Cone(GramCone::Psd) = blk.shape {
+            let mut m = psd::unpack(&w[blk.off..blk.off + psd::packed_len(n)]).unwrap_or_default();
+            if let Some(t) = self.t_slot {
+                for (i, row) in m.iter_mut().enumerate() {
+                    row[i] += w[t];
+                }
+            }
+            return m;
+        }
+        let mut m = vec![vec![0.0; n]; n];
+        let mut cols = Vec::new();
+        for (i, j) in psd::packed_entries(n) {
+            cols.clear();
+            self.gram_entry(b, i, j, &mut cols);
+            let x: f64 = cols.iter().map(|&(k, a)| a * w[k]).sum();
+            m[i][j] = x;
+            m[j][i] = x;
         }
         m
     }
@@ -112,6 +151,8 @@ pub(crate) struct StandardForm {
     pub c: Vec<f64>,
     /// Set when some row reads `0 = g` with `g != 0`.
     pub trivially_infeasible: Option<String>,
+    /// Per SOS constraint: the row of each monomial's coefficient matching.
+    pub sos_rows: Vec<HashMap<Vec<u32>, usize>>,
 }
 
 struct Builder {
@@ -166,6 +207,7 @@ impl StandardForm {
             scratch: Vec::new(),
         };
         let mut slack = lay.n_free;
+        let mut sos_rows = Vec::with_capacity(prog.sos.len());
 
         for (k, con) in prog.sos.iter().enumerate() {
             let b = prog.grams.len() + k;
@@ -201,6 +243,7 @@ impl StandardForm {
                 lay.gram_entry(b, i, j, &mut cols);
                 bld.rows[r].extend(cols.iter().map(|&(k, s)| (k, -mult * s)));
             }
+            sos_rows.push(row_of);
         }
 
         for (_, p) in &prog.poly_eqs {
@@ -243,7 +286,9 @@ impl StandardForm {
         let mut rows = Vec::with_capacity(bld.rows.len());
         let mut rhs = Vec::with_capacity(bld.rows.len());
         let mut trivially_infeasible = None;
+        let mut kept = Vec::with_capacity(bld.rows.len());
         for (mut r, g) in bld.rows.into_iter().zip(bld.rhs) {
+            kept.push(rows.len());
             r.sort_by_key(|&(k, _)| k);
             let mut merged: Vec<(usize, f64)> = Vec::with_capacity(r.len());
             for (k, a) in r {
@@ -254,6 +299,9 @@ impl StandardForm {
             }
             merged.retain(|&(_, a)| a != 0.0);
             if merged.is_empty() {
+                if let Some(k) = kept.last_mut() {
+                    *k = usize::MAX;
+                }
                 if g != 0.0 && trivially_infeasible.is_none() {
                     trivially_infeasible = Some(format!("an equality reads 0 = {g}"));
                 }
@@ -262,12 +310,19 @@ impl StandardForm {
             rows.push(merged);
             rhs.push(g);
         }
+        for map in &mut sos_rows {
+            map.retain(|_, r| {
+                *r = kept[*r];
+                *r != usize::MAX
+            });
+        }
         Ok(StandardForm {
             layout: lay,
             rows,
             rhs,
             c,
             trivially_infeasible,
+            sos_rows,
         })
     }
 }
