@@ -4,16 +4,28 @@
 //! At a tight bound every feasible Gram matrix `Q` of a constraint shares a
 //! kernel (for `p - gamma*` with minimiser `x*`, `Q m(x*) = 0`, since
 //! `m(x*)^T Q m(x*) = 0` and `Q` is PSD), so rounding `Q` leaves the PSD
-//! cone. The interior-point answer lies in the relative interior of the
-//! optimal face, so its near-kernel (eigenvalues below a threshold) is that
-//! common kernel. When the kernel has a rational basis (reconstructed from
-//! the numerical one by continued fractions), the constraint is restricted
-//! exactly to `Q = V W V^T` with `V` a rational basis of the kernel's
-//! orthogonal complement; the restricted program is solved again, `W` is
-//! rounded, projected exactly onto `{W : m^T V W V^T m = p}` and checked PSD,
-//! and the certificate holds `Q = V W V^T` over the original basis.
-//! A kernel without a rational basis at the given denominators is
-//! reported as such: the face, hence possibly every certificate, is irrational.
+//! cone. The constraint is restricted exactly to the face `Q = V W V^T`,
+//! `V` a rational basis of the kernel's orthogonal complement, the
+//! restricted program is solved again, `W` is rounded, projected exactly
+//! onto `{W : m^T V W V^T m = p}` and checked PSD, and the certificate holds
+//! `Q = V W V^T` over the original basis (so the verifier needs nothing new).
+//!
+//! The kernel comes, in this order of preference, from:
+//! 1. exact zeros ([`crate::zeros`]): with the free variables fixed at
+//!    their rationalised values, the point read from the moment matrix and
+//!    the rational zeros at infinity (two variables), each confirmed by
+//!    exact evaluation, with the derivative vectors the Hessian's kernel
+//!    gives; this face is provably shared by every Gram matrix;
+//! 2. the numerical range of the top-degree block;
+//! 3. the numerical near-kernel of `Q` (or `W` in later rounds), read as a
+//!    rational space by continued fractions (range or kernel, whichever has
+//!    fewer vectors). A wrong guess here can only make the exact check fail.
+//!
+//! The interior-point solver resolves singular directions only to about the
+//! square root of its tolerance (on Goldstein-Price, kernel vectors came out
+//! with errors near 10^-3), which is why exact zeros come first. A kernel
+//! without a rational basis at the given denominators is reported as such:
+//! the face, hence possibly every certificate on it, may be irrational.
 
 use crate::certificate::Certificate;
 use crate::certify::{CertifyOptions, NumericalOnly};
@@ -83,7 +95,7 @@ pub enum FaceError {
 
 /// The rational with denominator at most `max_den` nearest `x` among the
 /// continued-fraction convergents, if one lies within `tol`.
-fn rationalize(x: f64, max_den: u64, tol: f64) -> Option<Q> {
+pub(crate) fn rationalize(x: f64, max_den: u64, tol: f64) -> Option<Q> {
     if x.abs() <= tol {
         return Some(Q::zero());
     }
@@ -110,14 +122,13 @@ fn rationalize(x: f64, max_den: u64, tol: f64) -> Option<Q> {
     None
 }
 
-/// A rational basis (columns, `n` by `n - d`) of the orthogonal complement
-/// of the numerical kernel `ker` (columns, `n` by `d`).
-fn complement(ker: &[Vec<f64>], d: usize, opts: &FaceOptions) -> Result<Vec<Vec<Q>>, f64> {
-    let n = ker.len();
-    // Rows of K^T to reduced row echelon form with complete pivoting.
-    let mut a: Vec<Vec<f64>> = (0..d)
-        .map(|c| (0..n).map(|r| ker[r][c]).collect())
-        .collect();
+/// Rational rows in reduced row echelon form spanning, to `opts.match_tol`,
+/// the same space as the numerical `rows` (complete pivoting, then each
+/// entry replaced by a continued-fraction convergent); the failing entry
+/// when one has no close rational.
+fn rational_span(mut a: Vec<Vec<f64>>, opts: &FaceOptions) -> Result<Vec<Vec<Q>>, f64> {
+    let d = a.len();
+    let n = a.first().map_or(0, |r| r.len());
     let mut pivots = Vec::with_capacity(d);
     for r in 0..d {
         let Some((pr, pc)) = (r..d)
@@ -153,15 +164,107 @@ fn complement(ker: &[Vec<f64>], d: usize, opts: &FaceOptions) -> Result<Vec<Vec<
             };
         }
     }
+    Ok(exact)
+}
+
+/// Exact reduced row echelon form: the nonzero rows and their pivot columns.
+fn exact_rref(mut a: Vec<Vec<Q>>) -> (Vec<Vec<Q>>, Vec<usize>) {
+    let n = a.first().map_or(0, |r| r.len());
+    let mut pivots = Vec::new();
+    let mut top = 0;
+    for col in 0..n {
+        let Some(p) = (top..a.len()).find(|&i| !a[i][col].is_zero()) else {
+            continue;
+        };
+        a.swap(top, p);
+        let piv = a[top][col].clone();
+        for x in a[top].iter_mut() {
+            *x /= &piv;
+        }
+        let row = a[top].clone();
+        for (i, other) in a.iter_mut().enumerate() {
+            if i != top && !other[col].is_zero() {
+                let f = other[col].clone();
+                for (x, y) in other.iter_mut().zip(&row) {
+                    *x -= &f * y;
+                }
+            }
+        }
+        pivots.push(col);
+        top += 1;
+    }
+    a.truncate(top);
+    (a, pivots)
+}
+
+/// Columns (`n` by `n - rank`) spanning the vectors orthogonal to every row.
+fn null_space(rows: Vec<Vec<Q>>, n: usize) -> Vec<Vec<Q>> {
+    let (r, pivots) = exact_rref(rows);
     let free: Vec<usize> = (0..n).filter(|j| !pivots.contains(j)).collect();
     let mut v = vec![vec![Q::zero(); free.len()]; n];
     for (c, &f) in free.iter().enumerate() {
         v[f][c] = Q::from_integer(1.into());
-        for (r, &p) in pivots.iter().enumerate() {
-            v[p][c] = -exact[r][f].clone();
+        for (row, &p) in r.iter().zip(&pivots) {
+            v[p][c] = -row[f].clone();
         }
     }
-    Ok(v)
+    v
+}
+
+/// Vectors spanning the orthogonal complement of the rows.
+pub(crate) fn null_space_cols(rows: Vec<Vec<Q>>, n: usize) -> Vec<Vec<Q>> {
+    let v = null_space(rows, n);
+    let k = v.first().map_or(0, |r| r.len());
+    (0..k)
+        .map(|c| v.iter().map(|r| r[c].clone()).collect())
+        .collect()
+}
+
+/// Columns spanning the same space as the rows.
+fn transpose(rows: &[Vec<Q>], n: usize) -> Vec<Vec<Q>> {
+    (0..n)
+        .map(|i| rows.iter().map(|r| r[i].clone()).collect())
+        .collect()
+}
+
+/// Eigenvectors of the eigenvalues below (`small`) or above the threshold, as rows.
+fn eigen_rows(m: &[Vec<f64>], tol: f64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let (vals, vecs) = sym_eigen(m);
+    let top = vals.last().copied().unwrap_or(0.0).max(f64::MIN_POSITIVE);
+    let row = |c: usize| vecs.iter().map(|r| r[c]).collect::<Vec<f64>>();
+    let (mut small, mut big) = (Vec::new(), Vec::new());
+    for (c, &l) in vals.iter().enumerate() {
+        if l <= tol * top {
+            small.push(row(c));
+        } else {
+            big.push(row(c));
+        }
+    }
+    (small, big)
+}
+
+/// Rational columns spanning the face of the numerical PSD `m`: its range
+/// read from whichever of the range and the near-kernel has fewer
+/// vectors; `None` when `m` has no near-kernel.
+fn numerical_face(m: &[Vec<f64>], opts: &FaceOptions) -> Result<Option<Vec<Vec<Q>>>, f64> {
+    let n = m.len();
+    let (small, big) = eigen_rows(m, opts.kernel_tol);
+    if small.is_empty() {
+        return Ok(None);
+    }
+    if big.len() <= small.len() {
+        let range = rational_span(big, opts)?;
+        let (range, _) = exact_rref(range);
+        return Ok(Some(transpose(&range, n)));
+    }
+    Ok(Some(null_space(rational_span(small, opts)?, n)))
+}
+
+/// The value a free variable is fixed to on a face: its nearest rational
+/// of small denominator when that is within 10^-9 (relative), else its
+/// rounding to 1/10^4.
+pub(crate) fn fixed_value(x: f64) -> Option<Q> {
+    rationalize(x, 10_000, 1e-9).or_else(|| rasp_poly::q_from_f64_rounded(x, 10_000))
 }
 
 /// Scales each column of `v` to integers with coprime entries (the face is
@@ -219,36 +322,33 @@ impl SosProgram {
         opts: &FaceOptions,
     ) -> Result<Vec<FaceReport>, FaceError> {
         let mut reports = Vec::new();
-        for (k, c) in self.sos.iter_mut().enumerate() {
-            // The matrix the solver kept PSD: W on a face, Q otherwise.
-            let m = match (&c.face, sol.face_grams.get(k).and_then(|w| w.as_ref())) {
-                (Some(_), Some(w)) => w,
+        for k in 0..self.sos.len() {
+            let irrational =
+                |value: f64, c: &crate::program::SosConstraint| FaceError::Irrational {
+                    constraint: c.name.clone(),
+                    value,
+                    max_denominator: opts.max_denominator,
+                };
+            let c = &self.sos[k];
+            let v = match (&c.face, sol.face_grams.get(k).and_then(|w| w.as_ref())) {
+                (Some(v0), Some(w)) => {
+                    if w.iter().flatten().any(|x| !x.is_finite()) {
+                        return Err(FaceError::NotSolved);
+                    }
+                    match numerical_face(w, opts).map_err(|x| irrational(x, c))? {
+                        Some(v1) => mat_mul(v0, &v1),
+                        None => continue,
+                    }
+                }
                 (Some(_), None) => return Err(FaceError::NotSolved),
-                (None, _) => sol.sos_grams.get(k).ok_or(FaceError::NotSolved)?,
+                (None, _) => match self.first_face(k, sol, opts)? {
+                    Some(v) => v,
+                    None => continue,
+                },
             };
-            if m.iter().flatten().any(|x| !x.is_finite()) {
-                return Err(FaceError::NotSolved);
-            }
-            if m.is_empty() {
-                continue;
-            }
-            let (vals, vecs) = sym_eigen(m);
-            let top = vals.last().copied().unwrap_or(0.0).max(f64::MIN_POSITIVE);
-            let d = vals.iter().filter(|&&l| l <= opts.kernel_tol * top).count();
-            if d == 0 {
-                continue;
-            }
-            let ker: Vec<Vec<f64>> = vecs.iter().map(|r| r[..d].to_vec()).collect();
-            let mut v = complement(&ker, d, opts).map_err(|value| FaceError::Irrational {
-                constraint: c.name.clone(),
-                value,
-                max_denominator: opts.max_denominator,
-            })?;
+            let mut v = v;
             integral_columns(&mut v);
-            let v = match &c.face {
-                Some(v0) => mat_mul(v0, &v),
-                None => v,
-            };
+            let c = &mut self.sos[k];
             let face_side = v.first().map_or(0, |r| r.len());
             c.shape = Shape::Face(Arc::new(to_f64(&v)));
             c.face = Some(Arc::new(v));
@@ -260,10 +360,108 @@ impl SosProgram {
         }
         Ok(reports)
     }
+
+    /// The first face of SOS constraint `k`, from exact kernel vectors where
+    /// they exist: `m(x*)` for a point `x*` read from the moment matrix (the
+    /// column of 1) with `p(x*) = 0` exactly, once the free variables are
+    /// fixed ([`fixed_value`]); and, at infinity, the kernel of the
+    /// top-degree block (which must represent `p`'s top-degree part alone),
+    /// read from its numerical range. Otherwise the numerical face of `Q`.
+    fn first_face(
+        &self,
+        k: usize,
+        sol: &Solution,
+        opts: &FaceOptions,
+    ) -> Result<Option<Vec<Vec<Q>>>, FaceError> {
+        let c = &self.sos[k];
+        let n = c.basis.len();
+        let q = sol.sos_grams.get(k).ok_or(FaceError::NotSolved)?;
+        if n == 0 {
+            return Ok(None);
+        }
+        if q.iter().flatten().any(|x| !x.is_finite()) {
+            return Err(FaceError::NotSolved);
+        }
+        let irrational = |value: f64| FaceError::Irrational {
+            constraint: c.name.clone(),
+            value,
+            max_denominator: opts.max_denominator,
+        };
+        if let Some(p) = self.fixed_poly(k, sol) {
+            let points = self.zero_candidates(k, sol, &p);
+            let rows = crate::zeros::zero_kernel(&p, &c.basis, &points);
+            if !rows.is_empty() {
+                return Ok(Some(null_space(rows, n)));
+            }
+        }
+        let mut rows: Vec<Vec<Q>> = Vec::new();
+        let deg = |m: &[u32]| m.iter().sum::<u32>();
+        let d = c.basis.iter().map(|m| deg(m)).max().unwrap_or(0);
+        let top: Vec<usize> = (0..n).filter(|&i| deg(&c.basis[i]) == d).collect();
+        if d > 0 && top.len() < n {
+            let block: Vec<Vec<f64>> = top
+                .iter()
+                .map(|&i| top.iter().map(|&j| q[i][j]).collect())
+                .collect();
+            if let Some(u) = numerical_face(&block, opts).map_err(irrational)? {
+                // Kernel of the top block: orthogonal to the columns of u.
+                let ker = null_space(transpose(&u, u.first().map_or(0, |r| r.len())), top.len());
+                let cols = ker.first().map_or(0, |r| r.len());
+                for col in 0..cols {
+                    let mut row = vec![Q::zero(); n];
+                    for (t, &i) in top.iter().enumerate() {
+                        row[i] = ker[t][col].clone();
+                    }
+                    rows.push(row);
+                }
+            }
+        }
+        if rows.is_empty() {
+            return numerical_face(q, opts).map_err(irrational);
+        }
+        Ok(Some(null_space(rows, n)))
+    }
+
+    /// SOS constraint `k`'s polynomial with its free variables fixed
+    /// ([`fixed_value`]), when it has no other decision variables.
+    fn fixed_poly(&self, k: usize, sol: &Solution) -> Option<rasp_poly::Poly> {
+        let c = &self.sos[k];
+        let mut values = vec![Q::zero(); self.vars.len()];
+        for v in c.p.vars() {
+            if self.vars[v.0].kind != crate::program::VarKind::Free {
+                return None;
+            }
+            values[v.0] = fixed_value(sol.value(v))?;
+        }
+        c.p.eval(&values)
+    }
+
+    /// Candidate zeros of constraint `k`'s polynomial `p`: the point the
+    /// moment matrix's column of 1 gives, and `p`'s zeros at infinity.
+    fn zero_candidates(&self, k: usize, sol: &Solution, p: &rasp_poly::Poly) -> Vec<Vec<Q>> {
+        let c = &self.sos[k];
+        let nv = self.nvars;
+        let mut out = crate::zeros::zeros_at_infinity(p);
+        let find = |e: &[u32]| c.basis.iter().position(|b| b.as_slice() == e);
+        let m = sol.moment_matrices.get(k);
+        if let (Some(m), Some(i0)) = (m, find(&vec![0; nv])) {
+            let x: Option<Vec<f64>> = (0..nv)
+                .map(|j| {
+                    let mut e = vec![0; nv];
+                    e[j] = 1;
+                    Some(m[i0][find(&e)?] / m[i0][i0])
+                })
+                .collect();
+            if let Some(z) = x.as_deref().and_then(crate::zeros::affine_candidate) {
+                out.push(z);
+            }
+        }
+        out
+    }
 }
 
 /// Rounds of facial reduction [`SosProgram::certify_on_faces`] tries.
-pub const FACE_ROUNDS: usize = 3;
+pub const FACE_ROUNDS: usize = 4;
 
 /// A certificate found by [`SosProgram::certify_on_faces`].
 #[derive(Clone, Debug)]
@@ -299,6 +497,22 @@ impl SosProgram {
             Err(e) => return Err(e),
         };
         let mut prog = self.clone();
+        // The free variables of the SOS constraints are fixed (a face is
+        // a face of the slice at the bound, not of the whole program).
+        let mut free: Vec<crate::expr::Var> = self
+            .sos
+            .iter()
+            .flat_map(|c| c.p.vars())
+            .filter(|v| self.vars[v.0].kind == crate::program::VarKind::Free)
+            .collect();
+        free.sort();
+        free.dedup();
+        for v in free {
+            let value = fixed_value(sol.value(v))
+                .ok_or_else(|| NumericalOnly::Face(format!("variable #{} has no value", v.0)))?;
+            prog.add_eq(v, crate::expr::LinExpr::constant(value))
+                .map_err(|e| NumericalOnly::Face(e.to_string()))?;
+        }
         let mut sol = sol.clone();
         let mut faces = Vec::new();
         for _ in 0..FACE_ROUNDS {
@@ -350,7 +564,12 @@ mod tests {
         // Kernel spanned by (1, 0, -1) / sqrt 2: complement (1, 0, 1), (0, 1, 0).
         let s = std::f64::consts::FRAC_1_SQRT_2;
         let ker = vec![vec![s], vec![0.0], vec![-s]];
-        let mut v = complement(&ker, 1, &FaceOptions::default()).unwrap();
+        let rows = rational_span(
+            vec![ker.iter().map(|r| r[0]).collect()],
+            &FaceOptions::default(),
+        )
+        .unwrap();
+        let mut v = null_space(rows, 3);
         integral_columns(&mut v);
         for c in 0..2 {
             let dot = &v[0][c] - &v[2][c];

@@ -45,6 +45,7 @@ mod solution;
 mod solve;
 mod sprocedure;
 mod standard;
+mod zeros;
 
 pub use certificate::{
     CertExpr, CertGram, CertLinPoly, CertPolyEq, CertScalar, CertSos, CertTerm, CertValue, CertVar,

@@ -2,7 +2,8 @@
 //!
 //! - `min x + y` on the circle `x^2 + y^2 = 2` is `-2` (at `(-1, -1)`):
 //!   `x + y + 2 = ((x + 1)^2 + (y + 1)^2) / 2 - (x^2 + y^2 - 2) / 2`, so a
-//!   free multiplier of degree 0 reaches it.
+//!   free multiplier of degree 0 reaches it, and facial reduction (the
+//!   Gram matrix annihilates `m(-1, -1)`) certifies `-2` itself.
 //! - `min x y` on the box `[0, 1]^2` is `0`; with single inequalities
 //!   (Putinar) at degree 2 no bound exists at all (the quadratic part `x y`
 //!   is indefinite), while the product `x * y` of two box constraints gives 0.
@@ -12,8 +13,8 @@ mod common;
 use common::{check_certificate, poly, q};
 use rasp_poly::Poly;
 use rasp_sos::{
-    CertifyOptions, Domain, DomainOptions, LinExpr, LinPoly, Margin, SolveOptions, SosProgram,
-    Status,
+    CertifyOptions, Domain, DomainOptions, FaceOptions, LinExpr, LinPoly, Margin, SolveOptions,
+    SosProgram, Status,
 };
 
 fn circle_data() -> (Poly, Domain) {
@@ -144,4 +145,39 @@ fn products_of_inequalities() {
     assert_eq!(sol.status, Status::Solved);
     let cert = prog.certify(&sol, &CertifyOptions::default()).unwrap();
     check_certificate(&cert);
+}
+
+#[test]
+fn circle_bound_minus_two_certified_exactly_on_a_face() {
+    let (obj, dom) = circle_data();
+    let mut prog = SosProgram::new(2);
+    let gamma = prog.new_scalar("gamma");
+    let p = LinPoly::known(obj) - gamma * &Poly::one(2);
+    prog.add_nonneg_on_domain(
+        "bound",
+        p,
+        &dom,
+        &DomainOptions {
+            degree: 2,
+            products: 1,
+        },
+    )
+    .unwrap();
+    prog.maximize(gamma).unwrap();
+    let opts = SolveOptions::default();
+    let sol = prog.solve(&opts).unwrap();
+    let found = prog
+        .certify_on_faces(
+            &sol,
+            &opts,
+            &FaceOptions::default(),
+            &CertifyOptions::default(),
+        )
+        .unwrap();
+    assert_eq!(found.certificate.value_of("gamma"), Some(&q("-2")));
+    assert_eq!(
+        found.certificate.value_of("bound.l0[0, 0]"),
+        Some(&q("-1/2"))
+    );
+    check_certificate(&found.certificate);
 }

@@ -1,10 +1,13 @@
 //! Goldstein-Price: the SOS lower bound equals the global minimum 3 at
 //! `(0, -1)`. The bound is tight, so `f - 3` has no strictly feasible Gram
-//! matrix (every one annihilates `m(0, -1)`) and rounding alone cannot
-//! certify it exactly; this test checks the numerical bound only.
+//! matrix (every one annihilates `m(0, -1)`, and the leading form
+//! `9 (x + y)^4 (2x - 3y)^4` adds kernel vectors at infinity), and rounding
+//! alone cannot certify it exactly; facial reduction does.
 
 use rasp_poly::{Poly, Q, q_int};
-use rasp_sos::{LinPoly, SolveOptions, SosProgram};
+mod common;
+
+use rasp_sos::{CertifyOptions, FaceOptions, LinPoly, SolveOptions, SosProgram};
 
 fn goldstein_price_data() -> Poly {
     let x = Poly::var(2, 0);
@@ -41,4 +44,33 @@ fn goldstein_price_bound_is_3() {
     assert!(sol.status.is_solved(), "{:?}", sol.attempts);
     let bound = sol.objective.expect("solved");
     assert!((bound - 3.0).abs() < 1e-4, "{bound}");
+}
+
+#[test]
+fn goldstein_price_bound_3_certified_exactly_on_a_face() {
+    let f = goldstein_price_data();
+    let mut prog = SosProgram::new(2);
+    let gamma = prog.new_scalar("gamma");
+    prog.add_sos("f - gamma", LinPoly::known(f) - gamma * &Poly::one(2))
+        .unwrap();
+    prog.maximize(gamma).unwrap();
+    let opts = SolveOptions::default();
+    let sol = prog.solve(&opts).unwrap();
+    assert!(sol.status.is_solved(), "{:?}", sol.attempts);
+    let certify = CertifyOptions::default();
+    // Rounding alone fails (or certifies a bound below 3, never above).
+    if let Ok(c) = prog.certify(&sol, &certify) {
+        assert!(c.value_of("gamma").unwrap() < &goldstein_price_solution());
+    }
+    let found = prog
+        .certify_on_faces(&sol, &opts, &FaceOptions::default(), &certify)
+        .unwrap();
+    eprintln!("faces: {:?}", found.faces);
+    assert!(!found.faces.is_empty());
+    assert_eq!(
+        found.certificate.value_of("gamma"),
+        Some(&goldstein_price_solution()),
+        "the bound is exactly the minimum"
+    );
+    common::check_certificate(&found.certificate);
 }

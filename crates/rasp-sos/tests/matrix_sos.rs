@@ -1,17 +1,24 @@
 //! Matrix SOS constraints.
 //!
 //! - SOSTOOLS' `sosdemo9`: `P(x1, x2, x3)` is an SOS matrix (here
-//!   `P = H^T H` with `H` of five rows, checked exactly below), certified.
+//!   `P = H^T H` with `H` of five rows, checked exactly below), certified
+//!   exactly (a strictly feasible Gram matrix of side 7 exists, so
+//!   rounding alone succeeds and no face is taken).
 //! - The largest `gamma` with `[[1 + x^2, x], [x, 1 + x^2]] - gamma I` SOS
 //!   is the least eigenvalue's minimum `min (1 + x^2 - |x|) = 3/4` (for one
 //!   variable, PSD matrix polynomials are SOS); `gamma = 3/4 - 10^-4`
-//!   certifies with a margin and `3/4 + 10^-4` has no strict solution.
+//!   certifies with a margin and `3/4 + 10^-4` has no strict solution; at
+//!   the bound itself, `P - 3/4 I = ((x + 1/2)^2 u u^T + (x - 1/2)^2 v v^T) / 2`
+//!   with `u = (1, 1)`, `v = (1, -1)`, so the Gram matrix has rank 2 of 4
+//!   and `gamma = 3/4` is certified exactly (by [`SosProgram::certify_on_faces`]).
 
 mod common;
 
 use common::{check_certificate, poly, q};
 use rasp_poly::Poly;
-use rasp_sos::{CertifyOptions, LinExpr, LinPoly, Margin, SolveOptions, SosProgram, Status, Var};
+use rasp_sos::{
+    CertifyOptions, FaceOptions, LinExpr, LinPoly, Margin, SolveOptions, SosProgram, Status, Var,
+};
 
 fn sosdemo9_data() -> Vec<Vec<Poly>> {
     // Variables x1, x2, x3, then z1, z2.
@@ -81,6 +88,16 @@ fn sosdemo9_is_an_sos_matrix() {
     let sol = prog.solve(&SolveOptions::default()).unwrap();
     assert!(sol.status.is_solved(), "{:?}", sol.attempts);
     assert!(sol.residuals[0] < 1e-6, "{:?}", sol.residuals);
+    let found = prog
+        .certify_on_faces(
+            &sol,
+            &SolveOptions::default(),
+            &FaceOptions::default(),
+            &CertifyOptions::default(),
+        )
+        .unwrap();
+    assert!(found.faces.is_empty(), "{:?}", found.faces);
+    check_certificate(&found.certificate);
 }
 
 fn shifted(gamma_fixed: Option<&str>) -> (SosProgram, Var) {
@@ -122,4 +139,29 @@ fn least_eigenvalue_bound_is_three_quarters() {
     let sol = prog.solve(&margin).unwrap();
     assert!(!sol.status.is_solved(), "{:?} {:?}", sol.status, sol.margin);
     assert!(prog.certify(&sol, &CertifyOptions::default()).is_err());
+}
+
+#[test]
+fn three_quarters_certified_exactly() {
+    let (prog, _) = shifted(None);
+    let opts = SolveOptions::default();
+    let sol = prog.solve(&opts).unwrap();
+    let found = prog
+        .certify_on_faces(
+            &sol,
+            &opts,
+            &FaceOptions::default(),
+            &CertifyOptions::default(),
+        )
+        .unwrap();
+    // The Gram matrix at the bound is unique with entries in eighths, so
+    // rounding at 1/10^4 may land on it exactly; otherwise the face of side
+    // 2 is taken. Either way the bound is 3/4 exactly.
+    assert!(
+        found.faces.iter().all(|f| f.face_side == 2),
+        "{:?}",
+        found.faces
+    );
+    assert_eq!(found.certificate.value_of("gamma"), Some(&q("3/4")));
+    check_certificate(&found.certificate);
 }
