@@ -34,8 +34,8 @@ pub(crate) fn sym_eigen(a: &[Vec<f64>]) -> (Vec<f64>, Vec<Vec<f64>>) {
                     row[p] = c * x - s * y;
                     row[q] = s * x + c * y;
                 }
-                for k in 0..n {
-                    let (x, y) = (m[p][k], m[q][k]);
+                let (rp, rq) = (m[p].clone(), m[q].clone());
+                for (k, (x, y)) in rp.into_iter().zip(rq).enumerate() {
                     m[p][k] = c * x - s * y;
                     m[q][k] = s * x + c * y;
                 }

@@ -405,12 +405,11 @@ impl SosProgram {
                 .collect();
             if let Some(u) = numerical_face(&block, opts).map_err(irrational)? {
                 // Kernel of the top block: orthogonal to the columns of u.
-                let ker = null_space(transpose(&u, u.first().map_or(0, |r| r.len())), top.len());
-                let cols = ker.first().map_or(0, |r| r.len());
-                for col in 0..cols {
+                let range = transpose(&u, u.first().map_or(0, |r| r.len()));
+                for kv in null_space_cols(range, top.len()) {
                     let mut row = vec![Q::zero(); n];
-                    for (t, &i) in top.iter().enumerate() {
-                        row[i] = ker[t][col].clone();
+                    for (x, &i) in kv.into_iter().zip(&top) {
+                        row[i] = x;
                     }
                     rows.push(row);
                 }
@@ -563,7 +562,7 @@ mod tests {
     fn complement_of_a_rational_kernel() {
         // Kernel spanned by (1, 0, -1) / sqrt 2: complement (1, 0, 1), (0, 1, 0).
         let s = std::f64::consts::FRAC_1_SQRT_2;
-        let ker = vec![vec![s], vec![0.0], vec![-s]];
+        let ker = [vec![s], vec![0.0], vec![-s]];
         let rows = rational_span(
             vec![ker.iter().map(|r| r[0]).collect()],
             &FaceOptions::default(),

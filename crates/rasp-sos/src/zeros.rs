@@ -221,10 +221,10 @@ fn simple_real_roots(f: &[Q]) -> Vec<Q> {
                     hi = mid;
                 }
             }
-            if let Some(r) = crate::face::rationalize(0.5 * (lo + hi), 100_000, 1e-9) {
-                if !out.contains(&r) {
-                    out.push(r);
-                }
+            if let Some(r) = crate::face::rationalize(0.5 * (lo + hi), 100_000, 1e-9)
+                && !out.contains(&r)
+            {
+                out.push(r);
             }
         }
         prev = (t, v);
