@@ -11,7 +11,7 @@ use crate::scaling::{Scaling, normalise};
 use num_traits::Zero;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rasp_poly::{Poly, Q, q_from_f64_rounded};
+use rasp_poly::{Poly, Q, q_from_f64_rounded, q_to_string};
 use rasp_sos::{
     Certificate, CertifyOptions, LinExpr, LinPoly, Margin, SolveOptions, SosError, SosProgram,
 };
@@ -124,13 +124,15 @@ pub fn check_guide(
         .then(|| round_rate_below(best))
         .flatten()
     else {
+        let why = format!(
+            "no margin eps > 0 was found (best {best:.3e}, solver: {}); {}",
+            sol.status,
+            exit_note(psi, guide, domain, region)
+        );
         return Ok(GuideCheck {
             containment: None,
             eps: None,
-            containment_failure: Some(format!(
-                "the best margin eps is {best:.3e} (solver: {:?}); the guide's set leaves the safe set",
-                sol.status
-            )),
+            containment_failure: Some(why),
             target_point,
             time: t0.elapsed(),
         });
@@ -145,7 +147,10 @@ pub fn check_guide(
     )?;
     let (containment, failure) = match prog.certify(&sol, &CertifyOptions::default()) {
         Ok(c) => (Some(Box::new(c)), None),
-        Err(e) => (None, Some(e.to_string())),
+        Err(e) => (
+            None,
+            Some(format!("{e}; {}", exit_note(psi, guide, domain, region))),
+        ),
     };
     Ok(GuideCheck {
         containment,
@@ -154,6 +159,64 @@ pub fn check_guide(
         target_point,
         time: t0.elapsed(),
     })
+}
+
+/// What is known about the guide's set leaving the safe set: "leaves" only
+/// with an exact witness point; otherwise the sets may only touch.
+fn exit_note(psi: &Poly, guide: &Poly, domain: &[Poly], region: (&[f64], &[f64])) -> String {
+    match exit_witness(psi, guide, domain, region) {
+        Some(p) => format!(
+            "the guide's set leaves the safe set at y = ({}): psi_g = {} >= 0 and psi = {} < 0 (exact)",
+            p.iter().map(q_to_string).collect::<Vec<_>>().join(", "),
+            q_to_string(&guide.eval(&p)),
+            q_to_string(&psi.eval(&p)),
+        ),
+        None => "no point of the guide's set outside the safe set was found on a grid of the region: the sets may touch (containment without margin), which the certificate cannot use".into(),
+    }
+}
+
+/// A rational point of the region inside the domain with `guide >= 0` and
+/// `psi < 0`, checked exactly: a grid search for the least `psi` on the
+/// guide's set.
+fn exit_witness(
+    psi: &Poly,
+    guide: &Poly,
+    domain: &[Poly],
+    (lo, hi): (&[f64], &[f64]),
+) -> Option<Vec<Q>> {
+    let m = guide.nvars();
+    let (psi_f, guide_f) = (psi.to_f64_poly(), guide.to_f64_poly());
+    let dom_f: Vec<_> = domain.iter().map(Poly::to_f64_poly).collect();
+    let per: u64 = match m {
+        1 => 2000,
+        2 => 200,
+        3 => 40,
+        _ => 12,
+    };
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    for k in 0..per.pow(m as u32) {
+        let mut rest = k;
+        let y: Vec<f64> = (0..m)
+            .map(|i| {
+                let j = rest % per;
+                rest /= per;
+                lo[i] + (j as f64 + 0.5) / per as f64 * (hi[i] - lo[i])
+            })
+            .collect();
+        if guide_f.eval(&y) >= 0.0 && dom_f.iter().all(|d| d.eval(&y) >= 0.0) {
+            let v = psi_f.eval(&y);
+            if v < 0.0 && best.as_ref().is_none_or(|b| v < b.0) {
+                best = Some((v, y));
+            }
+        }
+    }
+    let (_, y) = best?;
+    let q: Vec<Q> = y
+        .iter()
+        .map(|v| q_from_f64_rounded(*v, 1000))
+        .collect::<Option<_>>()?;
+    let inside = guide.eval(&q) >= Q::zero() && domain.iter().all(|d| d.eval(&q) >= Q::zero());
+    (inside && psi.eval(&q) < Q::zero()).then_some(q)
 }
 
 /// A rational point of the region with `guide > 0` and `phi < 0`, checked exactly.
@@ -221,4 +284,49 @@ pub fn coverage(
         }
     }
     (safe > 0).then(|| covered as f64 / safe as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn poly(terms: &[(i64, [u32; 2])]) -> Poly {
+        Poly::from_terms(
+            2,
+            terms
+                .iter()
+                .map(|(c, e)| (e.to_vec(), Q::from_integer((*c).into()))),
+        )
+    }
+
+    #[test]
+    fn a_witness_only_where_the_guide_leaves_the_safe_set() {
+        // psi = 1 - y1^2 - y2^2 (unit disk).
+        let psi = poly(&[(1, [0, 0]), (-1, [2, 0]), (-1, [0, 2])]);
+        let region: (&[f64], &[f64]) = (&[-2.0, -2.0], &[2.0, 2.0]);
+        // A guide with the disk of radius sqrt 2: leaves it, with a witness.
+        let wide = poly(&[(2, [0, 0]), (-1, [2, 0]), (-1, [0, 2])]);
+        let p = exit_witness(&psi, &wide, &[], region).expect("a witness");
+        assert!(wide.eval(&p) >= Q::zero() && psi.eval(&p) < Q::zero());
+        // The disk itself touches the boundary but never leaves it: no witness.
+        assert_eq!(exit_witness(&psi, &psi, &[], region), None);
+    }
+
+    #[test]
+    fn touching_guide_is_not_reported_as_leaving() {
+        // psi - psi_g = (3 y1 + 4 y2 + 5)^4 / 10^4: the guide's set lies in
+        // the closed disk and touches its boundary at (-3/5, -4/5), so no
+        // margin exists, yet nothing leaves the safe set.
+        let psi = poly(&[(1, [0, 0]), (-1, [2, 0]), (-1, [0, 2])]);
+        let q = poly(&[(3, [1, 0]), (4, [0, 1]), (5, [0, 0])]);
+        let guide = &psi - &q.pow(4).scale(&Q::new(1.into(), 10_000.into()));
+        let phi =
+            &poly(&[(1, [2, 0]), (1, [0, 2])]) - &Poly::constant(2, Q::new(1.into(), 4.into()));
+        let region: (&[f64], &[f64]) = (&[-1.0, -1.0], &[1.0, 1.0]);
+        let check = check_guide(&psi, &guide, &phi, &[], &Scaling::identity(2), region).unwrap();
+        let why = check.failure().expect("no margin, not certified");
+        assert!(why.contains("not certified"), "{why}");
+        assert!(!why.contains("leaves"), "{why}");
+        assert!(why.contains("may touch"), "{why}");
+    }
 }
