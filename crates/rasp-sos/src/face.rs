@@ -48,7 +48,8 @@ pub struct FaceOptions {
     /// Largest denominator of a kernel vector entry (after reduction to
     /// row echelon form).
     pub max_denominator: u64,
-    /// How close the rational entry must be to the numerical one.
+    /// How close (relative) the rational entry must be to the numerical one;
+    /// a denominator `q` also needs `10^-3 / q^2`.
     pub match_tol: f64,
 }
 
@@ -57,7 +58,7 @@ impl Default for FaceOptions {
         FaceOptions {
             kernel_tol: 1e-6,
             max_denominator: 10_000,
-            match_tol: 1e-5,
+            match_tol: 1e-3,
         }
     }
 }
@@ -93,8 +94,8 @@ pub enum FaceError {
     },
 }
 
-/// The rational with denominator at most `max_den` nearest `x` among the
-/// continued-fraction convergents, if one lies within `tol`.
+/// The first continued-fraction convergent `p/q` of `x` with `q <= max_den`
+/// within `tol` (relative) and within `10^-3 / q^2` of `x`.
 pub(crate) fn rationalize(x: f64, max_den: u64, tol: f64) -> Option<Q> {
     if x.abs() <= tol {
         return Some(Q::zero());
@@ -110,7 +111,10 @@ pub(crate) fn rationalize(x: f64, max_den: u64, tol: f64) -> Option<Q> {
             break;
         }
         (h0, h1, k0, k1) = (h1, h2, k1, k2);
-        if (x - h1 as f64 / k1 as f64).abs() <= tol * x.abs().max(1.0) {
+        let err = (x - h1 as f64 / k1 as f64).abs();
+        // A true rational shows as a convergent far closer than the
+        // 1 / q^2 every real number has: ask for 10^-3 / q^2.
+        if err <= tol * x.abs().max(1.0) && err <= 1e-3 / (k1 as f64 * k1 as f64) {
             return Some(Q::new(h1.into(), k1.into()));
         }
         let frac = r - a;

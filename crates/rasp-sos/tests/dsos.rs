@@ -9,7 +9,9 @@ mod common;
 use common::{check_certificate, poly};
 use num_traits::Signed;
 use rasp_poly::Poly;
-use rasp_sos::{CertifyOptions, GramCone, LinPoly, SolveOptions, SosProgram, Status};
+use rasp_sos::{
+    CertifyOptions, FaceOptions, GramCone, LinPoly, SdpForm, SolveOptions, SosProgram, Status,
+};
 
 fn data() -> Poly {
     poly(
@@ -31,7 +33,7 @@ fn true_minimum() -> f64 {
 }
 
 /// The bound in `cone`; a relaxed bound is also certified and checked <= the minimum.
-fn bound(cone: GramCone) -> f64 {
+fn bound(cone: GramCone, form: SdpForm) -> f64 {
     let p = data();
     let s = std::f64::consts::FRAC_1_SQRT_2;
     assert!(p.eval_f64(&[s, -s]).abs() < 1e-12);
@@ -43,12 +45,26 @@ fn bound(cone: GramCone) -> f64 {
     prog.set_cone(id, cone).unwrap();
     assert_eq!(prog.cone(id), Some(cone));
     prog.maximize(gamma).unwrap();
-    let sol = prog.solve(&SolveOptions::default()).unwrap();
+    let opts = SolveOptions {
+        form,
+        retry: false,
+        ..SolveOptions::default()
+    };
+    let sol = prog.solve(&opts).unwrap();
     assert_eq!(sol.status, Status::Solved, "{cone:?}: {:?}", sol.attempts);
     let b = sol.objective.unwrap();
     if cone != GramCone::Psd {
-        // Off the SOS boundary, the relaxed optimum rounds to an exact certificate.
-        let cert = prog.certify(&sol, &CertifyOptions::default()).unwrap();
+        // The relaxed optimum is certified like any other (SDSOS reaches the
+        // tight SOS bound 0 here, so it may need a face).
+        let cert = prog
+            .certify_on_faces(
+                &sol,
+                &opts,
+                &FaceOptions::default(),
+                &CertifyOptions::default(),
+            )
+            .unwrap_or_else(|e| panic!("{cone:?} {form:?}: {e}"))
+            .certificate;
         check_certificate(&cert);
         let g = cert.value_of("gamma").unwrap();
         assert!(
@@ -61,9 +77,14 @@ fn bound(cone: GramCone) -> f64 {
 
 #[test]
 fn dsos_below_sdsos_below_sos() {
-    let sos = bound(GramCone::Psd);
-    let sdsos = bound(GramCone::Sdd);
-    let dsos = bound(GramCone::Dd);
+    let sos = bound(GramCone::Psd, SdpForm::Image);
+    let sdsos = bound(GramCone::Sdd, SdpForm::Image);
+    let dsos = bound(GramCone::Dd, SdpForm::Image);
+    // Both embeddings pose the same cones.
+    for (cone, b) in [(GramCone::Sdd, sdsos), (GramCone::Dd, dsos)] {
+        let k = bound(cone, SdpForm::Kernel);
+        assert!((k - b).abs() < 1e-6, "{cone:?}: kernel {k}, image {b}");
+    }
     eprintln!("DSOS {dsos}, SDSOS {sdsos}, SOS {sos}");
     assert!((sos - true_minimum()).abs() < 1e-6, "{sos}");
     assert!(
