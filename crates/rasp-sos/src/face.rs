@@ -319,7 +319,9 @@ impl SosProgram {
     /// Restricts every SOS constraint whose Gram matrix in `sol` has a
     /// near-kernel to the face it spans (composing with a face taken
     /// before); solve the program again, then [`SosProgram::certify`].
-    /// Constraints without a near-kernel are left alone.
+    /// Faces from exact zeros hold on the slice where the free variables
+    /// take their rationalised values ([`SosProgram::certify_on_faces`]
+    /// fixes them first). Constraints without a near-kernel are left alone.
     pub fn restrict_to_faces(
         &mut self,
         sol: &Solution,
