@@ -512,7 +512,11 @@ impl SosProgram {
             .collect();
         free.sort();
         free.dedup();
+        let mut rounded = Vec::new();
         for v in free {
+            if rationalize(sol.value(v), 10_000, 1e-9).is_none() {
+                rounded.push(format!("{} = {}", self.vars[v.0].name, sol.value(v)));
+            }
             let value = fixed_value(sol.value(v))
                 .ok_or_else(|| NumericalOnly::Face(format!("variable #{} has no value", v.0)))?;
             prog.add_eq(v, crate::expr::LinExpr::constant(value))
@@ -521,16 +525,22 @@ impl SosProgram {
         let mut sol = sol.clone();
         let mut faces = Vec::new();
         for _ in 0..FACE_ROUNDS {
-            let step = prog
-                .restrict_to_faces(&sol, face)
-                .map_err(|e| NumericalOnly::Face(e.to_string()))?;
-            if step.is_empty() {
-                break;
-            }
+            let step = match prog.restrict_to_faces(&sol, face) {
+                Ok(step) if !step.is_empty() => step,
+                Ok(_) => break,
+                Err(e) => {
+                    last = NumericalOnly::Face(e.to_string());
+                    break;
+                }
+            };
             faces.extend(step);
-            sol = prog
-                .solve(solve)
-                .map_err(|e| NumericalOnly::Face(format!("solving on the face: {e}")))?;
+            sol = match prog.solve(solve) {
+                Ok(sol) => sol,
+                Err(e) => {
+                    last = NumericalOnly::Face(format!("solving on the face: {e}"));
+                    break;
+                }
+            };
             match prog.certify(&sol, certify) {
                 Ok(certificate) => {
                     return Ok(BoundaryCertificate {
@@ -542,7 +552,13 @@ impl SosProgram {
                 Err(e) => last = e,
             }
         }
-        Err(last)
+        if rounded.is_empty() {
+            return Err(last);
+        }
+        Err(NumericalOnly::Face(format!(
+            "{} has no rational value of small denominator, so an exact certificate at this value may not exist (the bound may be irrational); {last}",
+            rounded.join(", ")
+        )))
     }
 }
 
