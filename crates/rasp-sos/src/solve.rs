@@ -152,6 +152,8 @@ pub struct SolveOptions {
     /// Largest Gram matrix side to hand to the solver; larger programs are
     /// refused before anything is built ([`SosError::TooLarge`]).
     pub max_psd_side: Option<usize>,
+    /// Threads of the faer factorisation (0: faer's choice).
+    pub threads: u32,
 }
 
 impl Default for SolveOptions {
@@ -168,6 +170,7 @@ impl Default for SolveOptions {
             verbose: false,
             progress: None,
             max_psd_side: None,
+            threads: 0,
         }
     }
 }
@@ -361,6 +364,7 @@ fn run_clarabel(
         .tol_gap_rel(opts.tol)
         .tol_feas(opts.tol)
         .direct_solve_method(solver.clarabel_name().to_string())
+        .max_threads(opts.threads)
         .build()
         .map_err(|e| SosError::Solver(e.to_string()))?;
     if let Some(p) = &opts.progress {
