@@ -102,3 +102,23 @@ fn qcqp_bound_below_the_optimum_is_certified_with_exact_multipliers() {
 fn prog_entry(s: &rasp_sos::SosVar) -> Var {
     s.poly.vars().next().expect("a Gram entry")
 }
+
+/// At the bound 0 itself the Gram matrix's row of the monomial 1 vanishes
+/// (the disk's multiplier is 0); rounding lands on exact zeros there, so
+/// the exact LDL^T accepts the singular matrix and no face is needed.
+#[test]
+fn qcqp_bound_zero_certified_exactly() {
+    let (prog, _, _) = program(None);
+    let opts = SolveOptions::default();
+    let sol = prog.solve(&opts).unwrap();
+    let found = prog
+        .certify_on_faces(
+            &sol,
+            &opts,
+            &rasp_sos::FaceOptions::default(),
+            &CertifyOptions::default(),
+        )
+        .unwrap();
+    assert_eq!(found.certificate.value_of("gamma"), Some(&q("0")));
+    check_certificate(&found.certificate);
+}
