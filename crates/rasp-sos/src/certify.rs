@@ -170,6 +170,7 @@ fn project(
 /// in packed coordinates) `W` with `m^T V W V^T m == p` exactly, and returns
 /// `Q`. The coefficient classes no longer split by monomial, so this is one
 /// exact least-norm solve.
+#[allow(clippy::too_many_arguments)]
 fn project_face(
     what: &str,
     basis: &[Vec<u32>],
@@ -177,8 +178,11 @@ fn project_face(
     w: &[Vec<f64>],
     n: u64,
     p: &rasp_poly::Poly,
+    movable: &[(usize, &rasp_poly::Poly)],
+    values: &mut [Q],
 ) -> Result<Vec<Vec<Q>>, AttemptError> {
     let k = w.len();
+    let pk = psd::packed_len(k);
     let mut w0 = round_matrix(w, n).ok_or_else(|| AttemptError::NonFinite(what.to_string()))?;
     let mut rows: HashMap<Vec<u32>, crate::exact::Row> = HashMap::new();
     let live: Vec<usize> = (0..basis.len())
@@ -200,6 +204,15 @@ fn project_face(
             }
         }
     }
+    // Multiplier entries used nowhere else move with W (column pk + t,
+    // coefficient -P_v: the polynomial moves as W's side does).
+    for (t, (_, pv)) in movable.iter().enumerate() {
+        for (e, c) in pv.terms() {
+            rows.entry(e.to_vec())
+                .or_default()
+                .insert(pk + t, -c.clone());
+        }
+    }
     for (e, c) in p.terms() {
         if !rows.contains_key(e) && !c.is_zero() {
             return Err(AttemptError::Unrepresentable {
@@ -216,15 +229,18 @@ fn project_face(
     );
     for (e, row) in rows {
         let mut r = p.coeff(&e);
-        for (&col, x) in &row {
+        for (&col, x) in row.range(..pk) {
             let (i, j) = entries[col];
             r -= x * &w0[i][j];
         }
         a.push(row);
         b.push(r);
     }
-    let d = crate::exact::least_norm(&a, &b, psd::packed_len(k))
+    let d = crate::exact::least_norm(&a, &b, pk + movable.len())
         .ok_or_else(|| AttemptError::NotOnFace(what.to_string()))?;
+    for (t, &(var, _)) in movable.iter().enumerate() {
+        values[var] += &d[pk + t];
+    }
     for (&(i, j), dx) in entries.iter().zip(d) {
         w0[i][j] += &dx;
         if i != j {
@@ -409,6 +425,29 @@ impl SosProgram {
         Err(NumericalOnly::Failed(failures))
     }
 
+    /// How many constraints (SOS, polynomial and scalar) each variable occurs in.
+    fn uses(&self) -> Vec<usize> {
+        let mut uses = vec![0usize; self.vars.len()];
+        let mut count = |vs: Vec<crate::expr::Var>| {
+            let mut vs = vs;
+            vs.sort();
+            vs.dedup();
+            for v in vs {
+                uses[v.0] += 1;
+            }
+        };
+        for c in &self.sos {
+            count(c.p.vars().collect());
+        }
+        for (_, p) in &self.poly_eqs {
+            count(p.vars().collect());
+        }
+        for sc in &self.scalars {
+            count(sc.expr.terms.keys().copied().collect());
+        }
+        uses
+    }
+
     fn attempt(&self, sol: &Solution, n: u64) -> Result<Certificate, AttemptError> {
         let mut values = Vec::with_capacity(self.vars.len());
         for (k, v) in self.vars.iter().enumerate() {
@@ -418,6 +457,39 @@ impl SosProgram {
         }
         repair_equalities(self, &mut values);
         repair_unreachable(self, &mut values);
+        let uses = self.uses();
+        let mut sos_constraints = Vec::with_capacity(self.sos.len());
+        for (k, (c, g)) in self.sos.iter().zip(&sol.sos_grams).enumerate() {
+            let what = format!("SOS constraint {}", c.name);
+            let p =
+                c.p.eval(&values)
+                    .ok_or(AttemptError::NonFinite(what.clone()))?;
+            let q = match (&c.face, sol.face_grams.get(k).and_then(|w| w.as_ref())) {
+                (Some(v), Some(w)) => {
+                    let movable: Vec<(usize, &rasp_poly::Poly)> = c
+                        .p
+                        .terms()
+                        .filter(|(x, _)| {
+                            matches!(self.vars[x.0].kind, VarKind::Gram { .. }) && uses[x.0] == 1
+                        })
+                        .map(|(x, q)| (x.0, q))
+                        .collect();
+                    project_face(&what, &c.basis, v, w, n, &p, &movable, &mut values)?
+                }
+                _ => {
+                    let mut q =
+                        round_matrix(g, n).ok_or_else(|| AttemptError::NonFinite(what.clone()))?;
+                    project(&what, &c.basis, &mut q, &p)?;
+                    q
+                }
+            };
+            sos_constraints.push(CertSos {
+                name: c.name.clone(),
+                p: cert_linpoly(&c.p),
+                basis: c.basis.clone(),
+                gram: q,
+            });
+        }
         let mut sos_variables = Vec::with_capacity(self.grams.len());
         for g in &self.grams {
             let side = g.basis.len();
@@ -431,28 +503,6 @@ impl SosProgram {
                 name: g.name.clone(),
                 basis: g.basis.clone(),
                 gram: m,
-            });
-        }
-        let mut sos_constraints = Vec::with_capacity(self.sos.len());
-        for (k, (c, g)) in self.sos.iter().zip(&sol.sos_grams).enumerate() {
-            let what = format!("SOS constraint {}", c.name);
-            let p =
-                c.p.eval(&values)
-                    .ok_or(AttemptError::NonFinite(what.clone()))?;
-            let q = match (&c.face, sol.face_grams.get(k).and_then(|w| w.as_ref())) {
-                (Some(v), Some(w)) => project_face(&what, &c.basis, v, w, n, &p)?,
-                _ => {
-                    let mut q =
-                        round_matrix(g, n).ok_or_else(|| AttemptError::NonFinite(what.clone()))?;
-                    project(&what, &c.basis, &mut q, &p)?;
-                    q
-                }
-            };
-            sos_constraints.push(CertSos {
-                name: c.name.clone(),
-                p: cert_linpoly(&c.p),
-                basis: c.basis.clone(),
-                gram: q,
             });
         }
         let variables = self

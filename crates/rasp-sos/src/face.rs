@@ -265,10 +265,10 @@ fn numerical_face(m: &[Vec<f64>], opts: &FaceOptions) -> Result<Option<Vec<Vec<Q
 }
 
 /// The value a free variable is fixed to on a face: its nearest rational
-/// of small denominator when that is within 10^-9 (relative), else its
+/// of small denominator when that is within 10^-7 (relative), else its
 /// rounding to 1/10^4.
 pub(crate) fn fixed_value(x: f64) -> Option<Q> {
-    rationalize(x, 10_000, 1e-9).or_else(|| rasp_poly::q_from_f64_rounded(x, 10_000))
+    rationalize(x, 10_000, 1e-7).or_else(|| rasp_poly::q_from_f64_rounded(x, 10_000))
 }
 
 /// Scales each column of `v` to integers with coprime entries (the face is
@@ -514,7 +514,7 @@ impl SosProgram {
         free.dedup();
         let mut rounded = Vec::new();
         for v in free {
-            if rationalize(sol.value(v), 10_000, 1e-9).is_none() {
+            if rationalize(sol.value(v), 10_000, 1e-7).is_none() {
                 rounded.push(format!("{} = {}", self.vars[v.0].name, sol.value(v)));
             }
             let value = fixed_value(sol.value(v))

@@ -96,3 +96,39 @@ fn dsos_below_sdsos_below_sos() {
     // as large as the diagonal it sits between.
     assert!(dsos < sos - 1e-3, "{dsos} {sos}");
 }
+
+/// DSOS multipliers in the S-procedure (`set_var_cone`): `min x^2 y` on
+/// `[-1, 1]^2` is -1; with diagonally dominant multipliers of degree 2 the
+/// bound is still valid (at most -1) and certified.
+#[test]
+fn dsos_multipliers_give_a_valid_bound() {
+    let obj = poly(2, &[("1", &[2, 1])]);
+    let gs = vec![
+        poly(2, &[("1", &[0, 0]), ("-1", &[2, 0])]),
+        poly(2, &[("1", &[0, 0]), ("-1", &[0, 2])]),
+    ];
+    let mut prog = SosProgram::new(2);
+    let gamma = prog.new_scalar("gamma");
+    let p = LinPoly::known(obj) - gamma * &Poly::one(2);
+    let sp = prog.add_nonneg_on("box", p, &gs, 2).unwrap();
+    for s in &sp.multipliers {
+        prog.set_var_cone(s.gram, GramCone::Dd).unwrap();
+    }
+    prog.maximize(gamma).unwrap();
+    let opts = SolveOptions::default();
+    let sol = prog.solve(&opts).unwrap();
+    assert!(sol.status.is_solved(), "{:?}", sol.attempts);
+    let b = sol.objective.unwrap();
+    assert!(b <= -1.0 + 1e-7, "{b}");
+    let cert = prog
+        .certify_on_faces(
+            &sol,
+            &opts,
+            &FaceOptions::default(),
+            &CertifyOptions::default(),
+        )
+        .unwrap()
+        .certificate;
+    check_certificate(&cert);
+    assert!(cert.value_of("gamma").unwrap() <= &rasp_sos::Q::from_integer((-1).into()));
+}
