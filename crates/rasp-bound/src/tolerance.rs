@@ -131,7 +131,9 @@ impl Problem {
     /// The largest proven scale `s` of the box `|w_k| <= s d_k` on `S_c \
     /// Xr` of a level: with `d` a unit vector, the tolerance of one
     /// disturbance alone. The search starts from the boxes the level's
-    /// bound search kept.
+    /// bound search kept. Meant for a certified synthesis: the bound leans
+    /// on its exact certificate (`D Psi >= lambda Psi` on `C_Psi` minus
+    /// the target).
     pub fn tolerance(&self, l: &Level, d: &[f64], opt: SearchOptions) -> Tolerance {
         self.tolerance_from(&l.region, &l.bounds.leaves, d, opt)
     }
