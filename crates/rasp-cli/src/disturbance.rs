@@ -141,7 +141,16 @@ pub fn simulated_box(run: &crate::synth::Run) -> Result<Vec<f64>, String> {
         return Err("the model declares no disturbance to drive".into());
     }
     let t = &run.report["disturbance_tolerance"];
-    let joint = &t["joint_box"]["bounds"];
+    // The joint box with several disturbances; a single one has its own.
+    let single = model.disturbances.len() == 1;
+    let proven = |k: usize| {
+        let joint = t["joint_box"]["bounds"][k]["proven"].as_f64();
+        joint.or_else(|| {
+            single
+                .then(|| t["per_disturbance"][0]["proven"].as_f64())
+                .flatten()
+        })
+    };
     model
         .disturbances
         .iter()
@@ -149,15 +158,12 @@ pub fn simulated_box(run: &crate::synth::Run) -> Result<Vec<f64>, String> {
         .enumerate()
         .map(|(k, (w, declared))| match declared {
             Some(d) => Ok(upper(d)),
-            None => joint[k]["proven"]
-                .as_f64()
-                .or_else(|| (model.disturbances.len() == 1).then(|| t["per_disturbance"][0]["proven"].as_f64()).flatten())
-                .ok_or_else(|| {
-                    format!(
-                        "no bound for the disturbance `{}`: declare `disturbance {} in [-D, D]`, or certify a level so that rasp proves one",
-                        w.name, w.name
-                    )
-                }),
+            None => proven(k).ok_or_else(|| {
+                format!(
+                    "no bound for the disturbance `{}`: declare `disturbance {} in [-D, D]`, or certify a level so that rasp proves one",
+                    w.name, w.name
+                )
+            }),
         })
         .collect()
 }
