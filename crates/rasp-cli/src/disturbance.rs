@@ -48,28 +48,27 @@ pub fn certify(p: &Problem, level: Level, names: &[String], declared: &[Option<Q
         .map(|b| b.as_ref().map_or(0.0, upper))
         .collect();
     let any_declared = declared.iter().any(Option::is_some);
-    let (level, refused) = if !any_declared {
-        (level, None)
+    let (level, raised) = if !any_declared {
+        (level, true)
     } else {
         match p.raise_for(level.clone(), &d) {
-            Ok(Some(l)) => (l, None),
-            Ok(None) | Err(_) => {
-                let (alone, _) = tolerances(p, &level);
-                let best: Vec<String> = names
-                    .iter()
-                    .zip(&alone)
-                    .map(|(n, t)| format!("|{n}| <= {:.4e}", t.proven))
-                    .collect();
-                let why = format!(
-                    "the declared disturbance bounds hold on no level of Psi up to 0.99 of its maximum; at c = {} rasp proves only {}",
-                    rasp_poly::q_to_string(&level.level),
-                    best.join(", ")
-                );
-                (level, Some(why))
-            }
+            Ok(Some(l)) => (l, true),
+            Ok(None) | Err(_) => (level, false),
         }
     };
     let (alone, joint) = tolerances(p, &level);
+    let refused = (!raised).then(|| {
+        let best: Vec<String> = names
+            .iter()
+            .zip(&alone)
+            .map(|(n, t)| format!("|{n}| <= {:.4e}", t.proven))
+            .collect();
+        format!(
+            "the declared disturbance bounds hold on no level of Psi up to 0.99 of its maximum; at c = {} rasp proves only {}",
+            rasp_poly::q_to_string(&level.level),
+            best.join(", ")
+        )
+    });
     let disturbed_reach = 2.0 * level.reach_time_bound;
     let report = json!({
         "rate_kept": lambda / 2.0,
