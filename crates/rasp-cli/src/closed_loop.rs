@@ -193,13 +193,9 @@ impl ClosedLoop for Loop {
             .as_ref()
             .map_or(0, |p| p.n_outputs() / self.nx.max(1))
     }
-    fn disturbance_field(&self, x: &[f64], k: usize, p: &mut [f64]) {
+    fn disturbance_fields(&self, x: &[f64], p: &mut [f64]) {
         match &self.disturbances {
-            Some(prog) => {
-                let mut all = vec![0.0; prog.n_outputs()];
-                run(prog, (x, &[]), &mut all);
-                p.copy_from_slice(&all[k * self.nx..(k + 1) * self.nx]);
-            }
+            Some(prog) => run(prog, (x, &[]), p),
             None => p.iter_mut().for_each(|v| *v = 0.0),
         }
     }

@@ -43,8 +43,9 @@ pub trait ClosedLoop: Sync {
     fn nd(&self) -> usize {
         0
     }
-    /// The field `p_k(x)` through which disturbance `k` enters, into `p`.
-    fn disturbance_field(&self, _x: &[f64], _k: usize, p: &mut [f64]) {
+    /// The fields `p_k(x)` through which the disturbances enter, all at
+    /// once: `p[k * nx + i]` is component `i` of `p_k(x)`.
+    fn disturbance_fields(&self, _x: &[f64], p: &mut [f64]) {
         p.iter_mut().for_each(|v| *v = 0.0);
     }
     /// The guide `psi_g(y)` used in place of `psi`, if any (drawn in the output plane).

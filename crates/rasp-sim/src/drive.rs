@@ -2,6 +2,8 @@
 //! continuously or held over each sampling period (zero-order hold), and
 //! the disturbances, worst-case or random within their box.
 
+use std::cell::RefCell;
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -62,6 +64,8 @@ pub(crate) struct Drive<'a> {
     w: Vec<f64>,
     switcher: Option<Clock>,
     rng: ChaCha8Rng,
+    /// Scratch for the disturbance fields, filled once per evaluation.
+    fields: RefCell<Vec<f64>>,
 }
 
 impl<'a> Drive<'a> {
@@ -92,6 +96,7 @@ impl<'a> Drive<'a> {
             w: vec![0.0; nd],
             switcher: random.map(|r| Clock { h: r.hold, next: 0 }),
             rng: ChaCha8Rng::seed_from_u64(seed),
+            fields: RefCell::new(Vec::new()),
         };
         d.switch(0.0, x0)?;
         Ok(d)
@@ -137,14 +142,16 @@ impl<'a> Drive<'a> {
         let Some(drive) = self.cfg.disturbance.as_ref().filter(|_| self.nd > 0) else {
             return Ok(());
         };
-        let mut p = vec![0.0; x.len()];
-        for k in 0..self.nd {
-            self.loop_.disturbance_field(x, k, &mut p);
+        let nx = x.len();
+        let mut fields = self.fields.borrow_mut();
+        fields.resize(self.nd * nx, 0.0);
+        self.loop_.disturbance_fields(x, &mut fields);
+        for (k, p) in fields.chunks_exact(nx).enumerate() {
             let d = drive.bounds.get(k).copied().unwrap_or(0.0);
             let w = match drive.mode {
                 DisturbanceMode::Random => self.w[k],
                 DisturbanceMode::Worst => {
-                    let rate = self.loop_.certificate_rate(x, &p);
+                    let rate = self.loop_.certificate_rate(x, p);
                     if rate > 0.0 {
                         -d
                     } else if rate < 0.0 {
@@ -154,7 +161,7 @@ impl<'a> Drive<'a> {
                     }
                 }
             };
-            for (xd, pk) in xdot.iter_mut().zip(&p) {
+            for (xd, pk) in xdot.iter_mut().zip(p) {
                 *xd += w * pk;
             }
         }

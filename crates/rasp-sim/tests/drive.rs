@@ -48,7 +48,7 @@ impl ClosedLoop for Pushed {
     fn nd(&self) -> usize {
         1
     }
-    fn disturbance_field(&self, _x: &[f64], _k: usize, p: &mut [f64]) {
+    fn disturbance_fields(&self, _x: &[f64], p: &mut [f64]) {
         p[0] = 1.0;
     }
 }
