@@ -20,7 +20,25 @@ pub const DECISION_BUDGET: usize = 30_000;
 const BISECTIONS: usize = 10;
 
 /// Highest level tried, as a share of the largest value of `psi`.
-const TOP: f64 = 0.99;
+pub(crate) const TOP: f64 = 0.99;
+
+/// Narrows `[lo, hi]`, where `holds(hi)` and not `holds(lo)`, by `steps`
+/// bisections of a monotone predicate; the narrowed interval.
+pub(crate) fn bisect(
+    (mut lo, mut hi): (f64, f64),
+    steps: usize,
+    mut holds: impl FnMut(f64) -> Result<bool, BoundError>,
+) -> Result<(f64, f64), BoundError> {
+    for _ in 0..steps {
+        let mid = 0.5 * (lo + hi);
+        if holds(mid)? {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Ok((lo, hi))
+}
 
 /// A certified level and what is proven on it.
 #[derive(Clone, Debug)]
@@ -77,15 +95,7 @@ impl Problem {
         if first != Verdict::Holds {
             return self.missed(TOP * top, first, &lim, has_limits);
         }
-        let (mut lo, mut hi) = (0.0, TOP);
-        for _ in 0..BISECTIONS {
-            let mid = 0.5 * (lo + hi);
-            if holds(mid)? == Verdict::Holds {
-                hi = mid;
-            } else {
-                lo = mid;
-            }
-        }
+        let (lo, hi) = bisect((0.0, TOP), BISECTIONS, |t| Ok(holds(t)? == Verdict::Holds))?;
         let mut l = match self.level_at(&round_up(hi * top)) {
             Ok(l) => l,
             // Only empty levels hold: every nonempty one tried fails.

@@ -17,15 +17,12 @@ use rasp_poly::Q;
 use crate::branch::{SearchOptions, Work, split_dim};
 use crate::error::BoundError;
 use crate::interval::Interval;
-use crate::level::{Level, round_up};
+use crate::level::{Level, TOP, bisect, round_up};
 use crate::problem::Problem;
 use crate::region::Region;
 
 /// Bisection steps on the level when raising it for declared disturbances.
 const BISECTIONS: usize = 8;
-
-/// Highest level tried, as a share of the largest value of `psi`.
-const TOP: f64 = 0.99;
 
 /// A proven scale of a disturbance box beside the least one sampled.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -85,9 +82,15 @@ impl Problem {
             .hi
     }
 
-    /// Lower bound of the ratio over a box; `None` when the box misses
-    /// `S_c \ Xr`.
-    fn ratio_lower(&self, b: &[Interval], r: &Region, d: &[f64], w: &mut Work) -> Option<f64> {
+    /// Lower bound of the ratio over a box, `half_lambda` enclosing
+    /// `lambda / 2`; `None` when the box misses `S_c \ Xr`.
+    fn ratio_lower(
+        &self,
+        b: &[Interval],
+        r: &Region,
+        (d, half_lambda): (&[f64], Interval),
+        w: &mut Work,
+    ) -> Option<f64> {
         if !self.enclose(b, r, w) {
             return None;
         }
@@ -98,10 +101,7 @@ impl Problem {
         // 2 there: a floor the interval enclosure of the excess, loose on
         // high-degree laws, may not see.
         let psi = w.out[self.psi_at()].lo.max(r.level.lo);
-        let floor = Interval::from_q(&self.lambda)
-            .mul(Interval::point(psi))
-            .div(Interval::point(2.0))
-            .lo;
+        let floor = half_lambda.mul(Interval::point(psi)).lo;
         let excess = w.out[at].lo.max(floor);
         let felt = self.felt(&w.out[at + 1..at + 1 + self.nd], d);
         Some(if felt == 0.0 {
@@ -156,9 +156,10 @@ impl Problem {
         let mut heap = BinaryHeap::new();
         let mut best = f64::INFINITY;
         let mut boxes = start.len();
+        let half_lambda = Interval::from_q(&self.lambda).div(Interval::point(2.0));
         let mut offer =
             |p: &Problem, b: Vec<Interval>, heap: &mut BinaryHeap<Open>, best: &mut f64| {
-                let Some(lower) = p.ratio_lower(&b, r, d, &mut w) else {
+                let Some(lower) = p.ratio_lower(&b, r, (d, half_lambda), &mut w) else {
                     return;
                 };
                 let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
@@ -226,15 +227,7 @@ impl Problem {
         if from >= TOP || !holds_at(&round_up(TOP * top))? {
             return Ok(None);
         }
-        let (mut lo, mut hi) = (from, TOP);
-        for _ in 0..BISECTIONS {
-            let mid = 0.5 * (lo + hi);
-            if holds_at(&round_up(mid * top))? {
-                hi = mid;
-            } else {
-                lo = mid;
-            }
-        }
+        let (_, hi) = bisect((from, TOP), BISECTIONS, |t| holds_at(&round_up(t * top)))?;
         match self.level_at(&round_up(hi * top)) {
             Ok(mut l) => {
                 // S_c shrinks as c grows: bounds proven on the lower level
