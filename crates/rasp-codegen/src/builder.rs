@@ -26,6 +26,9 @@ pub struct Builder {
     precision: Precision,
     n_inputs: usize,
     insts: Vec<Inst>,
+    /// Latency depth of each instruction (see [`Builder::depth`]), kept as
+    /// they are pushed so sums can be ordered by it cheaply.
+    depths: Vec<usize>,
     memo: HashMap<Key, Reg>,
 }
 
@@ -42,6 +45,7 @@ impl Builder {
             precision,
             n_inputs,
             insts: Vec::new(),
+            depths: Vec::new(),
             memo: HashMap::new(),
         }
     }
@@ -57,7 +61,15 @@ impl Builder {
             return r;
         }
         let r = Reg(self.insts.len() as u32);
+        let own = latency(&inst);
+        let d = own
+            + inst
+                .operands()
+                .map(|a| self.depths[a.index()])
+                .max()
+                .unwrap_or(0);
         self.insts.push(inst);
+        self.depths.push(d);
         self.memo.insert(key, r);
         r
     }
@@ -213,17 +225,7 @@ impl Builder {
     /// counting a division as 4 and a function call as 20 (a `sin` costs
     /// tens of multiplications).
     pub fn depth(&self, r: Reg) -> usize {
-        let mut depth = vec![0usize; r.index() + 1];
-        for (k, inst) in self.insts[..=r.index()].iter().enumerate() {
-            let own = match inst {
-                Inst::Input(_) | Inst::Const(_) => 0,
-                Inst::Bin(BinOp::Div, ..) => 4,
-                Inst::Call(..) => 20,
-                _ => 1,
-            };
-            depth[k] = own + inst.operands().map(|a| depth[a.index()]).max().unwrap_or(0);
-        }
-        depth[r.index()]
+        self.depths[r.index()]
     }
 
     fn order_key(&self, r: Reg) -> (u8, u32) {
@@ -304,5 +306,16 @@ mod tests {
         prog.eval(&[3.0, 4.0], &mut out, &mut Vec::new())
             .expect("arity matches");
         assert_eq!(out, [12.0]);
+    }
+}
+
+/// Latency of one instruction in the units of [`Builder::depth`]: a
+/// division costs about four additions, a libm call about twenty.
+fn latency(inst: &Inst) -> usize {
+    match inst {
+        Inst::Input(_) | Inst::Const(_) => 0,
+        Inst::Bin(BinOp::Div, ..) => 4,
+        Inst::Call(..) => 20,
+        _ => 1,
     }
 }

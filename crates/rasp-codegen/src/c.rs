@@ -192,7 +192,7 @@ fn source(law: &LoweredLaw, id: &str) -> String {
     ));
     f.blank();
 
-    finiteness(&mut f, id, prec);
+    finiteness(&mut f, id, prec, law.nu() != 2);
     f.blank();
     f.block(
         format!("static int {id}_fail({fl} *u, int status)\n{{"),
@@ -228,9 +228,16 @@ fn source(law: &LoweredLaw, id: &str) -> String {
                 f.line(format!("{fl} b[{nu}];"));
                 f.line(format!("{fl} w[{nu}];"));
                 f.line("int i;");
-                f.block(format!("if (!{id}_all_finite(x, {id}_NX)) {{"), "}", |f| {
-                    f.line(format!("return {id}_fail(u, 2);"));
-                });
+                f.block(
+                    format!(
+                        "if ({}) {{",
+                        any_nonfinite(id, &state_entries(law.nx()), prec)
+                    ),
+                    "}",
+                    |f| {
+                        f.line(format!("return {id}_fail(u, 2);"));
+                    },
+                );
                 mark_used(f, p);
                 temps(f, &pl, prec);
                 f.line("/* decoupling matrix A(x), row-major */");
@@ -267,9 +274,13 @@ fn source(law: &LoweredLaw, id: &str) -> String {
                 if law.info().deployment.is_some() {
                     f.block("{", "}", |f| {
                         f.line(format!("const {fl} psi = {id}_certificate(x);"));
-                        f.block(format!("if (!{id}_all_finite(&psi, 1)) {{"), "}", |f| {
-                            f.line(format!("return {id}_fail(u, 2);"));
-                        });
+                        f.block(
+                            format!("if ({}) {{", any_nonfinite(id, &["psi".into()], prec)),
+                            "}",
+                            |f| {
+                                f.line(format!("return {id}_fail(u, 2);"));
+                            },
+                        );
                         f.block(format!("if (psi < {id}_LEVEL) {{"), "}", |f| {
                             f.line("return 3;");
                         });
@@ -287,9 +298,16 @@ fn source(law: &LoweredLaw, id: &str) -> String {
         format!("{fl} {id}_certificate(const {fl} *x)\n{{"),
         "}",
         |f| {
-            f.block(format!("if (!{id}_all_finite(x, {id}_NX)) {{"), "}", |f| {
-                f.line("return NAN;");
-            });
+            f.block(
+                format!(
+                    "if ({}) {{",
+                    any_nonfinite(id, &state_entries(law.nx()), prec)
+                ),
+                "}",
+                |f| {
+                    f.line("return NAN;");
+                },
+            );
             mark_used(f, p);
             temps(f, &pl, prec);
             f.line(format!("return {};", expr(&pl.outputs[0], prec)));
@@ -303,13 +321,20 @@ fn source(law: &LoweredLaw, id: &str) -> String {
         format!("void {id}_eta(const {fl} *x, {fl} *eta)\n{{"),
         "}",
         |f| {
-            f.block(format!("if (!{id}_all_finite(x, {id}_NX)) {{"), "}", |f| {
-                f.line("int i;");
-                f.block(format!("for (i = 0; i < {id}_NETA; ++i) {{"), "}", |f| {
-                    f.line("eta[i] = NAN;");
-                });
-                f.line("return;");
-            });
+            f.block(
+                format!(
+                    "if ({}) {{",
+                    any_nonfinite(id, &state_entries(law.nx()), prec)
+                ),
+                "}",
+                |f| {
+                    f.line("int i;");
+                    f.block(format!("for (i = 0; i < {id}_NETA; ++i) {{"), "}", |f| {
+                        f.line("eta[i] = NAN;");
+                    });
+                    f.line("return;");
+                },
+            );
             mark_used(f, p);
             temps(f, &pl, prec);
             for (k, (e, name)) in pl.outputs.iter().zip(&info.eta_names).enumerate() {
@@ -336,28 +361,34 @@ pub(crate) fn det_min_comment(law: &LoweredLaw) -> String {
     }
 }
 
-/// `NAME_nonfinite(v)` on the exponent bits and `NAME_all_finite(v, n)`.
-fn finiteness(f: &mut Formatter, id: &str, prec: Precision) {
+/// `NAME_tag(v)` on the exponent bits, and for the general solve
+/// (`arrays`) `NAME_all_finite(v, n)` on the tags.
+fn finiteness(f: &mut Formatter, id: &str, prec: Precision, arrays: bool) {
     let fl = prec.c_type();
     // -ffast-math lets a compiler assume there is no NaN or infinity and
-    // fold isfinite() to 1; the exponent bits cannot be assumed away.
-    f.line("/* Whether v is NaN or infinite: the exponent bits, not isfinite(), which -ffast-math folds away. */");
-    f.block(
-        format!("static int {id}_nonfinite({fl} v)\n{{"),
-        "}",
-        |f| match prec {
-            Precision::Double => {
-                f.line("union { double d; unsigned long long u; } bits;");
-                f.line("bits.d = v;");
-                f.line("return ((bits.u >> 52) & 0x7ffULL) == 0x7ffULL;");
-            }
-            Precision::Single => {
-                f.line("union { float d; unsigned int u; } bits;");
-                f.line("bits.d = v;");
-                f.line("return ((bits.u >> 23) & 0xffU) == 0xffU;");
-            }
-        },
-    );
+    // fold isfinite() to 1; the exponent bits cannot be assumed away. The
+    // tag turns the test into an or-able bit, so several values cost one
+    // and, one add and one or each, and one branch for them all.
+    let (bits, mask, unit, top) = match prec {
+        Precision::Double => (
+            "unsigned long long",
+            "0x7ff0000000000000ULL",
+            "0x0010000000000000ULL",
+            63,
+        ),
+        Precision::Single => ("unsigned int", "0x7f800000U", "0x00800000U", 31),
+    };
+    f.line(format!(
+        "/* The exponent field plus one unit of it: bit {top} is set exactly when v is NaN or infinite. */"
+    ));
+    f.block(format!("static {bits} {id}_tag({fl} v)\n{{"), "}", |f| {
+        f.line(format!("union {{ {fl} d; {bits} u; }} bits;"));
+        f.line("bits.d = v;");
+        f.line(format!("return (bits.u & {mask}) + {unit};"));
+    });
+    if !arrays {
+        return;
+    }
     f.blank();
     // One branch for the whole vector: early exits would put a branch per
     // entry on the path of every call, for a case that almost never happens.
@@ -366,13 +397,31 @@ fn finiteness(f: &mut Formatter, id: &str, prec: Precision) {
         format!("static int {id}_all_finite(const {fl} *v, int n)\n{{"),
         "}",
         |f| {
-            f.line("int i, bad = 0;");
+            f.line(format!("{bits} bad = 0;"));
+            f.line("int i;");
             f.block("for (i = 0; i < n; ++i) {", "}", |f| {
-                f.line(format!("bad |= {id}_nonfinite(v[i]);"));
+                f.line(format!("bad |= {id}_tag(v[i]);"));
             });
-            f.line("return !bad;");
+            f.line(format!("return !(bad >> {top});"));
         },
     );
+}
+
+/// The C condition "some value is NaN or infinite": the tags of `values`
+/// or-ed, one test. Straight-line, so the state's check costs no loop on
+/// the path of every call (measured on poly4: about a sixth of the call).
+fn any_nonfinite(id: &str, values: &[String], prec: Precision) -> String {
+    let top = match prec {
+        Precision::Double => 63,
+        Precision::Single => 31,
+    };
+    let tags: Vec<String> = values.iter().map(|v| format!("{id}_tag({v})")).collect();
+    format!("({}) >> {top}", tags.join(" | "))
+}
+
+/// The state's entries `x[0] .. x[nx-1]`.
+fn state_entries(nx: usize) -> Vec<String> {
+    (0..nx).map(|i| format!("x[{i}]")).collect()
 }
 
 /// The 2x2 control function: `A(x)` and the right-hand side as scalars
@@ -388,9 +437,16 @@ fn control2(f: &mut Formatter, law: &LoweredLaw, id: &str, p: &Program, pl: &Pla
             if deployed {
                 f.line("int status;");
             }
-            f.block(format!("if (!{id}_all_finite(x, {id}_NX)) {{"), "}", |f| {
-                f.line(format!("return {id}_fail(u, 2);"));
-            });
+            f.block(
+                format!(
+                    "if ({}) {{",
+                    any_nonfinite(id, &state_entries(law.nx()), prec)
+                ),
+                "}",
+                |f| {
+                    f.line(format!("return {id}_fail(u, 2);"));
+                },
+            );
             mark_used(f, p);
             temps(f, pl, prec);
             f.line("/* decoupling matrix A(x), row-major */");
@@ -410,9 +466,13 @@ fn control2(f: &mut Formatter, law: &LoweredLaw, id: &str, p: &Program, pl: &Pla
             f.block("if (status != 0) {", "}", |f| f.line("return status;"));
             f.block("{", "}", |f| {
                 f.line(format!("const {fl} psi = {id}_certificate(x);"));
-                f.block(format!("if ({id}_nonfinite(psi)) {{"), "}", |f| {
-                    f.line(format!("return {id}_fail(u, 2);"));
-                });
+                f.block(
+                    format!("if ({}) {{", any_nonfinite(id, &["psi".into()], prec)),
+                    "}",
+                    |f| {
+                        f.line(format!("return {id}_fail(u, 2);"));
+                    },
+                );
                 f.block(format!("if (psi < {id}_LEVEL) {{"), "}", |f| {
                     f.line("return 3;");
                 });
@@ -459,7 +519,7 @@ fn solve2(f: &mut Formatter, id: &str, prec: Precision) {
                 });
             }
             f.block(
-                format!("if ({id}_nonfinite(b0) | {id}_nonfinite(b1) | {id}_nonfinite(det)) {{"),
+                format!("if ({}) {{", any_nonfinite(id, &["b0".into(), "b1".into(), "det".into()], prec)),
                 "}",
                 |f| f.line(format!("return {id}_fail(u, 2);")),
             );
@@ -475,7 +535,7 @@ fn solve2(f: &mut Formatter, id: &str, prec: Precision) {
                 f.line(format!("const {fl} w0 = (a3 * b0 - a1 * b1) * inv;"));
                 f.line(format!("const {fl} w1 = (a0 * b1 - a2 * b0) * inv;"));
                 f.block(
-                    format!("if ({id}_nonfinite(w0) | {id}_nonfinite(w1)) {{"),
+                    format!("if ({}) {{", any_nonfinite(id, &["w0".into(), "w1".into()], prec)),
                     "}",
                     |f| f.line(format!("return {id}_fail(u, 2);")),
                 );

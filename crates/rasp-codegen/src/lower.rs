@@ -199,25 +199,33 @@ pub(crate) fn scaled(b: &mut Builder, c: &Q, t: Reg) -> Signed1 {
     Signed1 { negative, reg }
 }
 
-/// `sum ± items`, combined pairwise: error growth and dependency depth are
-/// both logarithmic in the number of terms instead of linear.
+/// `sum ± items`, always adding the two terms that are ready first (a
+/// Huffman tree on the latency depth): terms ready together are combined
+/// pairwise, so error growth and depth stay logarithmic in the number of
+/// terms, and a term that is ready late (behind a `sin` or a long product)
+/// enters only the last addition instead of waiting in a balanced tree.
 pub(crate) fn signed_sum(b: &mut Builder, items: &[Signed1]) -> Reg {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
     if items.is_empty() {
         return b.constant(0.0);
     }
-    let mut level: Vec<Signed1> = items.to_vec();
-    while level.len() > 1 {
-        let mut next = Vec::with_capacity(level.len().div_ceil(2));
-        for pair in level.chunks(2) {
-            next.push(match *pair {
-                [x, y] => combine(b, x, y),
-                [x] => x,
-                _ => continue,
-            });
-        }
-        level = next;
+    // Ordered by (depth, position): ties combine in the order written, so
+    // the result does not depend on the heap's internals.
+    let mut heap: BinaryHeap<Reverse<(usize, usize)>> = BinaryHeap::new();
+    let mut slots: Vec<Signed1> = items.to_vec();
+    for (k, it) in items.iter().enumerate() {
+        heap.push(Reverse((b.depth(it.reg), k)));
     }
-    let s = level[0];
+    while heap.len() > 1 {
+        let (Some(Reverse((_, i))), Some(Reverse((_, j)))) = (heap.pop(), heap.pop()) else {
+            break;
+        };
+        let c = combine(b, slots[i], slots[j]);
+        slots.push(c);
+        heap.push(Reverse((b.depth(c.reg), slots.len() - 1)));
+    }
+    let s = heap.pop().map_or(slots[0], |Reverse((_, k))| slots[k]);
     if s.negative { b.neg(s.reg) } else { s.reg }
 }
 

@@ -18,12 +18,14 @@ use crate::program::Reg;
 
 /// How polynomials in eta are lowered.
 ///
-/// Measured on the examples (`examples/law_table.rs`): the generated C and
-/// Rust run equally fast either way within the noise of the measurement
-/// (the eta, `A(x)` and `alpha(x)` code around the polynomials gives the
-/// processor enough independent work to hide Horner's dependency chains),
-/// while Horner usually needs fewer instructions. So the default picks
-/// whichever is smaller, per program.
+/// Measured against CasADi on the same law (`scripts/casadi_bench.py`,
+/// alternating in one process, both `gcc -O2`, one core): the law is
+/// bound by the latency of its longest chain, not by its operation count
+/// (CasADi's code does two to three times the floating-point work, packed
+/// in pairs, and is still slower). Estrin shortens the chains: dubins-guided
+/// went from 0.72 to 0.67 of CasADi's time with Horner, poly4 and
+/// arm2-searched stayed the same (0.65), for 2% more operations. So
+/// Estrin is the default.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum PolyStrategy {
     /// Multivariate Horner, variables in order, one polynomial at a time.
@@ -34,9 +36,9 @@ pub enum PolyStrategy {
     /// powers of each variable are combined as `lo(x) + x^h hi(x)` with
     /// shared `x^2, x^4, ...`, so the dependency chains grow with the log
     /// of the degree instead of the degree.
-    Estrin,
-    /// Whichever of the two gives fewer instructions for the program.
     #[default]
+    Estrin,
+    /// Whichever of Horner and the table gives fewer instructions.
     Fewest,
 }
 

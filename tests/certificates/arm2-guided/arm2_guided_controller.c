@@ -11,22 +11,12 @@
 /* Absolute threshold on |det A(x)| (the default; no proven clearance). */
 #define arm2_guided_DET_MIN 1e-12
 
-/* Whether v is NaN or infinite: the exponent bits, not isfinite(), which -ffast-math folds away. */
-static int arm2_guided_nonfinite(double v)
+/* The exponent field plus one unit of it: bit 63 is set exactly when v is NaN or infinite. */
+static unsigned long long arm2_guided_tag(double v)
 {
     union { double d; unsigned long long u; } bits;
     bits.d = v;
-    return ((bits.u >> 52) & 0x7ffULL) == 0x7ffULL;
-}
-
-/* Whether every v[i] is finite, tested all at once. */
-static int arm2_guided_all_finite(const double *v, int n)
-{
-    int i, bad = 0;
-    for (i = 0; i < n; ++i) {
-        bad |= arm2_guided_nonfinite(v[i]);
-    }
-    return !bad;
+    return (bits.u & 0x7ff0000000000000ULL) + 0x0010000000000000ULL;
 }
 
 static int arm2_guided_fail(double *u, int status)
@@ -61,7 +51,7 @@ static int arm2_guided_solve(double a0, double a1, double a2, double a3, double 
     if (e3 > scale) {
         scale = e3;
     }
-    if (arm2_guided_nonfinite(b0) | arm2_guided_nonfinite(b1) | arm2_guided_nonfinite(det)) {
+    if ((arm2_guided_tag(b0) | arm2_guided_tag(b1) | arm2_guided_tag(det)) >> 63) {
         return arm2_guided_fail(u, 2);
     }
     if ((fabs(det) <= arm2_guided_PIVOT_TOL * scale * scale) | (fabs(det) <= arm2_guided_DET_MIN)) {
@@ -71,7 +61,7 @@ static int arm2_guided_solve(double a0, double a1, double a2, double a3, double 
         const double inv = 1.0 / det;
         const double w0 = (a3 * b0 - a1 * b1) * inv;
         const double w1 = (a0 * b1 - a2 * b0) * inv;
-        if (arm2_guided_nonfinite(w0) | arm2_guided_nonfinite(w1)) {
+        if ((arm2_guided_tag(w0) | arm2_guided_tag(w1)) >> 63) {
             return arm2_guided_fail(u, 2);
         }
         u[0] = w0;
@@ -82,7 +72,7 @@ static int arm2_guided_solve(double a0, double a1, double a2, double a3, double 
 
 int arm2_guided_control(const double *x, double *u)
 {
-    if (!arm2_guided_all_finite(x, arm2_guided_NX)) {
+    if ((arm2_guided_tag(x[0]) | arm2_guided_tag(x[1]) | arm2_guided_tag(x[2]) | arm2_guided_tag(x[3])) >> 63) {
         return arm2_guided_fail(u, 2);
     }
     const double t0 = cos(x[0]);
@@ -100,53 +90,56 @@ int arm2_guided_control(const double *x, double *u)
     const double t12 = x[2] * t11;
     const double t13 = t2 * x[3];
     const double t14 = 4.0 * t12 + 4.0 * t13;
-    const double t15 = t3 * (0.1322092561983471 - 0.12119151515151515 * t10 - 0.0991596694214876 * t3);
-    const double t16 = t3 * (0.030274545454545453 + 0.22216444444444444 * t10 + 0.060595757575757574 * t3);
-    const double t17 = t3 * (0.03305231404958678 - 0.030297878787878787 * t10 - 0.016526611570247932 * t3);
-    const double t18 = 1283.6894678512397 + t10 * (1.1436790909090908 + t10 * (0.06245777777777778 + 319.89823472222224 * t10));
-    const double t19 = t3 * (t17 - (640.3552476033058 + t10 * (0.015137272727272727 + 0.05554111111111111 * t10)));
-    const double t20 = t14 * (2.2873581818181816 + t10 * (0.24983111111111111 - 0.6105916666666666 * t10) - t16);
-    const double t21 = t9 * (t15 - (1.2104952066115702 + t10 * (0.030274545454545453 + 0.11108222222222222 * t10)));
-    const double t22 = t3 * (0.025317205108940647 - 0.049097520661157024 * t10 - 0.004172862509391435 * t3);
-    const double t23 = t3 * (0.13048380165289256 - 0.03372606060606061 * t10 - 0.024548760330578512 * t3);
-    const double t24 = t3 * (0.006329301277235162 - 0.012274380165289256 * t10 - 0.0006954770848985724 * t3);
-    const double t25 = t10 * (134927.90351378787 - t10 * (24000.043301111113 + 480.0 * (t10 * t10)));
-    const double t26 = t3 * (t10 * (0.06524190082644628 + 959.9915684848485 * t10) - 0.016915401953418483 + t24);
-    const double t27 = t14 * (t23 - (0.9173997520661157 + t10 * (0.3859448484848485 + 0.2598066666666667 * t10)));
-    const double t28 = t9 * (t10 * (0.13048380165289256 - 0.016863030303030303 * t10) - 0.033830803906836966 + t22);
-    const double t29 = 164617.09965720135 + t10 * (t25 - 259920.20869987604) + t26 + t27 - t28;
-    const double t30 = cos(x[1]);
-    const double t31 = 0.5025 + t30;
-    const double t32 = 1.0 / (1.5025 + (t30 - 0.9950248756218906 * (t31 * t31)));
-    const double t33 = t31 * t32;
-    const double t34 = 1.5025 + t30;
-    const double t35 = t32 * t34;
-    const double t36 = sin(x[1]);
-    const double t37 = 0.13591573224600748 * ((x[2] + x[3]) * (x[3] * t36));
-    const double t38 = 0.13591573224600748 * (t36 * (x[2] * x[3])) + t37;
-    const double t39 = t0 + 0.3333333333333333 * t2 - t38;
-    const double t40 = t2 + 0.4077471967380224 * (t36 * (x[2] * x[2]));
-    const double t41 = t32 * t39 - 0.6633499170812603 * (t33 * t40);
-    const double t42 = t33 * t39 - 0.6666666666666666 * (t35 * t40);
-    const double t43 = 4.0 * (x[3] * (t13 + t2 * x[2]));
-    const double t44 = 14.715 * (t6 * t41) - 29.28358208955224 * (t5 * t42);
-    const double t45 = t44 - (4.0 * (x[2] * (t12 + t13)) + t43);
-    const double t46 = 4.0 * (x[3] * (t8 + x[2] * t5));
-    const double t47 = 29.28358208955224 * (t2 * t42) - 14.715 * (t11 * t41);
+    const double t15 = t10 * t10;
+    const double t16 = 1283.6894678512397 + 1.1436790909090908 * t10 + (0.06245777777777778 + 319.89823472222224 * t10) * t15;
+    const double t17 = t16 - t3 * (640.3552476033058 + 0.015137272727272727 * t10 + 0.05554111111111111 * t15);
+    const double t18 = t3 * t3;
+    const double t19 = t17 + (0.03305231404958678 - 0.030297878787878787 * t10 - 0.016526611570247932 * t3) * t18;
+    const double t20 = 2.2873581818181816 + 0.24983111111111111 * t10 - 0.6105916666666666 * t15;
+    const double t21 = t20 - t3 * (0.030274545454545453 + 0.22216444444444444 * t10) - 0.060595757575757574 * t18;
+    const double t22 = 1.2104952066115702 + 0.030274545454545453 * t10 + 0.11108222222222222 * t15;
+    const double t23 = t3 * (0.1322092561983471 - 0.12119151515151515 * t10) - t22 - 0.0991596694214876 * t18;
+    const double t24 = 164617.09965720135 - 259920.20869987604 * t10 + t15 * (134927.90351378787 - 24000.043301111113 * t10);
+    const double t25 = t3 * (0.06524190082644628 * t10 - 0.016915401953418483 + 959.9915684848485 * t15);
+    const double t26 = t18 * (0.006329301277235162 - 0.012274380165289256 * t10 - 0.0006954770848985724 * t3);
+    const double t27 = t24 - 480.0 * t10 * (t15 * t15) + t25 + t26;
+    const double t28 = 0.9173997520661157 + 0.3859448484848485 * t10 + 0.2598066666666667 * t15;
+    const double t29 = t3 * (0.13048380165289256 - 0.03372606060606061 * t10) - t28 - 0.024548760330578512 * t18;
+    const double t30 = 0.13048380165289256 * t10 - 0.033830803906836966 - 0.016863030303030303 * t15;
+    const double t31 = t30 + t3 * (0.025317205108940647 - 0.049097520661157024 * t10) - 0.004172862509391435 * t18;
+    const double t32 = cos(x[1]);
+    const double t33 = 0.5025 + t32;
+    const double t34 = 1.5025 + t32;
+    const double t35 = 1.0 / (t34 - 0.9950248756218906 * (t33 * t33));
+    const double t36 = t33 * t35;
+    const double t37 = t34 * t35;
+    const double t38 = sin(x[1]);
+    const double t39 = 0.13591573224600748 * ((x[2] + x[3]) * (x[3] * t38));
+    const double t40 = 0.13591573224600748 * (t38 * (x[2] * x[3])) + t39;
+    const double t41 = t0 + 0.3333333333333333 * t2 - t40;
+    const double t42 = t2 + 0.4077471967380224 * (t38 * (x[2] * x[2]));
+    const double t43 = t35 * t41 - 0.6633499170812603 * (t36 * t42);
+    const double t44 = t36 * t41 - 0.6666666666666666 * (t37 * t42);
+    const double t45 = 4.0 * (x[3] * (t13 + t2 * x[2]));
+    const double t46 = 4.0 * (x[2] * (t12 + t13)) + t45;
+    const double t47 = 14.715 * (t6 * t43) - t46 - 29.28358208955224 * (t5 * t44);
+    const double t48 = 4.0 * (x[3] * (t8 + x[2] * t5));
+    const double t49 = 4.0 * (x[2] * (t7 + t8)) + t48;
+    const double t50 = 29.28358208955224 * (t2 * t44) - (14.715 * (t11 * t43) + t49);
     /* decoupling matrix A(x), row-major */
-    const double a0 = 0.4975124378109453 * (t5 * t33) - 0.25 * (t6 * t32);
-    const double a1 = 0.4975124378109453 * (t6 * t33) - 0.9950248756218906 * (t5 * t35);
-    const double a2 = 0.25 * (t11 * t32) - 0.4975124378109453 * (t32 * (t2 * t31));
-    const double a3 = 0.9950248756218906 * (t32 * (t2 * t34)) - 0.4975124378109453 * (t11 * t33);
+    const double a0 = 0.4975124378109453 * (t5 * t36) - 0.25 * (t6 * t35);
+    const double a1 = 0.4975124378109453 * (t6 * t36) - 0.9950248756218906 * (t5 * t37);
+    const double a2 = 0.25 * (t11 * t35) - 0.4975124378109453 * (t35 * (t2 * t33));
+    const double a3 = 0.9950248756218906 * (t35 * (t2 * t34)) - 0.4975124378109453 * (t11 * t36);
     /* v(eta(x)) - alpha(x) */
-    const double b0 = t18 + t19 + t20 - t21 - t45;
-    const double b1 = t29 - (t47 - (4.0 * (x[2] * (t7 + t8)) + t46));
+    const double b0 = t19 + t14 * t21 - t9 * t23 - t47;
+    const double b1 = t27 + t14 * t29 - t9 * t31 - t50;
     return arm2_guided_solve(a0, a1, a2, a3, b0, b1, u);
 }
 
 double arm2_guided_certificate(const double *x)
 {
-    if (!arm2_guided_all_finite(x, arm2_guided_NX)) {
+    if ((arm2_guided_tag(x[0]) | arm2_guided_tag(x[1]) | arm2_guided_tag(x[2]) | arm2_guided_tag(x[3])) >> 63) {
         return NAN;
     }
     const double t0 = cos(x[0]);
@@ -158,28 +151,32 @@ double arm2_guided_certificate(const double *x)
     const double t6 = 4.0 * (x[2] * (t4 + t5)) + 4.0 * (x[3] * t5);
     const double t7 = 4.0 * t4 + 4.0 * t5;
     const double t8 = 4.0 * (x[2] * (t0 + t2)) + 4.0 * (t2 * x[3]);
-    const double t9 = t3 * (0.0033052314049586778 - 0.0030297878787878788 * t7 - 0.0016526611570247935 * t3);
-    const double t10 = 0.36894678512396695 + t7 * (0.11436790909090909 + t7 * (0.006245777777777778 - 0.010176527777777777 * t7));
-    const double t11 = t3 * (t9 - (0.03552476033057851 + t7 * (0.0015137272727272727 + 0.005554111111111111 * t7)));
-    const double t12 = t3 * (0.0006329301277235162 - 0.0012274380165289255 * t7 - 6.954770848985725e-5 * t3);
-    const double t13 = 0.10996572013523666 - t7 * (0.020869987603305787 + t7 * (0.009648621212121213 + 0.004330111111111111 * t7));
-    const double t14 = t3 * (t7 * (0.006524190082644628 - 0.0008431515151515152 * t7) - 0.0016915401953418482 + t12);
-    const double t15 = t3 * (0.0001101289279594211 - 0.00010185156485320385 * t7 - 2.7361257836947188e-5 * t3);
-    const double t16 = 0.014717601297630823 + t7 * (0.0015745010924009164 + t7 * (0.0006392831938480219 - 0.0006996439244455575 * t7));
-    const double t17 = t3 * (t7 * (0.00017486193503883863 - 0.00029161624576713794 * t7) - 0.0012898122369763897 + t15);
-    const double t18 = 0.016905291463305702 + t7 * (0.0017038829339639824 + t7 * (0.0008110041118739739 - 0.001038543817177329 * t7));
-    const double t19 = 0.0531345903899657 + t7 * (16.00642352177309 + t7 * (0.0007880094897586981 - 0.0012034501149438832 * t7));
-    const double t20 = t3 * (t7 * t18 - 16.03842980141259 + t3 * (t16 + t17));
-    const double t21 = 2248.866301556875 + t7 * (t7 * (0.00043561458263748597 - 4.001223115798465 * t7) - 299.97985107954264);
-    const double t22 = t7 * (8230.001986216712 + t7 * (t7 * t21 - 6498.16002259116)) - 3966.1121418985817;
-    const double t23 = t3 * (64.2658551510397 + t7 * (0.07737275374293341 + t7 * t19) + t20);
-    const double t24 = t22 + t23 + t8 * (t13 + t14 - 0.025 * t8);
-    return t24 - t6 * (t10 + t11 + 0.025 * t6);
+    const double t9 = t7 * t7;
+    const double t10 = 8230.001986216712 * t7 - 3966.1121418985817 + (2248.866301556875 * t7 - 6498.16002259116) * t9;
+    const double t11 = t9 * t9;
+    const double t12 = t10 + (0.00043561458263748597 * t7 - 299.97985107954264 - 4.001223115798465 * t9) * t11;
+    const double t13 = 64.2658551510397 + 0.07737275374293341 * t7 + t9 * (0.0531345903899657 + 16.00642352177309 * t7);
+    const double t14 = 0.016905291463305702 * t7 - 16.03842980141259 + t9 * (0.0017038829339639824 + 0.0008110041118739739 * t7);
+    const double t15 = 0.014717601297630823 + 0.0015745010924009164 * t7 + t9 * (0.0006392831938480219 - 0.0006996439244455575 * t7);
+    const double t16 = 0.00017486193503883863 * t7 - 0.0012898122369763897 - 0.00029161624576713794 * t9;
+    const double t17 = t12 + t3 * (t13 + t11 * (0.0007880094897586981 - 0.0012034501149438832 * t7));
+    const double t18 = t3 * t3;
+    const double t19 = t17 + (t14 - 0.001038543817177329 * t11 + t3 * t15) * t18;
+    const double t20 = t16 + t3 * (0.0001101289279594211 - 0.00010185156485320385 * t7) - 2.7361257836947188e-5 * t18;
+    const double t21 = 0.10996572013523666 - 0.020869987603305787 * t7 - t9 * (0.009648621212121213 + 0.004330111111111111 * t7);
+    const double t22 = t21 + t3 * (0.006524190082644628 * t7 - 0.0016915401953418482 - 0.0008431515151515152 * t9);
+    const double t23 = t22 + t18 * (0.0006329301277235162 - 0.0012274380165289255 * t7 - 6.954770848985725e-5 * t3);
+    const double t24 = t19 + t20 * (t18 * t18) + t8 * t23;
+    const double t25 = 0.36894678512396695 + 0.11436790909090909 * t7 + t9 * (0.006245777777777778 - 0.010176527777777777 * t7);
+    const double t26 = t25 - t3 * (0.03552476033057851 + 0.0015137272727272727 * t7 + 0.005554111111111111 * t9);
+    const double t27 = t26 + t18 * (0.0033052314049586778 - 0.0030297878787878788 * t7 - 0.0016526611570247935 * t3);
+    const double t28 = t24 - 0.025 * (t8 * t8) - t6 * t27;
+    return t28 - 0.025 * (t6 * t6);
 }
 
 void arm2_guided_eta(const double *x, double *eta)
 {
-    if (!arm2_guided_all_finite(x, arm2_guided_NX)) {
+    if ((arm2_guided_tag(x[0]) | arm2_guided_tag(x[1]) | arm2_guided_tag(x[2]) | arm2_guided_tag(x[3])) >> 63) {
         int i;
         for (i = 0; i < arm2_guided_NETA; ++i) {
             eta[i] = NAN;

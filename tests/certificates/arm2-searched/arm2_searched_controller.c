@@ -11,22 +11,12 @@
 /* Absolute threshold on |det A(x)| (the default; no proven clearance). */
 #define arm2_searched_DET_MIN 1e-12
 
-/* Whether v is NaN or infinite: the exponent bits, not isfinite(), which -ffast-math folds away. */
-static int arm2_searched_nonfinite(double v)
+/* The exponent field plus one unit of it: bit 63 is set exactly when v is NaN or infinite. */
+static unsigned long long arm2_searched_tag(double v)
 {
     union { double d; unsigned long long u; } bits;
     bits.d = v;
-    return ((bits.u >> 52) & 0x7ffULL) == 0x7ffULL;
-}
-
-/* Whether every v[i] is finite, tested all at once. */
-static int arm2_searched_all_finite(const double *v, int n)
-{
-    int i, bad = 0;
-    for (i = 0; i < n; ++i) {
-        bad |= arm2_searched_nonfinite(v[i]);
-    }
-    return !bad;
+    return (bits.u & 0x7ff0000000000000ULL) + 0x0010000000000000ULL;
 }
 
 static int arm2_searched_fail(double *u, int status)
@@ -61,7 +51,7 @@ static int arm2_searched_solve(double a0, double a1, double a2, double a3, doubl
     if (e3 > scale) {
         scale = e3;
     }
-    if (arm2_searched_nonfinite(b0) | arm2_searched_nonfinite(b1) | arm2_searched_nonfinite(det)) {
+    if ((arm2_searched_tag(b0) | arm2_searched_tag(b1) | arm2_searched_tag(det)) >> 63) {
         return arm2_searched_fail(u, 2);
     }
     if ((fabs(det) <= arm2_searched_PIVOT_TOL * scale * scale) | (fabs(det) <= arm2_searched_DET_MIN)) {
@@ -71,7 +61,7 @@ static int arm2_searched_solve(double a0, double a1, double a2, double a3, doubl
         const double inv = 1.0 / det;
         const double w0 = (a3 * b0 - a1 * b1) * inv;
         const double w1 = (a0 * b1 - a2 * b0) * inv;
-        if (arm2_searched_nonfinite(w0) | arm2_searched_nonfinite(w1)) {
+        if ((arm2_searched_tag(w0) | arm2_searched_tag(w1)) >> 63) {
             return arm2_searched_fail(u, 2);
         }
         u[0] = w0;
@@ -82,7 +72,7 @@ static int arm2_searched_solve(double a0, double a1, double a2, double a3, doubl
 
 int arm2_searched_control(const double *x, double *u)
 {
-    if (!arm2_searched_all_finite(x, arm2_searched_NX)) {
+    if ((arm2_searched_tag(x[0]) | arm2_searched_tag(x[1]) | arm2_searched_tag(x[2]) | arm2_searched_tag(x[3])) >> 63) {
         return arm2_searched_fail(u, 2);
     }
     const double t0 = cos(x[0]);
@@ -100,62 +90,65 @@ int arm2_searched_control(const double *x, double *u)
     const double t12 = x[2] * t11;
     const double t13 = t2 * x[3];
     const double t14 = 4.0 * t12 + 4.0 * t13;
-    const double t15 = t3 * (0.5693745454545455 - 0.12090060606060606 * t10 - 0.04117090909090909 * t3);
-    const double t16 = t3 * (0.6355048484848485 - 0.22209777777777778 * t10 - 0.06045030303030303 * t3);
-    const double t17 = t3 * (0.337 + 0.072 * t10 - 0.0288 * t3);
-    const double t18 = 0.4614 * t10;
-    const double t19 = t3 * (t17 - (2.0044618181818183 + t10 * (0.4976 + 0.0728 * t10)));
-    const double t20 = 5.901143636363637 + t10 * (2.9883748484848485 + t10 * (t18 - 0.1914)) + t19;
-    const double t21 = 7.343047575757576 + t10 * (0.17992444444444444 + t10 * (1.312 + 1.1276 * t10));
-    const double t22 = 3.023951388888889 + t10 * (321.4602349074074 + t10 * (2.0936 + 0.7556 * t10));
-    const double t23 = t3 * (t3 * t20 - (650.4002040909091 + t10 * t21));
-    const double t24 = t14 * (t10 * (1.7774055555555555 + 0.6098094444444444 * t10) - 1.0128927272727273 + t16);
-    const double t25 = 1287.2009759090909 + t10 * (7.342353636363637 + t10 * t22) + t23 + t24;
-    const double t26 = t9 * (t10 * (0.6355048484848485 - 0.11104888888888889 * t10) - 2.666008181818182 + t15);
-    const double t27 = t3 * (0.16865652892561983 - 0.06582809917355371 * t10 - 0.0012257851239669422 * t3);
-    const double t28 = t3 * (0.13477933884297522 + 0.013179393939393939 * t10 - 0.03291404958677686 * t3);
-    const double t29 = t3 * (0.0144 * t3 - (0.1244 + 0.0364 * t10));
-    const double t30 = 3.788235867768595 + t10 * (0.14085702479338844 + t10 * (1.968 + 2.2552 * t10));
-    const double t31 = t3 * (1.005995702479339 + t10 * (t18 - 0.1276) + t29) - t30;
-    const double t32 = 5.226589669421488 + t10 * (964.0790948484848 + t10 * (8.3744 + 3.778 * t10));
-    const double t33 = 1882.214672121212 + t10 * (9.17309611111111 + t10 * (6.419 + 482.3964 * t10));
-    const double t34 = t3 * (7.9142208264462806 + t10 * t32 + t3 * t31);
-    const double t35 = t14 * (t28 - (1.2251855371900826 + t10 * (0.6994884848484848 + 0.33297666666666664 * t10)));
-    const double t36 = t34 - (4.170000743801653 + t10 * (9.07539276859504 + t10 * t33)) + t35;
-    const double t37 = t9 * (0.13084165289256197 + t10 * (0.13477933884297522 + 0.006589696969696969 * t10) + t27);
-    const double t38 = cos(x[1]);
-    const double t39 = 0.5025 + t38;
-    const double t40 = 1.0 / (1.5025 + (t38 - 0.9950248756218906 * (t39 * t39)));
-    const double t41 = t39 * t40;
-    const double t42 = 1.5025 + t38;
-    const double t43 = t40 * t42;
-    const double t44 = sin(x[1]);
-    const double t45 = 0.13591573224600748 * ((x[2] + x[3]) * (x[3] * t44));
-    const double t46 = 0.13591573224600748 * (t44 * (x[2] * x[3])) + t45;
-    const double t47 = t0 + 0.3333333333333333 * t2 - t46;
-    const double t48 = t2 + 0.4077471967380224 * (t44 * (x[2] * x[2]));
-    const double t49 = t40 * t47 - 0.6633499170812603 * (t41 * t48);
-    const double t50 = t41 * t47 - 0.6666666666666666 * (t43 * t48);
-    const double t51 = 4.0 * (x[3] * (t13 + t2 * x[2]));
-    const double t52 = 14.715 * (t6 * t49) - 29.28358208955224 * (t5 * t50);
-    const double t53 = t52 - (4.0 * (x[2] * (t12 + t13)) + t51);
-    const double t54 = 4.0 * (x[3] * (t8 + x[2] * t5));
-    const double t55 = 29.28358208955224 * (t2 * t50) - 14.715 * (t11 * t49);
-    const double t56 = t55 - (4.0 * (x[2] * (t7 + t8)) + t54);
+    const double t15 = t10 * t10;
+    const double t16 = 1287.2009759090909 + 7.342353636363637 * t10 + (3.023951388888889 + 321.4602349074074 * t10) * t15;
+    const double t17 = t15 * t15;
+    const double t18 = t16 + (2.0936 + 0.7556 * t10) * t17;
+    const double t19 = 650.4002040909091 + 7.343047575757576 * t10 + t15 * (0.17992444444444444 + 1.312 * t10);
+    const double t20 = 5.901143636363637 + 2.9883748484848485 * t10 + t15 * (0.4614 * t10 - 0.1914);
+    const double t21 = t20 - t3 * (2.0044618181818183 + 0.4976 * t10 + 0.0728 * t15);
+    const double t22 = t3 * t3;
+    const double t23 = t18 - t3 * (t19 + 1.1276 * t17) + t21 * t22;
+    const double t24 = t22 * t22;
+    const double t25 = t23 + (0.337 + 0.072 * t10 - 0.0288 * t3) * t24;
+    const double t26 = 1.7774055555555555 * t10 - 1.0128927272727273 + 0.6098094444444444 * t15;
+    const double t27 = t26 + t3 * (0.6355048484848485 - 0.22209777777777778 * t10) - 0.06045030303030303 * t22;
+    const double t28 = 0.6355048484848485 * t10 - 2.666008181818182 - 0.11104888888888889 * t15;
+    const double t29 = t28 + t3 * (0.5693745454545455 - 0.12090060606060606 * t10) - 0.04117090909090909 * t22;
+    const double t30 = 4.170000743801653 + 9.07539276859504 * t10 + t15 * (1882.214672121212 + 9.17309611111111 * t10);
+    const double t31 = t30 + t17 * (6.419 + 482.3964 * t10);
+    const double t32 = 7.9142208264462806 + 5.226589669421488 * t10 + t15 * (964.0790948484848 + 8.3744 * t10);
+    const double t33 = 3.788235867768595 + 0.14085702479338844 * t10 + t15 * (1.968 + 2.2552 * t10);
+    const double t34 = t3 * (1.005995702479339 - 0.1276 * t10 + 0.4614 * t15) - t33;
+    const double t35 = t3 * (t32 + 3.778 * t17) - t31 + t22 * t34;
+    const double t36 = t35 + t24 * (0.0144 * t3 - (0.1244 + 0.0364 * t10));
+    const double t37 = 1.2251855371900826 + 0.6994884848484848 * t10 + 0.33297666666666664 * t15;
+    const double t38 = t3 * (0.13477933884297522 + 0.013179393939393939 * t10) - t37 - 0.03291404958677686 * t22;
+    const double t39 = 0.13084165289256197 + 0.13477933884297522 * t10 + 0.006589696969696969 * t15;
+    const double t40 = t39 + t3 * (0.16865652892561983 - 0.06582809917355371 * t10) - 0.0012257851239669422 * t22;
+    const double t41 = cos(x[1]);
+    const double t42 = 0.5025 + t41;
+    const double t43 = 1.5025 + t41;
+    const double t44 = 1.0 / (t43 - 0.9950248756218906 * (t42 * t42));
+    const double t45 = t42 * t44;
+    const double t46 = t43 * t44;
+    const double t47 = sin(x[1]);
+    const double t48 = 0.13591573224600748 * ((x[2] + x[3]) * (x[3] * t47));
+    const double t49 = 0.13591573224600748 * (t47 * (x[2] * x[3])) + t48;
+    const double t50 = t0 + 0.3333333333333333 * t2 - t49;
+    const double t51 = t2 + 0.4077471967380224 * (t47 * (x[2] * x[2]));
+    const double t52 = t44 * t50 - 0.6633499170812603 * (t45 * t51);
+    const double t53 = t45 * t50 - 0.6666666666666666 * (t46 * t51);
+    const double t54 = 4.0 * (x[3] * (t13 + t2 * x[2]));
+    const double t55 = 4.0 * (x[2] * (t12 + t13)) + t54;
+    const double t56 = 14.715 * (t6 * t52) - t55 - 29.28358208955224 * (t5 * t53);
+    const double t57 = 4.0 * (x[3] * (t8 + x[2] * t5));
+    const double t58 = 4.0 * (x[2] * (t7 + t8)) + t57;
+    const double t59 = 29.28358208955224 * (t2 * t53) - (14.715 * (t11 * t52) + t58);
     /* decoupling matrix A(x), row-major */
-    const double a0 = 0.4975124378109453 * (t5 * t41) - 0.25 * (t6 * t40);
-    const double a1 = 0.4975124378109453 * (t6 * t41) - 0.9950248756218906 * (t5 * t43);
-    const double a2 = 0.25 * (t11 * t40) - 0.4975124378109453 * (t40 * (t2 * t39));
-    const double a3 = 0.9950248756218906 * (t40 * (t2 * t42)) - 0.4975124378109453 * (t11 * t41);
+    const double a0 = 0.4975124378109453 * (t5 * t45) - 0.25 * (t6 * t44);
+    const double a1 = 0.4975124378109453 * (t6 * t45) - 0.9950248756218906 * (t5 * t46);
+    const double a2 = 0.25 * (t11 * t44) - 0.4975124378109453 * (t44 * (t2 * t42));
+    const double a3 = 0.9950248756218906 * (t44 * (t2 * t43)) - 0.4975124378109453 * (t11 * t45);
     /* v(eta(x)) - alpha(x) */
-    const double b0 = t25 - t26 - t53;
-    const double b1 = t36 - t37 - t56;
+    const double b0 = t25 + t14 * t27 - t9 * t29 - t56;
+    const double b1 = t36 + t14 * t38 - t9 * t40 - t59;
     return arm2_searched_solve(a0, a1, a2, a3, b0, b1, u);
 }
 
 double arm2_searched_certificate(const double *x)
 {
-    if (!arm2_searched_all_finite(x, arm2_searched_NX)) {
+    if ((arm2_searched_tag(x[0]) | arm2_searched_tag(x[1]) | arm2_searched_tag(x[2]) | arm2_searched_tag(x[3])) >> 63) {
         return NAN;
     }
     const double t0 = cos(x[0]);
@@ -167,28 +160,32 @@ double arm2_searched_certificate(const double *x)
     const double t6 = 4.0 * (x[2] * (t4 + t5)) + 4.0 * (x[3] * t5);
     const double t7 = 4.0 * t4 + 4.0 * t5;
     const double t8 = 4.0 * (x[2] * (t0 + t2)) + 4.0 * (t2 * x[3]);
-    const double t9 = t3 * (0.014234363636363637 - 0.0030225151515151515 * t7 - 0.0006861818181818182 * t3);
-    const double t10 = 0.1660775909090909 + t7 * (t7 * (0.04443513888888889 + 0.01016349074074074 * t7) - 0.050644636363636364);
-    const double t11 = t3 * (t7 * (0.03177524242424242 - 0.005552444444444444 * t7) - 0.10830040909090909 + t9);
-    const double t12 = t3 * (0.004216413223140496 - 0.001645702479338843 * t7 - 2.0429752066115703e-5 * t3);
-    const double t13 = 0.03719992561983471 - t7 * (0.036259276859504135 + t7 * (0.017487212121212122 + 0.005549611111111111 * t7));
-    const double t14 = t3 * (0.0065420826446280994 + t7 * (0.00673896694214876 + 0.00032948484848484847 * t7) + t12);
-    const double t15 = t3 * (0.0035670700359483644 + 0.0006778476752844751 * t7 - 0.0002447126286237279 * t3);
-    const double t16 = 0.12855445379487604 + t7 * (0.03365439745825581 + t7 * (0.0011082216056429053 + 0.007502410238945377 * t7));
-    const double t17 = t3 * (t15 - (0.02865755485587323 + t7 * (0.004781923789960613 + 0.0011045044475259734 * t7)));
-    const double t18 = 0.09483689631699428 + t7 * (0.041160923010240116 + t7 * (0.02963068712744233 + 0.02806765607591521 * t7));
-    const double t19 = 0.2827844391555422 + t7 * (16.059403400122363 + t7 * (0.10401873350307775 + 0.038945214609513654 * t7));
-    const double t20 = t3 * (t3 * (t16 + t17) - (16.401064956128565 + t7 * t18));
-    const double t21 = 31.364633103038102 + t7 * (0.1305028134182783 + t7 * (0.07516326698701974 + 4.021310947275217 * t7));
-    const double t22 = 54.448196006682885 + t7 * (0.03190436796115566 + t7 * (0.3911993000711946 + t7 * t21));
-    const double t23 = t3 * (64.63186812097017 + t7 * (0.17693063136068393 + t7 * t19) + t20);
-    const double t24 = t23 - t22 + t8 * (t13 + t14 - 0.025 * t8);
-    return t24 - t6 * (t10 + t11 + 0.025 * t6);
+    const double t9 = t7 * t7;
+    const double t10 = 54.448196006682885 + 0.03190436796115566 * t7 + (0.3911993000711946 + 31.364633103038102 * t7) * t9;
+    const double t11 = t9 * t9;
+    const double t12 = t10 + (0.1305028134182783 + 0.07516326698701974 * t7 + 4.021310947275217 * t9) * t11;
+    const double t13 = 64.63186812097017 + 0.17693063136068393 * t7 + t9 * (0.2827844391555422 + 16.059403400122363 * t7);
+    const double t14 = 16.401064956128565 + 0.09483689631699428 * t7 + t9 * (0.041160923010240116 + 0.02963068712744233 * t7);
+    const double t15 = 0.12855445379487604 + 0.03365439745825581 * t7 + t9 * (0.0011082216056429053 + 0.007502410238945377 * t7);
+    const double t16 = 0.02865755485587323 + 0.004781923789960613 * t7 + 0.0011045044475259734 * t9;
+    const double t17 = t3 * (t13 + t11 * (0.10401873350307775 + 0.038945214609513654 * t7)) - t12;
+    const double t18 = t3 * t3;
+    const double t19 = t17 + (t3 * t15 - (t14 + 0.02806765607591521 * t11)) * t18;
+    const double t20 = t3 * (0.0035670700359483644 + 0.0006778476752844751 * t7) - t16 - 0.0002447126286237279 * t18;
+    const double t21 = 0.03719992561983471 - 0.036259276859504135 * t7 - t9 * (0.017487212121212122 + 0.005549611111111111 * t7);
+    const double t22 = t21 + t3 * (0.0065420826446280994 + 0.00673896694214876 * t7 + 0.00032948484848484847 * t9);
+    const double t23 = t22 + t18 * (0.004216413223140496 - 0.001645702479338843 * t7 - 2.0429752066115703e-5 * t3);
+    const double t24 = t19 + t20 * (t18 * t18) + t8 * t23;
+    const double t25 = 0.1660775909090909 - 0.050644636363636364 * t7 + t9 * (0.04443513888888889 + 0.01016349074074074 * t7);
+    const double t26 = t25 + t3 * (0.03177524242424242 * t7 - 0.10830040909090909 - 0.005552444444444444 * t9);
+    const double t27 = t26 + t18 * (0.014234363636363637 - 0.0030225151515151515 * t7 - 0.0006861818181818182 * t3);
+    const double t28 = t24 - 0.025 * (t8 * t8) - t6 * t27;
+    return t28 - 0.025 * (t6 * t6);
 }
 
 void arm2_searched_eta(const double *x, double *eta)
 {
-    if (!arm2_searched_all_finite(x, arm2_searched_NX)) {
+    if ((arm2_searched_tag(x[0]) | arm2_searched_tag(x[1]) | arm2_searched_tag(x[2]) | arm2_searched_tag(x[3])) >> 63) {
         int i;
         for (i = 0; i < arm2_searched_NETA; ++i) {
             eta[i] = NAN;

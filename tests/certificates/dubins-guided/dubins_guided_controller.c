@@ -11,22 +11,12 @@
 /* Absolute threshold on |det A(x)| (the default; no proven clearance). */
 #define dubins_guided_DET_MIN 1e-12
 
-/* Whether v is NaN or infinite: the exponent bits, not isfinite(), which -ffast-math folds away. */
-static int dubins_guided_nonfinite(double v)
+/* The exponent field plus one unit of it: bit 63 is set exactly when v is NaN or infinite. */
+static unsigned long long dubins_guided_tag(double v)
 {
     union { double d; unsigned long long u; } bits;
     bits.d = v;
-    return ((bits.u >> 52) & 0x7ffULL) == 0x7ffULL;
-}
-
-/* Whether every v[i] is finite, tested all at once. */
-static int dubins_guided_all_finite(const double *v, int n)
-{
-    int i, bad = 0;
-    for (i = 0; i < n; ++i) {
-        bad |= dubins_guided_nonfinite(v[i]);
-    }
-    return !bad;
+    return (bits.u & 0x7ff0000000000000ULL) + 0x0010000000000000ULL;
 }
 
 static int dubins_guided_fail(double *u, int status)
@@ -61,7 +51,7 @@ static int dubins_guided_solve(double a0, double a1, double a2, double a3, doubl
     if (e3 > scale) {
         scale = e3;
     }
-    if (dubins_guided_nonfinite(b0) | dubins_guided_nonfinite(b1) | dubins_guided_nonfinite(det)) {
+    if ((dubins_guided_tag(b0) | dubins_guided_tag(b1) | dubins_guided_tag(det)) >> 63) {
         return dubins_guided_fail(u, 2);
     }
     if ((fabs(det) <= dubins_guided_PIVOT_TOL * scale * scale) | (fabs(det) <= dubins_guided_DET_MIN)) {
@@ -71,7 +61,7 @@ static int dubins_guided_solve(double a0, double a1, double a2, double a3, doubl
         const double inv = 1.0 / det;
         const double w0 = (a3 * b0 - a1 * b1) * inv;
         const double w1 = (a0 * b1 - a2 * b0) * inv;
-        if (dubins_guided_nonfinite(w0) | dubins_guided_nonfinite(w1)) {
+        if ((dubins_guided_tag(w0) | dubins_guided_tag(w1)) >> 63) {
             return dubins_guided_fail(u, 2);
         }
         u[0] = w0;
@@ -82,92 +72,100 @@ static int dubins_guided_solve(double a0, double a1, double a2, double a3, doubl
 
 int dubins_guided_control(const double *x, double *u)
 {
-    if (!dubins_guided_all_finite(x, dubins_guided_NX)) {
+    if ((dubins_guided_tag(x[0]) | dubins_guided_tag(x[1]) | dubins_guided_tag(x[2]) | dubins_guided_tag(x[3])) >> 63) {
         return dubins_guided_fail(u, 2);
     }
     const double t0 = cos(x[2]);
     const double t1 = x[3] * t0;
     const double t2 = sin(x[2]);
     const double t3 = x[3] * t2;
-    const double t4 = x[0] * (0.14497923076923078 + 0.07251887573964497 * x[1] - 0.4347587130177515 * x[0]);
-    const double t5 = x[0] * (0.15790503846153847 - 0.20947514792899408 * x[1] + 0.03625943786982248 * x[0]);
-    const double t6 = x[0] * (1.5988 + 1.6429 * x[1] + 9.4576 * x[0]);
-    const double t7 = 11.7295 + x[1] * (12.4085 - x[1] * (1.317 + 2.062 * x[1]));
-    const double t8 = x[0] * (15.1488 - x[1] * (1.2858 + 3.1578 * x[1]) - t6);
-    const double t9 = 9.808 * x[1];
-    const double t10 = x[1] * (6.7692 + x[1] * (21.75 - x[1] * (0.758 + t9)));
-    const double t11 = 5.01 + x[1] * (8.5986 + x[1] * (0.0291 - 0.5184 * x[1]));
-    const double t12 = x[0] * (43.35234021449704 + t10 + x[0] * (t7 + t8));
-    const double t13 = 1.6862 + x[1] * (6.1784 - x[1] * (0.0392 + 0.2956 * x[1]));
-    const double t14 = 67.8727608 + x[1] * (x[1] * (x[1] * t13 - 38.34816878698225) - 7.3634474807692305);
-    const double t15 = x[0] * (x[1] * (x[1] * t11 - 26.129870281065088) - 23.794855192307693 + t12);
-    const double t16 = x[1] * (0.5606 + x[1] * (0.0098 - 0.0029 * x[1])) - 0.0946;
-    const double t17 = 10.0930128 + x[1] * (x[1] * (x[1] * t16 - 4.9112055695266275) - 2.57045675);
-    const double t18 = t3 * (x[1] * (0.06416658284023669 * x[1] - 0.099027) - 0.0815744 + t5);
-    const double t19 = 7.26561054 + x[1] * t17 + x[0] * (t14 + t15) + t18;
-    const double t20 = t1 * (x[1] * (0.15790503846153847 - 0.10473757396449704 * x[1]) - 0.0032784 + t4);
-    const double t21 = x[0] * (0.014002633136094674 * x[1] - 0.2410039230769231 + 0.0593178550295858 * x[0]);
-    const double t22 = x[0] * (0.06219203846153846 + 0.1034228698224852 * x[1] + 0.007001316568047337 * x[0]);
-    const double t23 = x[0] * (0.2143 + 1.0526 * x[1] + 0.2347 * x[0]);
-    const double t24 = x[0] * (2.4817 - x[1] * (0.5268 + 1.2372 * x[1]) - t23);
-    const double t25 = 1.6923 + x[1] * (10.875 - x[1] * (0.5685 + t9)) + t24;
-    const double t26 = 3.34 + x[1] * (8.5986 + x[1] * (0.0388 - 0.864 * x[1]));
-    const double t27 = 2.5293 + x[1] * (12.3568 - x[1] * (0.098 + 0.8868 * x[1]));
-    const double t28 = x[0] * (x[1] * t26 - 8.706113690828403 + x[0] * t25);
-    const double t29 = x[1] * (2.803 + x[1] * (0.0588 - 0.0203 * x[1])) - 0.3784;
-    const double t30 = 10.0136696 + x[1] * (x[1] * (x[1] * t29 - 14.739844282544379) - 5.0603039807692305);
-    const double t31 = x[0] * (x[1] * (x[1] * t27 - 38.292299341715974) - 3.7814509807692307 + t28);
-    const double t32 = x[1] * (3.2394 + x[1] * (0.0938 - 8.2272 * x[1])) - 0.366;
-    const double t33 = 50.24118045 + x[1] * (x[1] * (75.89228661982249 + x[1] * t32) - 0.9628457307692307);
-    const double t34 = t3 * (x[1] * (0.3330170769230769 - 0.43268028106508877 * x[1]) - 0.0204391 + t22);
-    const double t35 = x[1] * t33 - 12.7976175 + x[0] * (t30 + t31) + t34;
-    const double t36 = t1 * (x[1] * (0.06219203846153846 + 0.0517114349112426 * x[1]) - 0.2402608 + t21);
+    const double t4 = x[1] * x[1];
+    const double t5 = 7.26561054 + 10.0930128 * x[1] - (2.57045675 + 4.9112055695266275 * x[1]) * t4;
+    const double t6 = 0.5606 * x[1] - 0.0946 + t4 * (0.0098 - 0.0029 * x[1]);
+    const double t7 = t4 * t4;
+    const double t8 = 67.8727608 - 7.3634474807692305 * x[1] + t4 * (1.6862 * x[1] - 38.34816878698225);
+    const double t9 = t8 + t7 * (6.1784 - 0.0392 * x[1] - 0.2956 * t4);
+    const double t10 = t4 * (5.01 + 8.5986 * x[1]) - (23.794855192307693 + 26.129870281065088 * x[1]);
+    const double t11 = t10 + t7 * (0.0291 - 0.5184 * x[1]);
+    const double t12 = 43.35234021449704 + 6.7692 * x[1] + t4 * (21.75 - 0.758 * x[1]);
+    const double t13 = 11.7295 + 12.4085 * x[1] - t4 * (1.317 + 2.062 * x[1]);
+    const double t14 = x[0] * x[0];
+    const double t15 = (t11 + x[0] * (t12 - 9.808 * t7)) * t14;
+    const double t16 = t5 + t6 * t7 + x[0] * t9 + t15;
+    const double t17 = t13 + x[0] * (15.1488 - 1.2858 * x[1] - 3.1578 * t4);
+    const double t18 = t17 - t14 * (1.5988 + 1.6429 * x[1] + 9.4576 * x[0]);
+    const double t19 = t14 * t14;
+    const double t20 = 0.06416658284023669 * t4 - (0.0815744 + 0.099027 * x[1]);
+    const double t21 = t20 + x[0] * (0.15790503846153847 - 0.20947514792899408 * x[1]) + 0.03625943786982248 * t14;
+    const double t22 = 0.15790503846153847 * x[1] - 0.0032784 - 0.10473757396449704 * t4;
+    const double t23 = t22 + x[0] * (0.14497923076923078 + 0.07251887573964497 * x[1]) - 0.4347587130177515 * t14;
+    const double t24 = 50.24118045 * x[1] - 12.7976175 + t4 * (75.89228661982249 * x[1] - 0.9628457307692307);
+    const double t25 = 3.2394 * x[1] - 0.366 + t4 * (0.0938 - 8.2272 * x[1]);
+    const double t26 = 10.0136696 - 5.0603039807692305 * x[1] - t4 * (14.739844282544379 + 0.3784 * x[1]);
+    const double t27 = t26 + t7 * (2.803 + 0.0588 * x[1] - 0.0203 * t4);
+    const double t28 = t4 * (2.5293 + 12.3568 * x[1]) - (3.7814509807692307 + 38.292299341715974 * x[1]);
+    const double t29 = t28 - t7 * (0.098 + 0.8868 * x[1]);
+    const double t30 = 3.34 * x[1] - 8.706113690828403 + t4 * (8.5986 + 0.0388 * x[1]);
+    const double t31 = 1.6923 + 10.875 * x[1] - t4 * (0.5685 + 9.808 * x[1]);
+    const double t32 = t14 * (t29 + x[0] * (t30 - 0.864 * t7));
+    const double t33 = t24 + t7 * t25 + x[0] * t27 + t32;
+    const double t34 = t31 + x[0] * (2.4817 - 0.5268 * x[1] - 1.2372 * t4);
+    const double t35 = t34 - t14 * (0.2143 + 1.0526 * x[1] + 0.2347 * x[0]);
+    const double t36 = 0.3330170769230769 * x[1] - 0.0204391 - 0.43268028106508877 * t4;
+    const double t37 = t36 + x[0] * (0.06219203846153846 + 0.1034228698224852 * x[1]) + 0.007001316568047337 * t14;
+    const double t38 = 0.06219203846153846 * x[1] - 0.2402608 + 0.0517114349112426 * t4;
+    const double t39 = t38 + x[0] * (0.014002633136094674 * x[1] - 0.2410039230769231) + 0.0593178550295858 * t14;
     /* decoupling matrix A(x), row-major */
     const double a0 = -t3;
     const double a1 = t0;
     const double a2 = t1;
     const double a3 = t2;
     /* v(eta(x)) - alpha(x) */
-    const double b0 = t19 + t20;
-    const double b1 = t35 + t36;
+    const double b0 = t16 + t18 * t19 + t3 * t21 + t1 * t23;
+    const double b1 = t33 + t19 * t35 + t3 * t37 + t1 * t39;
     return dubins_guided_solve(a0, a1, a2, a3, b0, b1, u);
 }
 
 double dubins_guided_certificate(const double *x)
 {
-    if (!dubins_guided_all_finite(x, dubins_guided_NX)) {
+    if ((dubins_guided_tag(x[0]) | dubins_guided_tag(x[1]) | dubins_guided_tag(x[2]) | dubins_guided_tag(x[3])) >> 63) {
         return NAN;
     }
     const double t0 = x[3] * cos(x[2]);
     const double t1 = x[3] * sin(x[2]);
-    const double t2 = x[0] * (0.07248961538461539 + 0.03625943786982248 * x[1] - 0.14491957100591715 * x[0]);
-    const double t3 = x[1] * (x[1] * (0.021388860946745563 * x[1] - 0.0495135) - 0.0815744) - 0.24097892;
-    const double t4 = x[0] * (0.4967216 + x[1] * (0.15790503846153847 - 0.10473757396449704 * x[1]) + t2);
-    const double t5 = x[0] * (0.007001316568047337 * x[1] - 0.12050196153846154 + 0.019772618343195266 * x[0]);
-    const double t6 = x[1] * (0.4795609 + x[1] * (0.16650853846153846 - 0.1442267603550296 * x[1])) - 0.513435;
-    const double t7 = x[0] * (x[1] * (0.06219203846153846 + 0.0517114349112426 * x[1]) - 0.2402608 + t5);
-    const double t8 = x[0] * (0.2284 + 0.2347 * x[1] + 1.1822 * x[0]);
-    const double t9 = 2.3587878032590286 + x[1] * (2.4868162678206103 - x[1] * (0.2634 + 0.4124 * x[1]));
-    const double t10 = x[0] * (2.5141036807516577 - x[1] * (0.2143 + 0.5263 * x[1]) - t8);
-    const double t11 = 1.7121690706675894 + x[1] * (5.420617122612224 - x[1] * (0.1895 + 2.452 * x[1]));
-    const double t12 = 1.667194956752183 + x[1] * (2.8755870826698833 + x[1] * (0.0097 - 0.1728 * x[1]));
-    const double t13 = x[0] * (10.92304753274599 + x[1] * t11 + x[0] * (t9 + t10));
-    const double t14 = 0.8381220259515828 + x[1] * (3.0826122131819504 - x[1] * (0.0196 + 0.1478 * x[1]));
-    const double t15 = 33.6155697446425 + x[1] * (x[1] * (x[1] * t14 - 19.07459717508621) - 3.708658727280104);
-    const double t16 = x[0] * (x[1] * (x[1] * t12 - 8.75758481865387) - 8.033429662826862 + t13);
-    const double t17 = x[1] * (0.5702983901359846 + x[1] * (0.0098 - 0.0029 * x[1])) - 0.10280397200057237;
-    const double t18 = 10.35952280686828 + x[1] * (x[1] * (x[1] * t17 - 5.003056107382198) - 2.4967330484425037);
-    const double t19 = x[1] * (0.5292705791124468 + x[1] * (0.0134 - 1.0284 * x[1])) - 0.04812597555975478;
-    const double t20 = 24.955943081917496 + x[1] * (x[1] * (19.046921958466932 + x[1] * t19) - 0.5014868207086077);
-    const double t21 = x[0] * (7.382441130860672 + x[1] * t18 + x[0] * (t15 + t16));
-    const double t22 = x[1] * (x[1] * t20 - 12.314334360120148) - 158.1695431695547 + t21;
-    const double t23 = t22 + t1 * (t6 + t7 - 0.5 * t1);
-    return t23 + t0 * (t3 + t4 - 0.5 * t0);
+    const double t2 = x[1] * x[1];
+    const double t3 = (24.955943081917496 - 0.5014868207086077 * x[1]) * t2 - (158.1695431695547 + 12.314334360120148 * x[1]);
+    const double t4 = 19.046921958466932 - 0.04812597555975478 * x[1] + t2 * (0.5292705791124468 + 0.0134 * x[1]);
+    const double t5 = t2 * t2;
+    const double t6 = t3 + t4 * t5 - 1.0284 * (t5 * t5);
+    const double t7 = 7.382441130860672 + 10.35952280686828 * x[1] - t2 * (2.4967330484425037 + 5.003056107382198 * x[1]);
+    const double t8 = 0.5702983901359846 * x[1] - 0.10280397200057237 + t2 * (0.0098 - 0.0029 * x[1]);
+    const double t9 = 33.6155697446425 - 3.708658727280104 * x[1] + t2 * (0.8381220259515828 * x[1] - 19.07459717508621);
+    const double t10 = t9 + t5 * (3.0826122131819504 - 0.0196 * x[1] - 0.1478 * t2);
+    const double t11 = t2 * (1.667194956752183 + 2.8755870826698833 * x[1]) - (8.033429662826862 + 8.75758481865387 * x[1]);
+    const double t12 = 10.92304753274599 + 1.7121690706675894 * x[1] + t2 * (5.420617122612224 - 0.1895 * x[1]);
+    const double t13 = 2.3587878032590286 + 2.4868162678206103 * x[1] - t2 * (0.2634 + 0.4124 * x[1]);
+    const double t14 = 2.5141036807516577 - 0.2143 * x[1] - 0.5263 * t2;
+    const double t15 = t10 + x[0] * (t11 + t5 * (0.0097 - 0.1728 * x[1]));
+    const double t16 = x[0] * x[0];
+    const double t17 = t6 + x[0] * (t7 + t5 * t8) + t15 * t16;
+    const double t18 = t16 * (t14 - x[0] * (0.2284 + 0.2347 * x[1]));
+    const double t19 = t16 * t16;
+    const double t20 = (t12 - 2.452 * t5 + x[0] * t13 + t18) * t19;
+    const double t21 = 0.4795609 * x[1] - 0.513435 + t2 * (0.16650853846153846 - 0.1442267603550296 * x[1]);
+    const double t22 = t21 + x[0] * (0.06219203846153846 * x[1] - 0.2402608 + 0.0517114349112426 * t2);
+    const double t23 = t22 + t16 * (0.007001316568047337 * x[1] - 0.12050196153846154 + 0.019772618343195266 * x[0]);
+    const double t24 = t17 + t20 - 1.1822 * (t19 * t19) + t1 * t23;
+    const double t25 = t2 * (0.021388860946745563 * x[1] - 0.0495135) - (0.24097892 + 0.0815744 * x[1]);
+    const double t26 = t25 + x[0] * (0.4967216 + 0.15790503846153847 * x[1] - 0.10473757396449704 * t2);
+    const double t27 = t26 + t16 * (0.07248961538461539 + 0.03625943786982248 * x[1] - 0.14491957100591715 * x[0]);
+    const double t28 = t24 - 0.5 * (t1 * t1) + t0 * t27;
+    return t28 - 0.5 * (t0 * t0);
 }
 
 void dubins_guided_eta(const double *x, double *eta)
 {
-    if (!dubins_guided_all_finite(x, dubins_guided_NX)) {
+    if ((dubins_guided_tag(x[0]) | dubins_guided_tag(x[1]) | dubins_guided_tag(x[2]) | dubins_guided_tag(x[3])) >> 63) {
         int i;
         for (i = 0; i < dubins_guided_NETA; ++i) {
             eta[i] = NAN;

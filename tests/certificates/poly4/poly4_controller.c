@@ -11,22 +11,12 @@
 /* Absolute threshold on |det A(x)| (the default; no proven clearance). */
 #define poly4_DET_MIN 1e-12
 
-/* Whether v is NaN or infinite: the exponent bits, not isfinite(), which -ffast-math folds away. */
-static int poly4_nonfinite(double v)
+/* The exponent field plus one unit of it: bit 63 is set exactly when v is NaN or infinite. */
+static unsigned long long poly4_tag(double v)
 {
     union { double d; unsigned long long u; } bits;
     bits.d = v;
-    return ((bits.u >> 52) & 0x7ffULL) == 0x7ffULL;
-}
-
-/* Whether every v[i] is finite, tested all at once. */
-static int poly4_all_finite(const double *v, int n)
-{
-    int i, bad = 0;
-    for (i = 0; i < n; ++i) {
-        bad |= poly4_nonfinite(v[i]);
-    }
-    return !bad;
+    return (bits.u & 0x7ff0000000000000ULL) + 0x0010000000000000ULL;
 }
 
 static int poly4_fail(double *u, int status)
@@ -61,7 +51,7 @@ static int poly4_solve(double a0, double a1, double a2, double a3, double b0, do
     if (e3 > scale) {
         scale = e3;
     }
-    if (poly4_nonfinite(b0) | poly4_nonfinite(b1) | poly4_nonfinite(det)) {
+    if ((poly4_tag(b0) | poly4_tag(b1) | poly4_tag(det)) >> 63) {
         return poly4_fail(u, 2);
     }
     if ((fabs(det) <= poly4_PIVOT_TOL * scale * scale) | (fabs(det) <= poly4_DET_MIN)) {
@@ -71,7 +61,7 @@ static int poly4_solve(double a0, double a1, double a2, double a3, double b0, do
         const double inv = 1.0 / det;
         const double w0 = (a3 * b0 - a1 * b1) * inv;
         const double w1 = (a0 * b1 - a2 * b0) * inv;
-        if (poly4_nonfinite(w0) | poly4_nonfinite(w1)) {
+        if ((poly4_tag(w0) | poly4_tag(w1)) >> 63) {
             return poly4_fail(u, 2);
         }
         u[0] = w0;
@@ -82,75 +72,72 @@ static int poly4_solve(double a0, double a1, double a2, double a3, double b0, do
 
 int poly4_control(const double *x, double *u)
 {
-    if (!poly4_all_finite(x, poly4_NX)) {
+    if ((poly4_tag(x[0]) | poly4_tag(x[1]) | poly4_tag(x[2]) | poly4_tag(x[3])) >> 63) {
         return poly4_fail(u, 2);
     }
-    const double t0 = 0.001459090909090909 - 0.01603305785123967 * x[3] - 0.008016528925619834 * x[2] - 2.4792396694214878 * x[1];
-    const double t1 = 0.4132107438016529 * x[2];
-    const double t2 = x[2] * (0.17671363636363635 + 1.6528429752066116 * x[3] + t1);
-    const double t3 = x[1] * (0.005836363636363636 - 0.03206611570247934 * x[2]);
-    const double t4 = t3 - (2.49999 + 0.3534272727272727 * x[3] + t2);
-    const double t5 = 0.007541322314049587 * x[2];
-    const double t6 = x[2] * (0.3551 + 0.04524793388429752 * x[3] + t5);
-    const double t7 = x[2] * (0.027595 + 1.4204 * x[3] + t6);
-    const double t8 = x[1] * (1.49998 + x[2] * (0.3534272727272727 + 0.8264214876033058 * x[2]));
-    const double t9 = x[0] * (t4 + x[0] * (t0 - 0.41320661157024796 * x[0]));
-    const double t10 = t9 - (0.002002 + 0.05519 * x[3] + t7 + t8);
-    const double t11 = t1 + (0.17671363636363635 + 0.8264214876033058 * x[3]) + 0.04809917355371901 * x[1];
-    const double t12 = x[2] * (t5 + (0.3551 + 0.03016528925619835 * x[3]));
-    const double t13 = x[1] * (0.7068545454545454 + 1.6528429752066116 * x[2]);
-    const double t14 = 0.027595 + 0.7102 * x[3] + t12 + t13;
-    const double t15 = x[2] * (0.00024090909090909092 + 2.4792396694214878 * x[3] + 0.41320661157024796 * x[2]);
-    const double t16 = x[2] * (2.49999 + 0.0009636363636363637 * x[3] + t15);
-    const double t17 = x[1] * (0.05519 + x[2] * (0.7102 + 0.015082644628099174 * x[2]));
-    const double t18 = x[0] * (t14 + x[0] * (t11 + 0.008016528925619834 * x[0]));
-    const double t19 = x[1] * x[1];
-    const double t20 = x[2] * x[3];
-    const double t21 = 2.0 * t20;
-    const double t22 = x[2] * (x[2] * x[2]);
-    const double t23 = 2.0 * (x[1] * x[2]) + (t21 - 7.0 * x[0]);
-    const double t24 = 0.001078 + 1.49998 * x[3] + t16 + t17 + t18 + t23;
+    const double t0 = 0.002002 + 0.05519 * x[3] + x[2] * (0.027595 + 1.4204 * x[3]);
+    const double t1 = x[2] * x[2];
+    const double t2 = t0 + (0.3551 + 0.04524793388429752 * x[3] + 0.007541322314049587 * x[2]) * t1;
+    const double t3 = t2 + x[1] * (1.49998 + 0.3534272727272727 * x[2] + 0.8264214876033058 * t1);
+    const double t4 = 2.49999 + 0.3534272727272727 * x[3] + x[2] * (0.17671363636363635 + 1.6528429752066116 * x[3]);
+    const double t5 = x[1] * (0.005836363636363636 - 0.03206611570247934 * x[2]) - (t4 + 0.4132107438016529 * t1);
+    const double t6 = 0.001459090909090909 - 0.01603305785123967 * x[3] - 0.008016528925619834 * x[2] - 2.4792396694214878 * x[1];
+    const double t7 = x[0] * x[0];
+    const double t8 = x[0] * t5 - t3 + (t6 - 0.41320661157024796 * x[0]) * t7;
+    const double t9 = 0.001078 + 1.49998 * x[3] + x[2] * (2.49999 + 0.0009636363636363637 * x[3]);
+    const double t10 = t9 + t1 * (0.00024090909090909092 + 2.4792396694214878 * x[3] + 0.41320661157024796 * x[2]);
+    const double t11 = t10 + x[1] * (0.05519 + 0.7102 * x[2] + 0.015082644628099174 * t1);
+    const double t12 = 0.027595 + 0.7102 * x[3] + x[2] * (0.3551 + 0.03016528925619835 * x[3]);
+    const double t13 = t12 + 0.007541322314049587 * t1 + x[1] * (0.7068545454545454 + 1.6528429752066116 * x[2]);
+    const double t14 = 0.17671363636363635 + 0.8264214876033058 * x[3] + 0.4132107438016529 * x[2] + 0.04809917355371901 * x[1];
+    const double t15 = t11 + x[0] * t13 + t7 * (t14 + 0.008016528925619834 * x[0]);
+    const double t16 = x[1] * x[1];
+    const double t17 = x[2] * x[3];
+    const double t18 = 2.0 * t17;
+    const double t19 = x[2] * t1;
+    const double t20 = t15 + (2.0 * (x[1] * x[2]) + (t18 - 7.0 * x[0]));
     /* decoupling matrix A(x), row-major */
-    const double a0 = 5.0 * t20 + (2.0 * t19 - 9.0 * x[0]);
-    const double a1 = 3.0 * (x[1] * t19) + (t21 - 10.0 * x[0]);
-    const double a2 = 2.0 * (x[1] * t22) + (t21 + 7.0 * x[1]);
-    const double a3 = t21 + 7.0 * (x[2] * t19);
+    const double a0 = 5.0 * t17 + (2.0 * t16 - 9.0 * x[0]);
+    const double a1 = 3.0 * (x[1] * t16) + (t18 - 10.0 * x[0]);
+    const double a2 = 2.0 * (x[1] * t19) + (t18 + 7.0 * x[1]);
+    const double a3 = t18 + 7.0 * (x[2] * t16);
     /* v(eta(x)) - alpha(x) */
-    const double b0 = t10 - (x[3] - 5.0 * x[0] + (t22 - t19));
-    const double b1 = -t24;
+    const double b0 = t8 - (x[3] - 5.0 * x[0] + (t19 - t16));
+    const double b1 = -t20;
     return poly4_solve(a0, a1, a2, a3, b0, b1, u);
 }
 
 double poly4_certificate(const double *x)
 {
-    if (!poly4_all_finite(x, poly4_NX)) {
+    if ((poly4_tag(x[0]) | poly4_tag(x[1]) | poly4_tag(x[2]) | poly4_tag(x[3])) >> 63) {
         return NAN;
     }
-    const double t0 = x[0] * (0.003254895867768595 + 0.026499994535892357 * x[2] + 0.3416079371627621 * x[0]);
-    const double t1 = x[2] * (0.3732581061157025 + x[2] * (1.182436426296018 + 0.05142911310702821 * x[2]));
-    const double t2 = x[0] * (0.889741235785124 + x[2] * (0.5954967543951916 + 1.0248222332149444 * x[2]) + t0);
-    const double t3 = 0.019931053545454547 + 0.01603305785123967 * x[3] + t1 + 0.8264132231404959 * x[1] + t2;
-    const double t4 = x[2] * (1.967272427479339 + x[2] * (0.6066094069872277 + 1.0248074468274024 * x[2]));
-    const double t5 = x[2] * (0.747721253 + 0.8264214876033058 * x[3] + t4);
-    const double t6 = x[1] * (0.002918181818181818 - 0.01603305785123967 * x[2]);
-    const double t7 = t6 - (1.50225327305 + 0.3534272727272727 * x[3] + t5) - x[0] * t3;
-    const double t8 = x[2] * (0.37273087 + x[2] * (1.1791810966190834 + 0.02492911857113585 * x[2]));
-    const double t9 = x[2] * (1.4432453445454545 + 0.015082644628099174 * x[3] + t8);
-    const double t10 = x[2] * (0.1133241064 + 0.7102 * x[3] + t9);
-    const double t11 = x[1] * (0.99998 + x[2] * (0.3534272727272727 + 0.8264214876033058 * x[2]));
-    const double t12 = x[0] * t7 - (0.00412290956 + 0.05519 * x[3] + t10 + t11);
-    const double t13 = 0.004004 + x[2] * (0.05519 + x[2] * (0.7102 + 0.015082644628099174 * x[2]));
-    const double t14 = x[2] * (1.079421242107438 + x[2] * (0.01110987513148009 + 0.3415931507752203 * x[2]));
-    const double t15 = x[2] * (0.041519884363636364 + 0.8264132231404959 * x[3] + t14);
-    const double t16 = x[2] * (1.50434764785 + 0.00048181818181818184 * x[3] + t15);
-    const double t17 = x[2] * (0.00237693764 + 0.99998 * x[3] + t16);
-    const double t18 = 0.999989659824 - x[3] * (0.002156 + 0.5 * x[3]) - t17;
-    return t18 - x[1] * (t13 + 0.5 * x[1]) + x[0] * t12;
+    const double t0 = 0.999989659824 - 0.002156 * x[3] - 0.5 * (x[3] * x[3]);
+    const double t1 = 1.50434764785 + 0.00048181818181818184 * x[3] + x[2] * (0.041519884363636364 + 0.8264132231404959 * x[3]);
+    const double t2 = x[2] * x[2];
+    const double t3 = t0 - x[2] * (0.00237693764 + 0.99998 * x[3]) - t1 * t2;
+    const double t4 = t2 * t2;
+    const double t5 = t3 - (1.079421242107438 + 0.01110987513148009 * x[2] + 0.3415931507752203 * t2) * t4;
+    const double t6 = 0.004004 + 0.05519 * x[2] + t2 * (0.7102 + 0.015082644628099174 * x[2]);
+    const double t7 = 0.00412290956 + 0.05519 * x[3] + x[2] * (0.1133241064 + 0.7102 * x[3]);
+    const double t8 = t7 + t2 * (1.4432453445454545 + 0.015082644628099174 * x[3] + 0.37273087 * x[2]);
+    const double t9 = x[1] * (0.99998 + 0.3534272727272727 * x[2] + 0.8264214876033058 * t2);
+    const double t10 = 1.50225327305 + 0.3534272727272727 * x[3] + x[2] * (0.747721253 + 0.8264214876033058 * x[3]);
+    const double t11 = t10 + t2 * (1.967272427479339 + 0.6066094069872277 * x[2]) + 1.0248074468274024 * t4;
+    const double t12 = 0.019931053545454547 + 0.01603305785123967 * x[3] + 0.3732581061157025 * x[2];
+    const double t13 = t12 + t2 * (1.182436426296018 + 0.05142911310702821 * x[2]) + 0.8264132231404959 * x[1];
+    const double t14 = 0.889741235785124 + 0.5954967543951916 * x[2] + 1.0248222332149444 * t2;
+    const double t15 = x[0] * (t8 + t4 * (1.1791810966190834 + 0.02492911857113585 * x[2]) + t9);
+    const double t16 = t5 - x[1] * t6 - 0.5 * (x[1] * x[1]) - t15;
+    const double t17 = x[1] * (0.002918181818181818 - 0.01603305785123967 * x[2]) - t11 - x[0] * t13;
+    const double t18 = x[0] * x[0];
+    const double t19 = t14 + x[0] * (0.003254895867768595 + 0.026499994535892357 * x[2]) + 0.3416079371627621 * t18;
+    return t16 + t17 * t18 - t19 * (t18 * t18);
 }
 
 void poly4_eta(const double *x, double *eta)
 {
-    if (!poly4_all_finite(x, poly4_NX)) {
+    if ((poly4_tag(x[0]) | poly4_tag(x[1]) | poly4_tag(x[2]) | poly4_tag(x[3])) >> 63) {
         int i;
         for (i = 0; i < poly4_NETA; ++i) {
             eta[i] = NAN;
