@@ -274,6 +274,17 @@ impl Builder {
     }
 }
 
+/// Latency of one instruction in the units of [`Builder::depth`]: a
+/// division costs about four additions, a libm call about twenty.
+fn latency(inst: &Inst) -> usize {
+    match inst {
+        Inst::Input(_) | Inst::Const(_) => 0,
+        Inst::Bin(BinOp::Div, ..) => 4,
+        Inst::Call(..) => 20,
+        _ => 1,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -306,16 +317,5 @@ mod tests {
         prog.eval(&[3.0, 4.0], &mut out, &mut Vec::new())
             .expect("arity matches");
         assert_eq!(out, [12.0]);
-    }
-}
-
-/// Latency of one instruction in the units of [`Builder::depth`]: a
-/// division costs about four additions, a libm call about twenty.
-fn latency(inst: &Inst) -> usize {
-    match inst {
-        Inst::Input(_) | Inst::Const(_) => 0,
-        Inst::Bin(BinOp::Div, ..) => 4,
-        Inst::Call(..) => 20,
-        _ => 1,
     }
 }
