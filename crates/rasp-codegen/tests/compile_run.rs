@@ -480,7 +480,7 @@ fn fast_math_check(name: &str, precision: Precision) {
 
 #[test]
 fn fast_math_keeps_the_non_finite_status() {
-    for name in ["poly4", "dubins"] {
+    for name in ["poly4", "dubins", "coupled3"] {
         for precision in [Precision::Double, Precision::Single] {
             fast_math_check(name, precision);
         }
@@ -500,6 +500,28 @@ fn dubins_compiles_and_matches() {
 #[test]
 fn arm2_compiles_and_matches() {
     check("arm2");
+}
+
+/// Three inputs take the general elimination solve instead of the 2x2
+/// Cramer path, with a singular set `p1 p2 p3 = -1` that depends on the state.
+#[test]
+fn three_inputs_compile_and_match() {
+    let ex = example("coupled3");
+    let law = ex.law();
+    let (_, c) = rasp_codegen::emit_c(&law).expect("emits C");
+    let rs = rasp_codegen::emit_rust(&law).expect("emits Rust");
+    // Otherwise the test would pass on the Cramer path and prove nothing.
+    assert!(
+        c.contains("static int coupled3_solve(double *a, double *b, double *w)"),
+        "coupled3: the C takes the general solve"
+    );
+    assert!(
+        rs.contains(
+            "fn solve(a: &mut [[f64; NU]; NU], b: &mut [f64; NU], w: &mut [f64; NU]) -> bool"
+        ),
+        "coupled3: the Rust takes the general solve"
+    );
+    check("coupled3");
 }
 
 /// A deployment at a level between the sampled values of `Psi`: the

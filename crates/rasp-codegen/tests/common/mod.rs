@@ -18,15 +18,21 @@ use rasp_dsl::Model;
 use rasp_poly::{Poly, Q};
 
 /// The examples, with the centre of their target set (`k1` steers toward it).
-pub const EXAMPLES: &[(&str, [(i64, i64); 2])] = &[
-    ("poly4", [(-2, 5), (1, 10)]),
-    ("dubins", [(-1, 2), (-19, 10)]),
-    ("arm2", [(29, 5), (19, 10)]),
+pub const EXAMPLES: &[(&str, &[(i64, i64)])] = &[
+    ("poly4", &[(-2, 5), (1, 10)]),
+    ("dubins", &[(-1, 2), (-19, 10)]),
+    ("arm2", &[(29, 5), (19, 10)]),
 ];
+
+/// Test-only systems in `tests/systems/`, kept apart from `EXAMPLES` so that
+/// the snapshot and benchmark loops over the shipped examples do not see them.
+pub const TEST_SYSTEMS: &[(&str, &[(i64, i64)])] = &[("coupled3", &[(1, 5), (1, 10), (0, 1)])];
 
 /// A parsed, analysed and backstepped example.
 pub struct Example {
     pub name: String,
+    /// The model file relative to the repository root, as the generated code cites it.
+    pub rel: String,
     pub model: Model,
     pub cas: Cas,
     pub analysis: Analysis,
@@ -40,6 +46,11 @@ fn q(n: i64, d: i64) -> Q {
 /// The repository's `examples/` directory.
 pub fn examples_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples")
+}
+
+/// The repository's `tests/systems/` directory.
+pub fn test_systems_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/systems")
 }
 
 /// Which hand-made `k1` to backstep.
@@ -60,22 +71,33 @@ pub fn example(name: &str) -> Example {
 
 /// Builds the law of the example `name` with the given `k1`.
 pub fn example_with(name: &str, kind: K1) -> Example {
-    let centre = EXAMPLES
-        .iter()
-        .find(|e| e.0 == name)
-        .map(|e| e.1)
-        .expect("a known example");
-    let rel = format!("examples/{name}.rasp");
-    let source = std::fs::read_to_string(examples_dir().join(format!("{name}.rasp")))
+    let (centre, dir, rel) = match EXAMPLES.iter().find(|e| e.0 == name) {
+        Some(e) => (e.1, examples_dir(), format!("examples/{name}.rasp")),
+        None => TEST_SYSTEMS
+            .iter()
+            .find(|e| e.0 == name)
+            .map(|e| {
+                (
+                    e.1,
+                    test_systems_dir(),
+                    format!("tests/systems/{name}.rasp"),
+                )
+            })
+            .expect("a known example"),
+    };
+    let source = std::fs::read_to_string(dir.join(format!("{name}.rasp")))
         .expect("example file is readable");
     let model = rasp_dsl::parse_model(&source, &rel).expect("example parses");
     let mut cas = Cas::new();
     let analysis = analyse(&model, &mut cas).expect("example analyses");
     let m = analysis.outputs.len();
-    assert_eq!(m, 2, "the examples have two outputs");
+    assert!(m >= 2, "the coupling needs at least two outputs");
+    assert_eq!(centre.len(), m, "one centre coordinate per output");
     // k1_i = -(y_i - c_i) + y1 y2 / 10: coupled, so the backstepping's total
-    // derivative runs over both chains.
-    let coupling = Poly::monomial(q(1, 10), &[1, 1]);
+    // derivative runs over at least two chains.
+    let mut y1y2 = vec![0; m];
+    y1y2[..2].fill(1);
+    let coupling = Poly::monomial(q(1, 10), &y1y2);
     let k1: Vec<Poly> = (0..m)
         .map(|i| {
             let (cn, cd) = centre[i];
@@ -114,6 +136,7 @@ pub fn example_with(name: &str, kind: K1) -> Example {
     let backstepping = backstep(&design).expect("backstepping succeeds");
     Example {
         name: name.to_string(),
+        rel,
         model,
         cas,
         analysis,
@@ -131,10 +154,7 @@ impl Example {
                 self.backstepping.v.clone(),
                 self.backstepping.certificate.clone(),
             ),
-            (
-                self.model.name.clone(),
-                format!("examples/{}.rasp", self.name),
-            ),
+            (self.model.name.clone(), self.rel.clone()),
             Certification::NotCertified {
                 reason: "test law: k1 was chosen by hand, not synthesised by SOS".into(),
             },
@@ -253,7 +273,9 @@ fn to_f64(q: &Q) -> f64 {
 }
 
 /// States on which `A(x)` is exactly singular, per example (erratum 5):
-/// poly4 on `x2 = x4 = 0`, Dubins at `v = 0`, the arm at `q2 = 0`.
+/// poly4 on `x2 = x4 = 0`, Dubins at `v = 0`, the arm at `q2 = 0`, coupled3
+/// on `p1 p2 p3 = -1` (only up to rounding, which leaves `A` numerically
+/// singular: a pivot near `1e-16` of its scale).
 pub fn singular_state(name: &str, mut x: Vec<f64>) -> Vec<f64> {
     match name {
         "poly4" => {
@@ -262,6 +284,12 @@ pub fn singular_state(name: &str, mut x: Vec<f64>) -> Vec<f64> {
         }
         "dubins" => x[3] = 0.0,
         "arm2" => x[1] = 0.0,
+        "coupled3" => {
+            // |p1|, |p2| >= 0.8 keeps p3 = -1/(p1 p2) inside the box's +-1.9.
+            x[0] = x[0].signum() * x[0].abs().max(0.8);
+            x[1] = x[1].signum() * x[1].abs().max(0.8);
+            x[2] = -1.0 / (x[0] * x[1]);
+        }
         _ => {}
     }
     x
