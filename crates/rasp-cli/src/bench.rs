@@ -197,9 +197,9 @@ fn synthesised(file: &Path) -> Result<Option<crate::synth::Run>, ExitCode> {
 fn sim_speed(files: &[PathBuf], samples: usize) -> ExitCode {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
-        "| model | trajectories | steps per trajectory | sampling s | 1 thread traj/s | {threads} threads traj/s | speed-up |"
+        "| model | trajectories | steps per trajectory | sampling s | interpreted, 1 thread traj/s | interpreted, {threads} threads | native, 1 thread | native, {threads} threads | native / interpreted ({threads} threads) |"
     );
-    println!("|---|---:|---:|---:|---:|---:|---:|");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
     for file in files {
         let mut run = match synthesised(file) {
             Ok(Some(run)) => run,
@@ -222,6 +222,7 @@ fn sim_speed(files: &[PathBuf], samples: usize) -> ExitCode {
                 continue;
             }
         };
+        let interpreted = closed.without_native();
         let t = Instant::now();
         let drawn = rasp_sim::sample_initial_states(
             &closed,
@@ -234,12 +235,12 @@ fn sim_speed(files: &[PathBuf], samples: usize) -> ExitCode {
         let n = drawn.states.len();
         // Best of three, so that a cold cache or a busy core does not decide the ratio.
         let mut steps = 0.0;
-        let mut rate = |threads: Option<usize>| -> Option<f64> {
+        let mut rate = |closed: &Loop, threads: Option<usize>| -> Option<f64> {
             sim.threads = threads;
             let mut best = f64::INFINITY;
             for _ in 0..3 {
                 let t = Instant::now();
-                let r = rasp_sim::simulate_from(&closed, &sim, drawn.clone()).ok()?;
+                let r = rasp_sim::simulate_from(closed, &sim, drawn.clone()).ok()?;
                 best = best.min(t.elapsed().as_secs_f64());
                 let total: usize = r
                     .trajectories
@@ -250,17 +251,22 @@ fn sim_speed(files: &[PathBuf], samples: usize) -> ExitCode {
             }
             Some(n as f64 / best.max(1e-9))
         };
-        let (Some(one), Some(all)) = (rate(Some(1)), rate(None)) else {
+        let (Some(i1), Some(ia), Some(n1), Some(na)) = (
+            rate(&interpreted, Some(1)),
+            rate(&interpreted, None),
+            rate(&closed, Some(1)),
+            rate(&closed, None),
+        ) else {
             eprintln!("{name}: simulation failed");
             continue;
         };
         println!(
-            "| {name} | {n} | {steps:.0} | {sampling:.2} | {one:.0} | {all:.0} | {:.2} |",
-            all / one
+            "| {name} | {n} | {steps:.0} | {sampling:.2} | {i1:.0} | {ia:.0} | {n1:.0} | {na:.0} | {:.2} |",
+            na / ia
         );
     }
     println!(
-        "\nbest of three runs each, the same seeded initial states in both columns; the rates leave out the sampling"
+        "\nbest of three runs each, the same seeded initial states in every column; the rates leave out the sampling; native: the law, dynamics, outputs and certificate rate compiled by Cranelift (the default), interpreted: their flat operation lists"
     );
     ExitCode::from(EXIT_OK)
 }

@@ -161,6 +161,28 @@ impl Loop {
     pub fn law(&self) -> &LoweredLaw {
         &self.law
     }
+
+    /// The same loop with every program interpreted instead of run as
+    /// native code (`bench --sim` measures the two in one process).
+    pub fn without_native(&self) -> Loop {
+        Loop {
+            law: self.law.without_native(),
+            xdot: self.xdot.without_native(),
+            disturbances: self.disturbances.as_ref().map(FlatProgram::without_native),
+            outputs: self.outputs.without_native(),
+            rate: self.rate.without_native(),
+            psi: self.psi.clone(),
+            phi: self.phi.clone(),
+            guide: self.guide.clone(),
+            marks: self.marks.clone(),
+            k1: self.k1.clone(),
+            lambda: self.lambda,
+            nx: self.nx,
+            nu: self.nu,
+            names: self.names.clone(),
+            state_names: self.state_names.clone(),
+        }
+    }
 }
 
 impl ClosedLoop for Loop {

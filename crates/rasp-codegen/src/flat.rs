@@ -1,7 +1,9 @@
 //! A [`Program`] compiled for repeated evaluation (the simulator calls the
-//! law millions of times): one flat list of operations, each naming its
-//! destination, with constant operands folded into the operation, so that
-//! evaluating it is one `match` per arithmetic operation and nothing else.
+//! law millions of times): native code from Cranelift where the host and
+//! the precision allow ([`crate::jit`]), and always one flat list of
+//! operations, each naming its destination, with constant operands folded
+//! into the operation, so that interpreting it is one `match` per
+//! arithmetic operation and nothing else.
 //!
 //! [`Program::eval`] pays for an enum of inputs, constants and operations,
 //! a second dispatch on the binary operator, and a growing `Vec` (a
@@ -13,6 +15,7 @@
 //! computed as `a op c`, which IEEE arithmetic defines to be the same.
 
 use crate::error::CodegenError;
+use crate::jit::Jit;
 use crate::precision::Precision;
 use crate::program::{BinOp, Func, Inst, Program};
 
@@ -167,21 +170,56 @@ fn operands(op: &Op) -> (u32, [Option<u32>; 2]) {
 }
 
 /// A program compiled for fast repeated evaluation, with the same results
-/// as [`Program::eval`] bit for bit.
-#[derive(Clone, Debug, PartialEq)]
+/// as [`Program::eval`] bit for bit: native code where Cranelift can
+/// generate it (double precision), else the flat operation list.
+#[derive(Clone, Debug)]
 pub struct FlatProgram {
     precision: Precision,
     n_inputs: usize,
     n_regs: usize,
     ops: Vec<Op>,
     outputs: Vec<u32>,
+    jit: Option<Jit>,
+}
+
+/// Two evaluators are equal when they evaluate the same operations; the
+/// native code is a function of those and gives the same values.
+impl PartialEq for FlatProgram {
+    fn eq(&self, o: &Self) -> bool {
+        (self.precision, self.n_inputs, self.n_regs) == (o.precision, o.n_inputs, o.n_regs)
+            && self.ops == o.ops
+            && self.outputs == o.outputs
+    }
 }
 
 impl FlatProgram {
-    /// Compiles `p`: constants that feed arithmetic go into the operation;
-    /// only constants that are outputs or arguments of a negation or a
-    /// call keep a register.
+    /// Compiles `p` to native code where possible, with the flat
+    /// operation list beside it.
     pub fn new(p: &Program) -> FlatProgram {
+        FlatProgram {
+            jit: Jit::compile(p),
+            ..FlatProgram::interpreted(p)
+        }
+    }
+
+    /// Whether evaluation runs native code (else the operation list).
+    pub fn is_compiled(&self) -> bool {
+        self.jit.is_some()
+    }
+
+    /// The same evaluator without its native code, as a baseline.
+    pub fn without_native(&self) -> FlatProgram {
+        FlatProgram {
+            jit: None,
+            ..self.clone()
+        }
+    }
+
+    /// Only the flat operation list, never native code (the baseline the
+    /// compiled code is measured and checked against): constants that
+    /// feed arithmetic go into the operation; only constants that are
+    /// outputs or arguments of a negation or a call keep a register.
+    pub fn interpreted(p: &Program) -> FlatProgram {
         let insts = p.insts();
         let konst = |r: crate::program::Reg| match insts[r.index()] {
             Inst::Const(c) => Some(c),
@@ -238,6 +276,7 @@ impl FlatProgram {
             n_regs: insts.len(),
             ops: fuse(ops, insts.len(), &outputs),
             outputs,
+            jit: None,
         }
     }
 
@@ -272,6 +311,10 @@ impl FlatProgram {
                 got: outputs.len(),
                 want: self.outputs.len(),
             });
+        }
+        if let Some(jit) = &self.jit {
+            jit.call(inputs, outputs);
+            return Ok(());
         }
         if regs.len() < self.n_regs {
             regs.resize(self.n_regs, 0.0);

@@ -21,6 +21,7 @@ mod fits;
 mod flat;
 mod formatter;
 mod header;
+mod jit;
 mod law;
 mod lower;
 mod lowered;

@@ -127,6 +127,16 @@ pub struct Scratch {
 const ETA_TEXT_LIMIT: usize = 72;
 
 impl LoweredLaw {
+    /// The same law evaluated without native code (the interpreter's flat
+    /// operation list), as a baseline for the compiled one.
+    pub fn without_native(&self) -> LoweredLaw {
+        LoweredLaw {
+            control_flat: self.control_flat.without_native(),
+            certificate_flat: self.certificate_flat.without_native(),
+            ..self.clone()
+        }
+    }
+
     /// Lowers `law` with the default configuration.
     pub fn new(law: &ControlLaw) -> Result<LoweredLaw, CodegenError> {
         LoweredLaw::with_config(law, Config::default())

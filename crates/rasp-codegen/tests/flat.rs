@@ -1,7 +1,8 @@
-//! The compiled evaluator ([`FlatProgram`]) against the interpreter
-//! ([`Program::eval`]): bit for bit, for every program of the test laws,
-//! in double and single precision, at seeded random states of each model's
-//! box (well beyond it too) and at non-finite states.
+//! The compiled evaluator ([`FlatProgram`]: native code in double
+//! precision, the flat operation list in single) and the flat list alone
+//! against the interpreter ([`Program::eval`]): bit for bit, for every
+//! program of the test laws, at seeded random states of each model's box
+//! (well beyond it too) and at non-finite states.
 
 mod common;
 
@@ -19,17 +20,26 @@ fn same(a: f64, b: f64) -> bool {
 }
 
 fn check(name: &str, p: &Program, xs: &[Vec<f64>]) {
-    let flat = FlatProgram::new(p);
-    let (mut want, mut got) = (vec![0.0; p.n_outputs()], vec![0.0; p.n_outputs()]);
-    let (mut s1, mut s2) = (Vec::new(), Vec::new());
-    for x in xs {
-        p.eval(x, &mut want, &mut s1).expect("arity");
-        flat.eval(x, &mut got, &mut s2).expect("arity");
-        for (g, w) in got.iter().zip(&want) {
-            assert!(same(*g, *w), "{name} at {x:?}: {got:?} vs {want:?}");
+    let compiled = FlatProgram::new(p);
+    // Native code on this host for every double-precision program, so
+    // the comparison below is of the compiled code, not of a fallback.
+    assert_eq!(
+        compiled.is_compiled(),
+        p.precision() == Precision::Double,
+        "{name}"
+    );
+    for flat in [compiled, FlatProgram::interpreted(p)] {
+        let (mut want, mut got) = (vec![0.0; p.n_outputs()], vec![0.0; p.n_outputs()]);
+        let (mut s1, mut s2) = (Vec::new(), Vec::new());
+        for x in xs {
+            p.eval(x, &mut want, &mut s1).expect("arity");
+            flat.eval(x, &mut got, &mut s2).expect("arity");
+            for (g, w) in got.iter().zip(&want) {
+                assert!(same(*g, *w), "{name} at {x:?}: {got:?} vs {want:?}");
+            }
         }
+        assert!(flat.eval(&xs[0][1..], &mut got, &mut s2).is_err());
     }
-    assert!(flat.eval(&xs[0][1..], &mut got, &mut s2).is_err());
 }
 
 #[test]
