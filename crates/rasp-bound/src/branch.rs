@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::interval::Interval;
 use crate::problem::Problem;
-use crate::region::{Region, widest};
+use crate::region::{Contraction, Region, widest};
 use crate::solve::{solve, solve_f64};
 use crate::tape::CentredWork;
 
@@ -110,6 +110,7 @@ impl Ord for Evaluated {
 /// Scratch buffers of the evaluations.
 #[derive(Default)]
 pub(crate) struct Work {
+    pub(crate) contraction: Contraction,
     regs: Vec<Interval>,
     centred: CentredWork,
     pub(crate) out: Vec<Interval>,
@@ -198,6 +199,10 @@ impl Problem {
                     best: &mut Vec<f64>,
                     heap: &mut BinaryHeap<Evaluated>,
                     w: &mut Work| {
+            let mut b = b;
+            if !p.contract(&mut b, r, &mut w.contraction) {
+                return;
+            }
             let Some(f) = p.facts(&b, r, w) else {
                 return;
             };
@@ -277,10 +282,13 @@ impl Problem {
         let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
         let mut stack = vec![r.z.clone()];
         let mut spent = 0;
-        while let Some(b) = stack.pop() {
+        while let Some(mut b) = stack.pop() {
             spent += 1;
             if spent > budget {
                 return Verdict::Unknown;
+            }
+            if !self.contract(&mut b, r, &mut w.contraction) {
+                continue;
             }
             let Some(f) = self.facts(&b, r, &mut w) else {
                 continue;

@@ -13,8 +13,9 @@ use crate::interval::Interval;
 use crate::problem::Problem;
 use crate::region::Region;
 
-/// Boxes each decision may evaluate.
-pub const DECISION_BUDGET: usize = 30_000;
+/// Boxes each decision may evaluate: as many as a bound search, so that a
+/// level whose bounds the search proves within the limits is also decided.
+pub const DECISION_BUDGET: usize = 200_000;
 
 /// Bisection steps on the level.
 const BISECTIONS: usize = 10;

@@ -33,6 +33,14 @@ pub struct Region {
     pub z: Vec<Interval>,
 }
 
+/// Scratch buffers of [`Problem::contract`].
+#[derive(Default)]
+pub(crate) struct Contraction {
+    regs: Vec<Interval>,
+    out: Vec<Interval>,
+    lin: Vec<Interval>,
+}
+
 /// Most boxes any enclosure search evaluates.
 const SEARCH_BUDGET: usize = 60_000;
 
@@ -290,6 +298,78 @@ impl Problem {
             }
         }
         hull.ok_or(BoundError::EmptyLevel)
+    }
+
+    /// Narrows the solved states of a box of states to what the level set
+    /// allows there, before the box is evaluated: on `S_c` every error
+    /// obeys `|e^i_l|^2 <= 2 mu^i_l (psi(y) - c)`, so `eta^i_{l+1}` lies in
+    /// `k^i_l + [-r, r]` over the box, and the affine chain map
+    /// `eta_row = J x_solved + c` confines the solved states. Where `S_c` is
+    /// thin in those states (a small `mu`: the car's speed close to
+    /// `|k1(y)|`) this replaces many bisections of them by one solve.
+    /// False when the box provably misses `S_c`; the box is unchanged where
+    /// nothing is proven.
+    pub(crate) fn contract(&self, b: &mut [Interval], r: &Region, w: &mut Contraction) -> bool {
+        if self.errors_coords || self.solved.is_empty() {
+            return true;
+        }
+        self.tape.eval(b, &mut w.regs, &mut w.out);
+        let mut allowed: Vec<Interval> = w.out[..self.neta].to_vec();
+        let slack = w.out[self.psi_y_at()].sub(r.level);
+        if slack.hi < 0.0 {
+            return false;
+        }
+        for (i, l, k, mu) in &self.virtuals {
+            let two_mu = Interval::from_q(mu).mul(Interval::point(2.0));
+            let rad = Interval::point(two_mu.mul(slack).hi.max(0.0)).sqrt().hi;
+            let j = self.output_vars[*i] + l;
+            let band = poly_interval(k, &allowed).add(Interval::new(-rad, rad));
+            match band.meet(allowed[j]) {
+                Some(v) => allowed[j] = v,
+                None => return false,
+            }
+        }
+        self.linear.eval(b, &mut w.regs, &mut w.lin);
+        let (nr, ns) = (self.rows.len(), self.solved.len());
+        let jac = &w.lin[..nr * ns];
+        let rhs: Vec<Interval> = self
+            .rows
+            .iter()
+            .zip(&w.lin[nr * ns..])
+            .map(|(&j, &cj)| allowed[j].sub(cj))
+            .collect();
+        let sol: Option<Vec<Interval>> = if ns == 1 {
+            let mut s: Option<Interval> = None;
+            for (r, &j) in rhs.iter().zip(jac) {
+                if !j.contains_zero() {
+                    let v = r.div(j);
+                    s = Some(match s {
+                        Some(o) => match o.meet(v) {
+                            Some(m) => m,
+                            None => return false,
+                        },
+                        None => v,
+                    });
+                }
+            }
+            s.map(|v| vec![v])
+        } else if nr == ns {
+            solve(jac, &rhs, ns).map(|(u, _)| u)
+        } else {
+            None
+        };
+        if let Some(sol) = sol {
+            for (&k, v) in self.solved.iter().zip(sol) {
+                if !v.is_bounded() {
+                    continue;
+                }
+                match b[k].meet(v) {
+                    Some(m) => b[k] = m,
+                    None => return false,
+                }
+            }
+        }
+        true
     }
 
     fn unsolved(&self, why: &str) -> BoundError {

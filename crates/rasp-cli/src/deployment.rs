@@ -18,8 +18,13 @@ pub const SAMPLED_STATES: usize = 100_000;
 /// Seed of those samples.
 pub const SAMPLE_SEED: u64 = 20261216;
 
-/// Box states drawn for the share of `C_Psi` that `S_c` keeps.
-const COVERAGE_DRAWS: u64 = 200_000;
+/// States of `C_Psi` drawn for the share that `S_c` keeps (its standard
+/// error is then at most 0.4 percentage points).
+const COVERAGE_STATES: u64 = 15_000;
+
+/// Most box states drawn for them: a thin `C_Psi` (small `mu`) is a small
+/// part of the simulation box.
+const COVERAGE_MAX_DRAWS: u64 = 4_000_000;
 
 /// One input on the certified level set.
 #[derive(Clone, Debug)]
@@ -133,6 +138,15 @@ pub fn analyse(run: &mut Run, closed: &Loop, cfg: Option<&SimConfig>) -> Option<
         .collect();
     let coverage = cfg.map(|c| coverage(closed, c, level.level.to_f64().unwrap_or(f64::NAN)));
     run.report["deployment"] = report(&problem, &level, &inputs, coverage, states.len(), seconds);
+    // The proof is rigorous without samples, but "certified" also means the
+    // generated law was seen to agree with it in floating point on S_c.
+    if states.is_empty() {
+        revoke(
+            run,
+            "no state of S_c was found by sampling the boxes the bound search kept, so the proven bounds could not be checked against the generated law".into(),
+        );
+        return None;
+    }
     // A sampled input above its proven bound would be a defect of the proof
     // or of the generated arithmetic: never certify past it.
     if let Some(i) = inputs.iter().find(|i| i.sampled > i.bound * (1.0 + 1e-9)) {
@@ -229,9 +243,10 @@ fn sampled_max(closed: &Loop, states: &[Vec<f64>], nu: usize) -> Vec<f64> {
 /// Share of the sampled `C_Psi` states (of the simulation box, outside
 /// the target) that lie in `S_c`.
 fn coverage(closed: &Loop, cfg: &SimConfig, c: f64) -> Value {
-    let (mut in_c_psi, mut in_s_c) = (0u64, 0u64);
-    for i in 0..COVERAGE_DRAWS {
-        let x = candidate(&cfg.bounds, SAMPLE_SEED, i);
+    let (mut in_c_psi, mut in_s_c, mut draws) = (0u64, 0u64, 0u64);
+    while in_c_psi < COVERAGE_STATES && draws < COVERAGE_MAX_DRAWS {
+        let x = candidate(&cfg.bounds, SAMPLE_SEED, draws);
+        draws += 1;
         if admissible(closed, &x) {
             in_c_psi += 1;
             if closed.certificate(&x) >= c {
@@ -242,7 +257,7 @@ fn coverage(closed: &Loop, cfg: &SimConfig, c: f64) -> Value {
     json!({
         "share": if in_c_psi > 0 { Some(in_s_c as f64 / in_c_psi as f64) } else { None },
         "c_psi_states": in_c_psi,
-        "box_draws": COVERAGE_DRAWS,
+        "box_draws": draws,
     })
 }
 

@@ -84,18 +84,16 @@ fn example(name: &str) -> rasp_synth::Synthesis {
     synthesize(&model, &SynthConfig::default()).unwrap()
 }
 
-/// mixed13 (the shipped example whose bound search settles fastest): the
-/// proven bounds are at least every `|u_i|` at 100,000 states drawn from
-/// `S_c` minus the target, evaluated independently of the bound engine by
-/// the CAS's own f64 evaluator of the controller's `u(x)`.
-#[test]
-fn proven_bounds_hold_at_sampled_states_of_the_level_set() {
-    let mut s = example("mixed13");
+/// Checks the proven bounds of the level chosen without limits against
+/// every `|u_i|` at 100,000 states drawn from `S_c` minus the target,
+/// evaluated independently of the bound engine by the CAS's own f64
+/// evaluator of the controller's `u(x)`: never below, at most 1.5 times.
+fn check_against_samples(mut s: rasp_synth::Synthesis, seed: u64) -> rasp_bound::Problem {
     assert!(s.certified);
     let p = bound_problem(&mut s).unwrap().unwrap();
     let limits = vec![None; p.nu()];
     let l = p.choose_level(&limits).unwrap();
-    let states = p.sample(&l.region, &l.bounds, 100_000, 7);
+    let states = p.sample(&l.region, &l.bounds, 100_000, seed);
     assert_eq!(states.len(), 100_000);
     let ctrl = s.controller.as_ref().unwrap();
     let xs = s.analysis.system.states.clone();
@@ -120,4 +118,31 @@ fn proven_bounds_hold_at_sampled_states_of_the_level_set() {
             "u{i}: proven {b} more than 1.5 x the sampled {w}"
         );
     }
+    p
+}
+
+/// mixed13, the shipped example whose bound search settles fastest.
+#[test]
+fn proven_bounds_hold_at_sampled_states_of_the_level_set() {
+    check_against_samples(example("mixed13"), 7);
+}
+
+/// A unicycle (`tests/systems/unicycle_disc.rasp`, `mu = 1/100`): its speed
+/// is solved from the chain map and its heading is an angle, so every box
+/// of the search has its speed narrowed to what `S_c` allows there
+/// (`Problem::contract`) before it is evaluated. The bounds found that way
+/// must hold at the sampled states as well.
+#[test]
+fn bounds_with_a_contracted_solved_state_hold_at_sampled_states() {
+    let path = format!(
+        "{}/../../tests/systems/unicycle_disc.rasp",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let source = std::fs::read_to_string(&path).unwrap();
+    let model = rasp_dsl::parse_model(&source, &path).unwrap();
+    let s = synthesize(&model, &SynthConfig::default()).unwrap();
+    let p = check_against_samples(s, 11);
+    use rasp_bound::StateKind;
+    assert!(p.kinds().contains(&StateKind::Solved), "{:?}", p.kinds());
+    assert!(p.kinds().contains(&StateKind::Angle), "{:?}", p.kinds());
 }
