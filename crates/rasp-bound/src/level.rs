@@ -13,9 +13,17 @@ use crate::interval::Interval;
 use crate::problem::Problem;
 use crate::region::Region;
 
-/// Boxes each decision may evaluate: as many as a bound search, so that a
-/// level whose bounds the search proves within the limits is also decided.
-pub const DECISION_BUDGET: usize = 200_000;
+/// Boxes each decision whether the inputs are bounded may evaluate (no
+/// limits declared): a lower level that needs more boxes to be proven
+/// bounded at all gets far looser bounds (the arm: 1.5e7 at c = 14.9
+/// against 4.5e4 at 15.7), so the search stops where it is quick.
+pub const DECISION_BUDGET: usize = 30_000;
+
+/// Boxes each decision whether declared limits hold may evaluate: as many
+/// as a bound search, so that a level whose bounds that search proves
+/// within the limits is also decided (the racetrack with `mu = 1/10000`:
+/// 77/5 instead of 268/5).
+pub const LIMITS_DECISION_BUDGET: usize = 200_000;
 
 /// Bisection steps on the level.
 const BISECTIONS: usize = 10;
@@ -81,12 +89,17 @@ impl Problem {
             .collect();
         let top = self.psi_top()?;
         let has_limits = lim.iter().any(|l| l.is_some());
+        let budget = if has_limits {
+            LIMITS_DECISION_BUDGET
+        } else {
+            DECISION_BUDGET
+        };
         // An empty level set holds every limit, vacuously; one that cannot
         // be confined (it reaches the singular set of the chain map) fails.
         let holds = |t: f64| -> Result<Verdict, BoundError> {
             let c = round_up(t * top);
             match self.region(&c) {
-                Ok(r) => Ok(self.decide(&r, &lim, DECISION_BUDGET)),
+                Ok(r) => Ok(self.decide(&r, &lim, budget)),
                 Err(BoundError::EmptyLevel) => Ok(Verdict::Holds),
                 Err(BoundError::NotSolvable { .. }) => Ok(Verdict::Unknown),
                 Err(e) => Err(e),

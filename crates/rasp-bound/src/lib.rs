@@ -23,7 +23,7 @@ mod tolerance;
 pub use branch::{Bounds, SearchOptions, Verdict};
 pub use error::BoundError;
 pub use interval::Interval;
-pub use level::{DECISION_BUDGET, Level, round_up};
+pub use level::{DECISION_BUDGET, LIMITS_DECISION_BUDGET, Level, round_up};
 pub use problem::{LawData, Problem, StateKind};
 pub use region::{Region, coercive_radius};
 pub use tolerance::Tolerance;

@@ -228,16 +228,9 @@ fn source(law: &LoweredLaw, id: &str) -> String {
                 f.line(format!("{fl} b[{nu}];"));
                 f.line(format!("{fl} w[{nu}];"));
                 f.line("int i;");
-                f.block(
-                    format!(
-                        "if ({}) {{",
-                        any_nonfinite(id, &state_entries(law.nx()), prec)
-                    ),
-                    "}",
-                    |f| {
-                        f.line(format!("return {id}_fail(u, 2);"));
-                    },
-                );
+                if_state_nonfinite(f, (id, law.nx(), prec), |f| {
+                    f.line(format!("return {id}_fail(u, 2);"));
+                });
                 mark_used(f, p);
                 temps(f, &pl, prec);
                 f.line("/* decoupling matrix A(x), row-major */");
@@ -298,16 +291,9 @@ fn source(law: &LoweredLaw, id: &str) -> String {
         format!("{fl} {id}_certificate(const {fl} *x)\n{{"),
         "}",
         |f| {
-            f.block(
-                format!(
-                    "if ({}) {{",
-                    any_nonfinite(id, &state_entries(law.nx()), prec)
-                ),
-                "}",
-                |f| {
-                    f.line("return NAN;");
-                },
-            );
+            if_state_nonfinite(f, (id, law.nx(), prec), |f| {
+                f.line("return NAN;");
+            });
             mark_used(f, p);
             temps(f, &pl, prec);
             f.line(format!("return {};", expr(&pl.outputs[0], prec)));
@@ -321,20 +307,13 @@ fn source(law: &LoweredLaw, id: &str) -> String {
         format!("void {id}_eta(const {fl} *x, {fl} *eta)\n{{"),
         "}",
         |f| {
-            f.block(
-                format!(
-                    "if ({}) {{",
-                    any_nonfinite(id, &state_entries(law.nx()), prec)
-                ),
-                "}",
-                |f| {
-                    f.line("int i;");
-                    f.block(format!("for (i = 0; i < {id}_NETA; ++i) {{"), "}", |f| {
-                        f.line("eta[i] = NAN;");
-                    });
-                    f.line("return;");
-                },
-            );
+            if_state_nonfinite(f, (id, law.nx(), prec), |f| {
+                f.line("int i;");
+                f.block(format!("for (i = 0; i < {id}_NETA; ++i) {{"), "}", |f| {
+                    f.line("eta[i] = NAN;");
+                });
+                f.line("return;");
+            });
             mark_used(f, p);
             temps(f, &pl, prec);
             for (k, (e, name)) in pl.outputs.iter().zip(&info.eta_names).enumerate() {
@@ -419,9 +398,19 @@ fn any_nonfinite(id: &str, values: &[String], prec: Precision) -> String {
     format!("({}) >> {top}", tags.join(" | "))
 }
 
-/// The state's entries `x[0] .. x[nx-1]`.
-fn state_entries(nx: usize) -> Vec<String> {
-    (0..nx).map(|i| format!("x[{i}]")).collect()
+/// `if (some x[i] is NaN or infinite) { then }`, the state's check at the
+/// top of every generated function.
+fn if_state_nonfinite(
+    f: &mut Formatter,
+    (id, nx, prec): (&str, usize, Precision),
+    then: impl FnOnce(&mut Formatter),
+) {
+    let xs: Vec<String> = (0..nx).map(|i| format!("x[{i}]")).collect();
+    f.block(
+        format!("if ({}) {{", any_nonfinite(id, &xs, prec)),
+        "}",
+        then,
+    );
 }
 
 /// The 2x2 control function: `A(x)` and the right-hand side as scalars
@@ -437,16 +426,9 @@ fn control2(f: &mut Formatter, law: &LoweredLaw, id: &str, p: &Program, pl: &Pla
             if deployed {
                 f.line("int status;");
             }
-            f.block(
-                format!(
-                    "if ({}) {{",
-                    any_nonfinite(id, &state_entries(law.nx()), prec)
-                ),
-                "}",
-                |f| {
-                    f.line(format!("return {id}_fail(u, 2);"));
-                },
-            );
+            if_state_nonfinite(f, (id, law.nx(), prec), |f| {
+                f.line(format!("return {id}_fail(u, 2);"));
+            });
             mark_used(f, p);
             temps(f, pl, prec);
             f.line("/* decoupling matrix A(x), row-major */");
