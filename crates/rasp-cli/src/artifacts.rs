@@ -378,7 +378,12 @@ pub fn write_artifacts(run: &mut Run, outputs: &Outputs, args: &SynthArgs) -> st
         return Ok(());
     };
     let deployed = crate::deployment::wanted(run, args.deploy)
-        .then(|| crate::deployment::analyse(run, &closed, cfg.as_ref()))
+        .then(|| {
+            let n = args
+                .deploy_samples
+                .unwrap_or(crate::deployment::SAMPLED_STATES);
+            crate::deployment::analyse(run, &closed, cfg.as_ref(), n)
+        })
         .flatten();
     let cfg_all = cfg.clone();
     if let Some(cfg) = cfg.filter(|_| !args.no_simulate) {

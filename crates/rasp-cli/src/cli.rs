@@ -98,6 +98,10 @@ pub struct SynthArgs {
     /// of Psi (always done when the model declares input limits).
     #[arg(long)]
     pub deploy: bool,
+    /// States of the certified level set at which the generated law is
+    /// checked against the proven input bounds (default 100,000).
+    #[arg(long, value_parser = samples)]
+    pub deploy_samples: Option<usize>,
     /// Floating-point type of the generated C and Rust.
     #[arg(long, value_enum, default_value_t = PrecisionArg::Double)]
     pub precision: PrecisionArg,

@@ -12,7 +12,8 @@ use crate::artifacts::revoke;
 use crate::closed_loop::Loop;
 use crate::synth::Run;
 
-/// States of `S_c` sampled for the largest input beside each bound.
+/// States of `S_c` sampled for the largest input beside each bound, by
+/// default.
 pub const SAMPLED_STATES: usize = 100_000;
 
 /// Seed of those samples.
@@ -90,7 +91,12 @@ pub fn wanted(run: &Run, flag: bool) -> bool {
 /// Chooses and proves the level; adds the report keys. A model whose
 /// limits no level meets, or whose level cannot be proven, loses its
 /// certificate (exit 3); without limits only the report says why.
-pub fn analyse(run: &mut Run, closed: &Loop, cfg: Option<&SimConfig>) -> Option<Deployed> {
+pub fn analyse(
+    run: &mut Run,
+    closed: &Loop,
+    cfg: Option<&SimConfig>,
+    samples: usize,
+) -> Option<Deployed> {
     if !run.synthesis.certified {
         return None;
     }
@@ -114,7 +120,7 @@ pub fn analyse(run: &mut Run, closed: &Loop, cfg: Option<&SimConfig>) -> Option<
     } else {
         (level, None)
     };
-    let states = problem.sample(&level.region, &level.bounds, SAMPLED_STATES, SAMPLE_SEED);
+    let states = problem.sample(&level.region, &level.bounds, samples, SAMPLE_SEED);
     let sampled = sampled_max(closed, &states, problem.nu());
     let seconds = t0.elapsed().as_secs_f64();
     let lim_f: Vec<Option<(f64, f64)>> = limits

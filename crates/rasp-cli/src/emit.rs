@@ -27,6 +27,7 @@ fn synth_args(file: &Path, allow_uncertified: bool) -> SynthArgs {
         no_simulate: true,
         search_guide: false,
         deploy: false,
+        deploy_samples: None,
         precision: PrecisionArg::Double,
     }
 }
@@ -140,7 +141,10 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
     // With declared input limits the trajectories start in the certified
     // level set S_c, where the limits are proven.
     let initial = crate::deployment::wanted(&run, false)
-        .then(|| crate::deployment::analyse(&mut run, &closed, Some(&cfg)))
+        .then(|| {
+            let n = crate::deployment::SAMPLED_STATES;
+            crate::deployment::analyse(&mut run, &closed, Some(&cfg), n)
+        })
         .flatten()
         .map(|d| d.initial_states(cfg.samples));
     cfg.period = args.period;
