@@ -191,6 +191,11 @@ pub struct SimulateArgs {
     /// Time each random disturbance value is held.
     #[arg(long, value_name = "T", default_value_t = 0.1, value_parser = positive_time)]
     pub disturbance_hold: f64,
+    /// Prove a level set of Psi as `synth --deploy` does and start the
+    /// trajectories there (always so when the model declares input limits
+    /// or disturbances).
+    #[arg(long)]
+    pub deploy: bool,
 }
 
 /// How `rasp simulate --disturbance` drives the disturbances.

@@ -138,9 +138,9 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
         no_controller(&run);
         return ExitCode::from(EXIT_UNCERTIFIED);
     };
-    // With declared input limits the trajectories start in the certified
-    // level set S_c, where the limits are proven.
-    let initial = crate::deployment::wanted(&run, false)
+    // With declared input limits (or `--deploy`) the trajectories start in
+    // the certified level set S_c, where the bounds are proven.
+    let initial = crate::deployment::wanted(&run, args.deploy)
         .then(|| {
             let n = crate::deployment::SAMPLED_STATES;
             crate::deployment::analyse(&mut run, &closed, Some(&cfg), n)
