@@ -98,6 +98,41 @@ fn limits_no_level_meets_end_with_exit_3_and_the_miss() {
     assert!(!dir.exists(), "a failed run writes nothing");
 }
 
+/// `simulate --deploy` on a model without limits starts every trajectory in
+/// the proven level set, as declared limits do.
+#[test]
+fn simulate_deploy_starts_in_the_level_set_without_limits() {
+    let o = rasp(&[
+        "simulate",
+        "tests/systems/unicycle_disc.rasp",
+        "--deploy",
+        "--samples",
+        "50",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let sim: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        sim["initial_states"],
+        "sampled uniformly from the certified level set S_c outside the target",
+        "{sim}"
+    );
+    assert_eq!(sim["reached"], 50, "{sim}");
+    let o = rasp(&[
+        "simulate",
+        "tests/systems/unicycle_disc.rasp",
+        "--samples",
+        "50",
+        "--json",
+    ]);
+    let sim: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_ne!(
+        sim["initial_states"],
+        "sampled uniformly from the certified level set S_c outside the target",
+        "{sim}"
+    );
+}
+
 /// Synthesises `examples/NAME.rasp` with a deployment checked at a million
 /// states of `S_c` and asserts, from the report, that the generated law
 /// (the same arithmetic as the C) never exceeds a proven bound there; the
