@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{EXAMPLES, example};
+use common::{EXAMPLES, TEST_SYSTEMS, example};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rasp_codegen::{Config, FlatProgram, LoweredLaw, Precision, Program};
@@ -44,7 +44,8 @@ fn check(name: &str, p: &Program, xs: &[Vec<f64>]) {
 
 #[test]
 fn flat_programs_match_the_interpreter_bit_for_bit() {
-    for &(name, _) in EXAMPLES {
+    // coupled3: a law with three inputs and a 3 x 3 A(x).
+    for &(name, _) in EXAMPLES.iter().chain(TEST_SYSTEMS) {
         let ex = example(name);
         let bx = ex.state_box();
         let mut rng = ChaCha8Rng::seed_from_u64(0xf1a7 ^ name.len() as u64);
