@@ -13,8 +13,8 @@ mod common;
 use common::{check_certificate, poly, q};
 use rasp_poly::Poly;
 use rasp_sos::{
-    CertifyOptions, Domain, DomainOptions, FaceOptions, LinExpr, LinPoly, Margin, SolveOptions,
-    SosProgram, Status,
+    CertifyOptions, Domain, DomainOptions, FaceOptions, LinExpr, LinPoly, Margin, SProcedure,
+    SolveOptions, SosProgram, Status,
 };
 
 fn circle_data() -> (Poly, Domain) {
@@ -68,6 +68,27 @@ fn bound(
     (prog, sol.objective)
 }
 
+/// Proves `obj >= gamma` on the domain for the fixed `gamma` (margin form,
+/// rounded to an exact certificate, which is checked); the S-procedure's
+/// parts are returned for the caller's own assertions.
+fn certify_fixed(obj: &Poly, dom: &Domain, opts: &DomainOptions, gamma: &str) -> SProcedure {
+    let mut prog = SosProgram::new(2);
+    let g = prog.new_scalar("gamma");
+    let p = LinPoly::known(obj.clone()) - g * &Poly::one(2);
+    let sp = prog.add_nonneg_on_domain("bound", p, dom, opts).unwrap();
+    prog.add_eq(g, LinExpr::constant(q(gamma))).unwrap();
+    let sol = prog
+        .solve(&SolveOptions {
+            margin: Some(Margin { cap: 1.0 }),
+            ..SolveOptions::default()
+        })
+        .unwrap();
+    assert_eq!(sol.status, Status::Solved);
+    let cert = prog.certify(&sol, &CertifyOptions::default()).unwrap();
+    check_certificate(&cert);
+    sp
+}
+
 #[test]
 fn free_multiplier_of_an_equality() {
     let (obj, dom) = circle_data();
@@ -79,23 +100,9 @@ fn free_multiplier_of_an_equality() {
     let b = b.expect("solved");
     assert!((b - circle_solution()).abs() < 1e-6, "{b}");
 
-    let mut prog = SosProgram::new(2);
-    let gamma = prog.new_scalar("gamma");
-    let p = LinPoly::known(obj) - gamma * &Poly::one(2);
-    let sp = prog.add_nonneg_on_domain("bound", p, &dom, &opts).unwrap();
+    let sp = certify_fixed(&obj, &dom, &opts, "-20001/10000");
     assert_eq!(sp.eq_multipliers.len(), 1);
     assert_eq!(sp.eq_multipliers[0].coeffs.len(), 1, "degree 0");
-    prog.add_eq(gamma, LinExpr::constant(q("-20001/10000")))
-        .unwrap();
-    let sol = prog
-        .solve(&SolveOptions {
-            margin: Some(Margin { cap: 1.0 }),
-            ..SolveOptions::default()
-        })
-        .unwrap();
-    assert_eq!(sol.status, Status::Solved);
-    let cert = prog.certify(&sol, &CertifyOptions::default()).unwrap();
-    check_certificate(&cert);
 }
 
 #[test]
@@ -129,22 +136,7 @@ fn products_of_inequalities() {
     let b = b.expect("solved");
     assert!((b - box_solution()).abs() < 1e-6, "{b}");
 
-    let mut prog = SosProgram::new(2);
-    let gamma = prog.new_scalar("gamma");
-    let p = LinPoly::known(obj) - gamma * &Poly::one(2);
-    prog.add_nonneg_on_domain("bound", p, &dom, &schmuedgen)
-        .unwrap();
-    prog.add_eq(gamma, LinExpr::constant(q("-1/10000")))
-        .unwrap();
-    let sol = prog
-        .solve(&SolveOptions {
-            margin: Some(Margin { cap: 1.0 }),
-            ..SolveOptions::default()
-        })
-        .unwrap();
-    assert_eq!(sol.status, Status::Solved);
-    let cert = prog.certify(&sol, &CertifyOptions::default()).unwrap();
-    check_certificate(&cert);
+    certify_fixed(&obj, &dom, &schmuedgen, "-1/10000");
 }
 
 #[test]
