@@ -1,11 +1,9 @@
 //! End-to-end tests of `rasp check`: exit status, summary, diagnostics, JSON.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use common::root;
+use std::process::Command;
 
 /// What a run of the binary produced.
 struct Run {

@@ -7,28 +7,9 @@
 //! rejection sampling over eight minutes to fill; its synthesis checks
 //! 100,000 states).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn rasp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rasp"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("rasp runs")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+use common::{rasp, text};
 
 #[test]
 fn declared_limits_give_a_proven_level_in_the_report_and_the_code() {

@@ -3,28 +3,9 @@
 //! largest bound proven), worst-case and random disturbed simulations and
 //! the zero-order-hold period search.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn rasp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rasp"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("rasp runs")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+use common::{rasp, text};
 
 const DISTURBED: &str = "tests/systems/double_integrator_disturbed.rasp";
 

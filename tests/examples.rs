@@ -2,24 +2,17 @@
 //! which end with the obstruction report, what the output directory holds,
 //! and snapshots of the generated controller source.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+
+use std::path::Path;
 
 fn rasp(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_rasp"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("rasp runs");
+    let out = common::rasp(args);
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 fn read_json(p: &Path) -> serde_json::Value {

@@ -3,14 +3,13 @@
 //! `-o FILE` is a usage error; `-o .` works; an interrupted run leaves no
 //! litter. And "certified" only when the controller works in floating point.
 
+mod common;
+
+use common::{root, text};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 fn model(rel: &str) -> String {
     root().join(rel).to_str().unwrap().to_string()
@@ -28,14 +27,6 @@ fn rasp_in(cwd: &Path, tmp: &Path, args: &[&str]) -> Output {
 
 fn code(o: &Output) -> i32 {
     o.status.code().unwrap_or(-1)
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
 }
 
 /// Every file below `dir` with its bytes.

@@ -2,10 +2,12 @@
 //! certificates under `tests/certificates/` verify, and every class of
 //! tampering is rejected (exit 3) with a sentence naming what failed.
 
+mod common;
+
+use common::root;
 use rasp_sos::{CertValue, Certificate};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// The certified shipped examples, each stored under `tests/certificates/`.
 const CERTIFIED: [&str; 6] = [
@@ -17,22 +19,9 @@ const CERTIFIED: [&str; 6] = [
     "pointmass3",
 ];
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
 fn rasp(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_rasp"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("rasp runs");
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    (out.status.code().unwrap_or(-1), text)
+    let out = common::rasp(args);
+    (out.status.code().unwrap_or(-1), common::text(&out))
 }
 
 fn verify(model: &str, dir: &Path) -> (i32, String) {
