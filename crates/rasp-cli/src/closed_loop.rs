@@ -65,6 +65,7 @@ pub fn control_law<'a>(s: &'a Synthesis, name: &str, source: &str) -> Option<Con
 }
 
 /// A synthesised closed loop.
+#[derive(Clone)]
 pub struct Loop {
     law: LoweredLaw,
     xdot: FlatProgram,
@@ -171,16 +172,7 @@ impl Loop {
             disturbances: self.disturbances.as_ref().map(FlatProgram::without_native),
             outputs: self.outputs.without_native(),
             rate: self.rate.without_native(),
-            psi: self.psi.clone(),
-            phi: self.phi.clone(),
-            guide: self.guide.clone(),
-            marks: self.marks.clone(),
-            k1: self.k1.clone(),
-            lambda: self.lambda,
-            nx: self.nx,
-            nu: self.nu,
-            names: self.names.clone(),
-            state_names: self.state_names.clone(),
+            ..self.clone()
         }
     }
 }
