@@ -10,6 +10,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::interval::Interval;
+use crate::penalty::{MeanValue, penalised_upper};
 use crate::problem::Problem;
 use crate::region::{Contraction, Region, widest};
 use crate::solve::{solve, solve_f64};
@@ -154,7 +155,12 @@ impl Problem {
         let m = self.nu;
         if let Some(at) = self.u_at() {
             let det = w.out[at + m];
-            let u = (!det.contains_zero()).then(|| w.out[at..at + m].to_vec());
+            let mut u = (!det.contains_zero()).then(|| w.out[at..at + m].to_vec());
+            if let Some(u) = &mut u {
+                if !self.narrow_inputs(b, r, w, at, u) {
+                    return None;
+                }
+            }
             return Some(BoxFacts { u, det });
         }
         let a = &w.out[self.a_at()..self.a_at() + m * m];
@@ -166,6 +172,33 @@ impl Problem {
             solve(a, rhs, m).map(|s| s.0)
         };
         Some(BoxFacts { u, det })
+    }
+
+    /// Narrows the enclosures `u` of the inputs over the box `b` to what
+    /// they can be on `b ∩ S_c` (`crate::penalty`), from the mean-value data
+    /// `enclose` left in `w`; false when that proves the two disjoint.
+    fn narrow_inputs(&self, b: &[Interval], r: &Region, w: &Work, at: usize, u: &mut [Interval]) -> bool {
+        // Only a box that straddles the boundary of S_c gains: inside it
+        // the multiplier can only add.
+        if w.out[self.psi_at()].lo >= r.level.hi {
+            return true;
+        }
+        let psi = self.tape.mean_value(&w.centred, self.psi_at());
+        // On S_c, Psi - c >= Psi - c.lo >= 0.
+        let h = MeanValue {
+            value: psi.value.sub(Interval::point(r.level.lo)),
+            grad: psi.grad,
+        };
+        for (i, v) in u.iter_mut().enumerate() {
+            let g = self.tape.mean_value(&w.centred, at + i);
+            let hi = v.hi.min(penalised_upper(g, 1.0, h, b));
+            let lo = v.lo.max(-penalised_upper(g, -1.0, h, b));
+            if lo > hi {
+                return false;
+            }
+            *v = Interval::new(lo, hi);
+        }
+        true
     }
 
     /// `u` and `det A` at a state of `S_c \ Xr`; `None` elsewhere (doubles).

@@ -14,6 +14,7 @@ mod branch;
 mod error;
 pub mod interval;
 mod level;
+mod penalty;
 mod problem;
 mod region;
 mod solve;

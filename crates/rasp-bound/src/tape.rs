@@ -10,6 +10,7 @@ use rasp_cas::{Cas, Fun, Id, Node};
 use rasp_poly::{Poly, Q};
 
 use crate::interval::Interval;
+use crate::penalty::MeanValue;
 
 /// One instruction; operands name earlier instructions.
 #[derive(Clone, Copy, Debug)]
@@ -319,6 +320,18 @@ impl Tape {
                 mv = mv.add(r[1 + j].mul(x[j].sub(mid[j])));
             }
             out.push(r[0].meet(mv).unwrap_or(r[0]));
+        }
+    }
+
+    /// Mean-value data of output `o` from the last [`Tape::eval_centred`]
+    /// in `w`: its value at that box's midpoint and its partial derivatives
+    /// over the box.
+    pub(crate) fn mean_value<'w>(&self, w: &'w CentredWork, o: usize) -> MeanValue<'w> {
+        let s = self.n_inputs + 1;
+        let k = self.outputs[o] as usize;
+        MeanValue {
+            value: w.at_mid[o],
+            grad: &w.dual[k * s + 1..k * s + s],
         }
     }
 
