@@ -8,6 +8,7 @@ use std::ops::{Add, Mul, Sub};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
 use crate::interval::Interval;
 use crate::penalty::{MeanValue, penalised_upper};
@@ -119,6 +120,26 @@ pub(crate) struct Work {
     pub(crate) fout: Vec<f64>,
 }
 
+/// Boxes evaluated together in parallel by the searches.
+const BATCH: usize = 32;
+
+/// Random streams that sample a level set in parallel.
+const SAMPLE_STREAMS: usize = 64;
+
+/// One box evaluated by [`Problem::bounds`].
+struct Child {
+    b: Vec<Interval>,
+    upper: Vec<f64>,
+    point: Option<(Option<Vec<f64>>, f64)>,
+}
+
+/// What [`Problem::decide`] does after one box.
+enum Step {
+    Done,
+    Fails(Verdict),
+    Split(Vec<Interval>, Vec<Interval>),
+}
+
 /// Interval facts about one box.
 struct BoxFacts {
     u: Option<Vec<Interval>>,
@@ -177,7 +198,14 @@ impl Problem {
     /// Narrows the enclosures `u` of the inputs over the box `b` to what
     /// they can be on `b ∩ S_c` (`crate::penalty`), from the mean-value data
     /// `enclose` left in `w`; false when that proves the two disjoint.
-    fn narrow_inputs(&self, b: &[Interval], r: &Region, w: &Work, at: usize, u: &mut [Interval]) -> bool {
+    fn narrow_inputs(
+        &self,
+        b: &[Interval],
+        r: &Region,
+        w: &Work,
+        at: usize,
+        u: &mut [Interval],
+    ) -> bool {
         // Only a box that straddles the boundary of S_c gains: inside it
         // the multiplier can only add.
         if w.out[self.psi_at()].lo >= r.level.hi {
@@ -216,31 +244,39 @@ impl Problem {
         }
     }
 
+    /// One box of a search: narrowed, with its objective upper bounds and
+    /// the values at its midpoint; `None` when it misses `S_c \ Xr`.
+    fn evaluate(&self, mut b: Vec<Interval>, r: &Region, w: &mut Work) -> Option<Child> {
+        if !self.contract(&mut b, r, &mut w.contraction) {
+            return None;
+        }
+        let f = self.facts(&b, r, w)?;
+        let m = self.nu;
+        let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
+        let point = self.at_point(&mid, r, w);
+        let mut upper = vec![f64::INFINITY; 2 * m + 1];
+        if let Some(u) = &f.u {
+            for (i, v) in u.iter().enumerate() {
+                upper[2 * i] = v.hi;
+                upper[2 * i + 1] = -v.lo;
+            }
+        }
+        upper[2 * m] = -f.det.mig();
+        Some(Child { b, upper, point })
+    }
+
     /// Proven bounds of the inputs and of `|det A|` over `S_c \ Xr`.
     pub fn bounds(&self, r: &Region, opt: SearchOptions) -> Bounds {
         let m = self.nu;
         let nobj = 2 * m + 1;
-        let mut w = Work::default();
         let mut best = vec![f64::NEG_INFINITY; nobj];
         let mut closed = vec![f64::NEG_INFINITY; nobj];
         let mut leaves = Vec::new();
         let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
         let mut heap = BinaryHeap::new();
         let mut boxes = 0;
-        let push = |p: &Problem,
-                    b: Vec<Interval>,
-                    best: &mut Vec<f64>,
-                    heap: &mut BinaryHeap<Evaluated>,
-                    w: &mut Work| {
-            let mut b = b;
-            if !p.contract(&mut b, r, &mut w.contraction) {
-                return;
-            }
-            let Some(f) = p.facts(&b, r, w) else {
-                return;
-            };
-            let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
-            if let Some((u, det)) = p.at_point(&mid, r, w) {
+        let merge = |c: Child, best: &mut Vec<f64>, heap: &mut BinaryHeap<Evaluated>| {
+            if let Some((u, det)) = c.point {
                 if let Some(u) = u {
                     for (i, v) in u.iter().enumerate() {
                         best[2 * i] = best[2 * i].max(*v);
@@ -249,46 +285,48 @@ impl Problem {
                 }
                 best[2 * m] = best[2 * m].max(-det);
             }
-            let mut upper = vec![f64::INFINITY; nobj];
-            if let Some(u) = &f.u {
-                for (i, v) in u.iter().enumerate() {
-                    upper[2 * i] = v.hi;
-                    upper[2 * i + 1] = -v.lo;
-                }
-            }
-            upper[2 * m] = -f.det.mig();
             heap.push(Evaluated {
-                key: gap(&upper, best),
-                upper,
-                b,
+                key: gap(&c.upper, best),
+                upper: c.upper,
+                b: c.b,
             });
         };
-        push(self, r.z.clone(), &mut best, &mut heap, &mut w);
+        if let Some(c) = self.evaluate(r.z.clone(), r, &mut Work::default()) {
+            merge(c, &mut best, &mut heap);
+        }
         let mut settled = true;
-        while let Some(e) = heap.pop() {
-            let open = (0..nobj).any(|k| !done(e.upper[k], best[k], opt.rtol));
-            if !open {
-                for (c, u) in closed.iter_mut().zip(&e.upper) {
-                    *c = c.max(*u);
+        let mut batch = Vec::with_capacity(2 * BATCH);
+        while !heap.is_empty() {
+            // The most open boxes, split in order; their halves are then
+            // evaluated in parallel and merged in that same order, so the
+            // search does not depend on the number of threads.
+            batch.clear();
+            while batch.len() < 2 * BATCH {
+                let Some(e) = heap.pop() else { break };
+                let open = (0..nobj).any(|k| !done(e.upper[k], best[k], opt.rtol));
+                if !open || boxes >= opt.budget {
+                    settled &= !open;
+                    for (c, u) in closed.iter_mut().zip(&e.upper) {
+                        *c = c.max(*u);
+                    }
+                    leaves.push(e.b);
+                    continue;
                 }
-                leaves.push(e.b);
-                continue;
-            }
-            if boxes >= opt.budget {
-                settled = false;
-                for (c, u) in closed.iter_mut().zip(&e.upper) {
-                    *c = c.max(*u);
+                boxes += 2;
+                let k = split_dim(&e.b, &widths);
+                let (lo, hi) = e.b[k].split();
+                for half in [lo, hi] {
+                    let mut c = e.b.clone();
+                    c[k] = half;
+                    batch.push(c);
                 }
-                leaves.push(e.b);
-                continue;
             }
-            boxes += 2;
-            let k = split_dim(&e.b, &widths);
-            let (lo, hi) = e.b[k].split();
-            for half in [lo, hi] {
-                let mut c = e.b.clone();
-                c[k] = half;
-                push(self, c, &mut best, &mut heap, &mut w);
+            let children: Vec<Option<Child>> = batch
+                .par_drain(..)
+                .map_init(Work::default, |w, b| self.evaluate(b, r, w))
+                .collect();
+            for c in children.into_iter().flatten() {
+                merge(c, &mut best, &mut heap);
             }
         }
         let input_range = (0..m)
@@ -308,50 +346,84 @@ impl Problem {
         }
     }
 
+    /// What a decision learns from one box: nothing more to do, a state
+    /// where a limit fails, or the box's halves to search.
+    fn decide_box(
+        &self,
+        mut b: Vec<Interval>,
+        r: &Region,
+        limits: &[Option<Interval>],
+        widths: &[f64],
+        w: &mut Work,
+    ) -> Step {
+        if !self.contract(&mut b, r, &mut w.contraction) {
+            return Step::Done;
+        }
+        let Some(f) = self.facts(&b, r, w) else {
+            return Step::Done;
+        };
+        let ok = f.u.as_ref().is_some_and(|u| {
+            u.iter().zip(limits).all(|(v, l)| match l {
+                Some(l) => l.lo <= v.lo && v.hi <= l.hi,
+                None => v.is_bounded(),
+            })
+        });
+        if ok {
+            return Step::Done;
+        }
+        let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
+        if let Some((u, _)) = self.at_point(&mid, r, w) {
+            let ratio = match u {
+                None => f64::INFINITY,
+                Some(u) => ratio(&u, limits),
+            };
+            if ratio > 1.0 {
+                let state = w.fout[self.x_at()..self.x_at() + self.nx].to_vec();
+                return Step::Fails(Verdict::Fails { state, ratio });
+            }
+        }
+        let k = split_dim(&b, widths);
+        let (lo, hi) = b[k].split();
+        let mut other = b.clone();
+        other[k] = hi;
+        b[k] = lo;
+        Step::Split(b, other)
+    }
+
     /// Whether every input stays within its limit (`None`: only bounded)
     /// and `A(x)` is nonsingular on `S_c \ Xr`.
     pub fn decide(&self, r: &Region, limits: &[Option<Interval>], budget: usize) -> Verdict {
-        let mut w = Work::default();
         let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
         let mut stack = vec![r.z.clone()];
         let mut spent = 0;
-        while let Some(mut b) = stack.pop() {
-            spent += 1;
-            if spent > budget {
+        while !stack.is_empty() {
+            // The top of the depth-first stack, decided in parallel; the
+            // first failure in stack order wins, so the verdict does not
+            // depend on the number of threads.
+            let take = BATCH.min(stack.len());
+            if spent + take > budget {
                 return Verdict::Unknown;
             }
-            if !self.contract(&mut b, r, &mut w.contraction) {
-                continue;
-            }
-            let Some(f) = self.facts(&b, r, &mut w) else {
-                continue;
-            };
-            let ok = f.u.as_ref().is_some_and(|u| {
-                u.iter().zip(limits).all(|(v, l)| match l {
-                    Some(l) => l.lo <= v.lo && v.hi <= l.hi,
-                    None => v.is_bounded(),
+            spent += take;
+            let batch: Vec<Vec<Interval>> = stack.drain(stack.len() - take..).rev().collect();
+            let steps: Vec<Step> = batch
+                .into_par_iter()
+                .map_init(Work::default, |w, b| {
+                    self.decide_box(b, r, limits, &widths, w)
                 })
-            });
-            if ok {
-                continue;
-            }
-            let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
-            if let Some((u, _)) = self.at_point(&mid, r, &mut w) {
-                let ratio = match u {
-                    None => f64::INFINITY,
-                    Some(u) => ratio(&u, limits),
-                };
-                if ratio > 1.0 {
-                    let state = w.fout[self.x_at()..self.x_at() + self.nx].to_vec();
-                    return Verdict::Fails { state, ratio };
+                .collect();
+            let mut halves = Vec::new();
+            for s in steps {
+                match s {
+                    Step::Done => {}
+                    Step::Fails(v) => return v,
+                    Step::Split(lo, hi) => halves.push((lo, hi)),
                 }
             }
-            let k = split_dim(&b, &widths);
-            let (lo, hi) = b[k].split();
-            for half in [lo, hi] {
-                let mut c = b.clone();
-                c[k] = half;
-                stack.push(c);
+            // Pushed so that the first box's lower half is searched first.
+            for (lo, hi) in halves.into_iter().rev() {
+                stack.push(hi);
+                stack.push(lo);
             }
         }
         Verdict::Holds
@@ -361,16 +433,14 @@ impl Problem {
     /// boxes the search kept, whose coordinates map to the states with
     /// Jacobian one), seeded.
     pub fn sample(&self, r: &Region, bounds: &Bounds, n: usize, seed: u64) -> Vec<Vec<f64>> {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let vols: Vec<f64> = bounds
             .leaves
             .iter()
             .map(|b| b.iter().map(|i| i.width().max(0.0)).product())
             .collect();
         let total: f64 = vols.iter().sum();
-        let mut out = Vec::with_capacity(n);
         if !(total > 0.0 && total.is_finite()) {
-            return out;
+            return Vec::new();
         }
         let mut cum = Vec::with_capacity(vols.len());
         let mut acc = 0.0;
@@ -378,20 +448,33 @@ impl Problem {
             acc += v;
             cum.push(acc);
         }
-        let mut w = Work::default();
-        let mut tries = 0usize;
-        while out.len() < n && tries < 200 * n.max(1) {
-            tries += 1;
-            let t = rng.r#gen::<f64>() * total;
-            let k = cum.partition_point(|&c| c < t).min(cum.len() - 1);
-            let x: Vec<f64> = bounds.leaves[k]
-                .iter()
-                .map(|i| i.lo + rng.r#gen::<f64>() * i.width())
-                .collect();
-            if self.at_point(&x, r, &mut w).is_some() {
-                out.push(w.fout[self.x_at()..self.x_at() + self.nx].to_vec());
-            }
-        }
+        // Independent streams of one seed, each drawing its share, so the
+        // states do not depend on the number of threads.
+        let per = n.div_ceil(SAMPLE_STREAMS);
+        let streams: Vec<Vec<Vec<f64>>> = (0..SAMPLE_STREAMS as u64)
+            .into_par_iter()
+            .map_init(Work::default, |w, stream| {
+                let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                rng.set_stream(stream);
+                let mut out = Vec::with_capacity(per);
+                let mut tries = 0usize;
+                while out.len() < per && tries < 200 * per.max(1) {
+                    tries += 1;
+                    let t = rng.r#gen::<f64>() * total;
+                    let k = cum.partition_point(|&c| c < t).min(cum.len() - 1);
+                    let x: Vec<f64> = bounds.leaves[k]
+                        .iter()
+                        .map(|i| i.lo + rng.r#gen::<f64>() * i.width())
+                        .collect();
+                    if self.at_point(&x, r, w).is_some() {
+                        out.push(w.fout[self.x_at()..self.x_at() + self.nx].to_vec());
+                    }
+                }
+                out
+            })
+            .collect();
+        let mut out: Vec<Vec<f64>> = streams.into_iter().flatten().collect();
+        out.truncate(n);
         out
     }
 }

@@ -29,7 +29,13 @@ pub(crate) struct MeanValue<'a> {
 /// `lambda > 0` that looks best, or infinity when none beats `lambda = 0`
 /// (the caller's own enclosure of `g` is at least as good then).
 pub(crate) fn penalised_upper(g: MeanValue, sign: f64, h: MeanValue, b: &[Interval]) -> f64 {
-    let signed = |i: &Interval| if sign > 0.0 { (i.lo, i.hi) } else { (-i.hi, -i.lo) };
+    let signed = |i: &Interval| {
+        if sign > 0.0 {
+            (i.lo, i.hi)
+        } else {
+            (-i.hi, -i.lo)
+        }
+    };
     // Over the symmetric offsets `B_j - m_j` the bound is convex and
     // piecewise linear in lambda, with a kink where the midpoint of one
     // partial's enclosure of `sign g + lambda h` is zero, so its least
@@ -79,11 +85,20 @@ mod tests {
     fn the_multiplier_tightens_a_box_across_the_boundary() {
         let b = [Interval::new(0.6, 0.8), Interval::new(0.6, 0.8)];
         let gg = [Interval::point(1.0), Interval::point(1.0)];
-        let g = MeanValue { value: Interval::point(1.4), grad: &gg };
+        let g = MeanValue {
+            value: Interval::point(1.4),
+            grad: &gg,
+        };
         // h = 1 - x^2 - y^2: value 0.02 at the midpoint, partials -2x.
         let hg = [Interval::new(-1.6, -1.2), Interval::new(-1.6, -1.2)];
-        let h = MeanValue { value: Interval::point(0.02), grad: &hg };
-        let flat = MeanValue { value: h.value, grad: &[Interval::point(0.0); 2] };
+        let h = MeanValue {
+            value: Interval::point(0.02),
+            grad: &hg,
+        };
+        let flat = MeanValue {
+            value: h.value,
+            grad: &[Interval::point(0.0); 2],
+        };
         assert_eq!(penalised_upper(g, 1.0, flat, &b), f64::INFINITY);
         let tight = penalised_upper(g, 1.0, h, &b);
         assert!(tight >= 2f64.sqrt(), "{tight} below the maximum");
