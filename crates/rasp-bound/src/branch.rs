@@ -177,10 +177,10 @@ impl Problem {
         if let Some(at) = self.u_at() {
             let det = w.out[at + m];
             let mut u = (!det.contains_zero()).then(|| w.out[at..at + m].to_vec());
-            if let Some(u) = &mut u {
-                if !self.narrow_inputs(b, r, w, at, u) {
-                    return None;
-                }
+            if let Some(u) = &mut u
+                && !self.narrow_inputs(b, r, w, at, u)
+            {
+                return None;
             }
             return Some(BoxFacts { u, det });
         }
