@@ -40,7 +40,8 @@ impl Default for SearchOptions {
 pub struct Bounds {
     /// Per input: proven `[min u_i, max u_i]`.
     pub input_range: Vec<Interval>,
-    /// Per input: `[min, max]` of `u_i` at the feasible states evaluated.
+    /// Per input: `[min, max]` of `u_i` at the feasible states evaluated
+    /// (zero when there were none).
     pub input_sampled: Vec<Interval>,
     /// Proven lower bound of `|det A(x)|` (zero when not proven positive).
     pub det_lower: f64,
@@ -332,8 +333,16 @@ impl Problem {
         let input_range = (0..m)
             .map(|i| Interval::new(-closed[2 * i + 1], closed[2 * i]))
             .collect();
+        // No midpoint in S_c with A(x) solvable: nothing was seen, which
+        // must not read as an input seen to be unbounded.
         let input_sampled = (0..m)
-            .map(|i| Interval::new(-best[2 * i + 1], best[2 * i]))
+            .map(|i| {
+                if best[2 * i] > f64::NEG_INFINITY {
+                    Interval::new(-best[2 * i + 1], best[2 * i])
+                } else {
+                    Interval::point(0.0)
+                }
+            })
             .collect();
         Bounds {
             input_range,

@@ -28,7 +28,8 @@ pub const CERTIFIED_EXAMPLES: [&str; 6] = [
     "examples/pointmass3.rasp",
 ];
 
-fn median(mut v: Vec<f64>) -> f64 {
+/// The median (the upper one of an even count); NaN of nothing.
+pub(crate) fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     if v.is_empty() {
         f64::NAN
@@ -56,6 +57,9 @@ pub fn run(args: &BenchArgs) -> ExitCode {
     }
     if args.sim {
         return sim_speed(&files, args.samples);
+    }
+    if args.deploy {
+        return crate::bench_deploy::run(&args.files, args.runs);
     }
     println!(
         "| model | parse | CAS | obstruction | guide | SOS set-up | SOS solve | certification | backstepping | controller | total | certified |"
@@ -174,7 +178,7 @@ fn kappa_sweep(files: &[PathBuf], samples: usize) -> ExitCode {
 /// Loads and synthesises `file` with the default settings: `Err` ends the
 /// bench (the model is invalid), `Ok(None)` skips the model (the synthesis
 /// failed, said on standard error).
-fn synthesised(file: &Path) -> Result<Option<crate::synth::Run>, ExitCode> {
+pub(crate) fn synthesised(file: &Path) -> Result<Option<crate::synth::Run>, ExitCode> {
     let Ok(loaded) = load(file) else {
         return Err(ExitCode::from(crate::load::EXIT_INVALID));
     };

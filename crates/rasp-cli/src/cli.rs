@@ -232,4 +232,10 @@ pub struct BenchArgs {
     /// per second on one thread and on every core, `--samples` trajectories each.
     #[arg(long, conflicts_with_all = ["kappa_sweep", "codegen"])]
     pub sim: bool,
+    /// Instead of stage times, time the deployment analysis (the bound
+    /// problem, the level search and the sampling of `S_c`) on one thread
+    /// and on every core (default: every shipped example with a certified
+    /// level).
+    #[arg(long, conflicts_with_all = ["kappa_sweep", "codegen", "sim"])]
+    pub deploy: bool,
 }

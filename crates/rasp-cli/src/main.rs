@@ -2,6 +2,7 @@
 
 mod artifacts;
 mod bench;
+mod bench_deploy;
 mod check;
 mod cli;
 mod closed_loop;
