@@ -333,16 +333,8 @@ impl Problem {
         let input_range = (0..m)
             .map(|i| Interval::new(-closed[2 * i + 1], closed[2 * i]))
             .collect();
-        // No midpoint in S_c with A(x) solvable: nothing was seen, which
-        // must not read as an input seen to be unbounded.
         let input_sampled = (0..m)
-            .map(|i| {
-                if best[2 * i] > f64::NEG_INFINITY {
-                    Interval::new(-best[2 * i + 1], best[2 * i])
-                } else {
-                    Interval::point(0.0)
-                }
-            })
+            .map(|i| seen_range(best[2 * i], best[2 * i + 1]))
             .collect();
         Bounds {
             input_range,
@@ -501,6 +493,17 @@ pub(crate) fn ratio(u: &[f64], limits: &[Option<Interval>]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The range of an input seen at the searches' midpoints from the largest
+/// values of `u` and of `-u`; zero when none was seen (no midpoint in `S_c`
+/// with `A(x)` solvable), which must not read as an unbounded input.
+fn seen_range(max_u: f64, max_neg_u: f64) -> Interval {
+    if max_u > f64::NEG_INFINITY {
+        Interval::new(-max_neg_u, max_u)
+    } else {
+        Interval::point(0.0)
+    }
+}
+
 fn done(upper: f64, best: f64, rtol: f64) -> bool {
     upper <= best + rtol * best.abs() + 1e-12
 }
@@ -554,5 +557,19 @@ fn det_interval(a: &[Interval], n: usize) -> Interval {
             let zero = vec![Interval::point(0.0); n];
             solve(a, &zero, n).map_or(Interval::ENTIRE, |s| s.1)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_input_never_seen_has_a_sampled_range_of_zero_not_the_whole_line() {
+        let none = seen_range(f64::NEG_INFINITY, f64::NEG_INFINITY);
+        assert_eq!(none, Interval::point(0.0));
+        assert_eq!(none.mag(), 0.0);
+        assert_eq!(seen_range(2.0, 3.0), Interval::new(-3.0, 2.0));
+        assert_eq!(seen_range(-1.0, 2.0), Interval::new(-2.0, -1.0));
     }
 }
