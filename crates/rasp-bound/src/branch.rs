@@ -176,13 +176,13 @@ impl Problem {
         }
         let m = self.nu;
         if let Some(at) = self.u_at() {
-            let det = w.out[at + m];
-            let mut u = (!det.contains_zero()).then(|| w.out[at..at + m].to_vec());
-            if let Some(u) = &mut u
-                && !self.narrow_inputs(b, r, w, at, u)
-            {
+            // u, then det A, narrowed to the box's part of S_c.
+            let mut vals = w.out[at..=at + m].to_vec();
+            if !self.narrow_on_level(b, r, w, at, &mut vals) {
                 return None;
             }
+            let det = vals[m];
+            let u = (!det.contains_zero()).then(|| vals[..m].to_vec());
             return Some(BoxFacts { u, det });
         }
         let a = &w.out[self.a_at()..self.a_at() + m * m];
@@ -196,16 +196,17 @@ impl Problem {
         Some(BoxFacts { u, det })
     }
 
-    /// Narrows the enclosures `u` of the inputs over the box `b` to what
-    /// they can be on `b ∩ S_c` (`crate::penalty`), from the mean-value data
-    /// `enclose` left in `w`; false when that proves the two disjoint.
-    fn narrow_inputs(
+    /// Narrows the enclosures `vals` of the tape's outputs from `first` on
+    /// over the box `b` to what they can be on `b ∩ S_c` (`crate::penalty`),
+    /// from the mean-value data `enclose` left in `w`; false when that
+    /// proves the two disjoint.
+    fn narrow_on_level(
         &self,
         b: &[Interval],
         r: &Region,
         w: &Work,
-        at: usize,
-        u: &mut [Interval],
+        first: usize,
+        vals: &mut [Interval],
     ) -> bool {
         // Only a box that straddles the boundary of S_c gains: inside it
         // the multiplier can only add.
@@ -218,8 +219,8 @@ impl Problem {
             value: psi.value.sub(Interval::point(r.level.lo)),
             grad: psi.grad,
         };
-        for (i, v) in u.iter_mut().enumerate() {
-            let g = self.tape.mean_value(&w.centred, at + i);
+        for (i, v) in vals.iter_mut().enumerate() {
+            let g = self.tape.mean_value(&w.centred, first + i);
             let hi = v.hi.min(penalised_upper(g, 1.0, h, b));
             let lo = v.lo.max(-penalised_upper(g, -1.0, h, b));
             if lo > hi {
