@@ -5,9 +5,7 @@ mod common;
 
 use common::{check_certificate, poly, q};
 use rasp_poly::Poly;
-use rasp_sos::{
-    CertifyOptions, LinExpr, LinPoly, Margin, SdpForm, SolveOptions, SosId, SosProgram, Var,
-};
+use rasp_sos::{CertifyOptions, LinExpr, LinPoly, SdpForm, SolveOptions, SosId, SosProgram, Var};
 
 fn camel_data() -> Poly {
     poly(
@@ -60,10 +58,7 @@ fn camel_certified_bound_below_the_minimum() {
     let (mut prog, gamma, _) = bound_program();
     prog.add_eq(gamma, LinExpr::constant(q("-10317/10000")))
         .unwrap();
-    let opts = SolveOptions {
-        margin: Some(Margin { cap: 1.0 }),
-        ..SolveOptions::default()
-    };
+    let opts = common::margin_options();
     let sol = prog.solve(&opts).unwrap();
     assert!(sol.status.is_solved());
     assert!(sol.margin.unwrap() > 0.0);

@@ -13,8 +13,8 @@ mod common;
 use common::{check_certificate, poly, q};
 use rasp_poly::Poly;
 use rasp_sos::{
-    CertifyOptions, Domain, DomainOptions, FaceOptions, LinExpr, LinPoly, Margin, SProcedure,
-    SolveOptions, SosProgram, Status,
+    CertifyOptions, Domain, DomainOptions, FaceOptions, LinExpr, LinPoly, SProcedure, SolveOptions,
+    SosProgram, Status,
 };
 
 fn circle_data() -> (Poly, Domain) {
@@ -77,12 +77,7 @@ fn certify_fixed(obj: &Poly, dom: &Domain, opts: &DomainOptions, gamma: &str) ->
     let p = LinPoly::known(obj.clone()) - g * &Poly::one(2);
     let sp = prog.add_nonneg_on_domain("bound", p, dom, opts).unwrap();
     prog.add_eq(g, LinExpr::constant(q(gamma))).unwrap();
-    let sol = prog
-        .solve(&SolveOptions {
-            margin: Some(Margin { cap: 1.0 }),
-            ..SolveOptions::default()
-        })
-        .unwrap();
+    let sol = prog.solve(&common::margin_options()).unwrap();
     assert_eq!(sol.status, Status::Solved);
     let cert = prog.certify(&sol, &CertifyOptions::default()).unwrap();
     check_certificate(&cert);

@@ -12,8 +12,7 @@ mod common;
 use common::poly;
 use rasp_poly::{Poly, Q, q_int};
 use rasp_sos::{
-    CertifyOptions, LinExpr, LinPoly, Margin, NumericalOnly, SdpForm, SolveOptions, SosProgram,
-    Status, Var,
+    CertifyOptions, LinExpr, LinPoly, NumericalOnly, SdpForm, SolveOptions, SosProgram, Status, Var,
 };
 
 /// `gamma - cut(x)` SOS modulo `x_i^2 = 1`, with `cut = sum_{ij} (1 - x_i x_j) / 2`
@@ -135,8 +134,7 @@ fn margin_status(p: Poly, form: SdpForm) -> (Status, Option<f64>, Result<(), Num
     let sol = prog
         .solve(&SolveOptions {
             form,
-            margin: Some(Margin { cap: 1.0 }),
-            ..SolveOptions::default()
+            ..common::margin_options()
         })
         .unwrap();
     let cert = prog.certify(&sol, &CertifyOptions::default()).map(|_| ());

@@ -5,7 +5,7 @@ mod common;
 
 use common::{check_certificate, poly};
 use rasp_poly::Poly;
-use rasp_sos::{CertifyOptions, LinPoly, Margin, SolveOptions, SosProgram};
+use rasp_sos::{CertifyOptions, LinPoly, SosProgram};
 
 fn lyapunov_data() -> Vec<Poly> {
     vec![
@@ -49,10 +49,7 @@ fn lyapunov_search_is_certified() {
         .unwrap();
     prog.add_sos("V", v.poly.clone()).unwrap();
     prog.add_sos("-dV/dt", -lie(&v.poly, &f)).unwrap();
-    let opts = SolveOptions {
-        margin: Some(Margin { cap: 1.0 }),
-        ..SolveOptions::default()
-    };
+    let opts = common::margin_options();
     let sol = prog.solve(&opts).unwrap();
     assert!(sol.status.is_solved(), "{:?}", sol.status);
     assert!(sol.margin.unwrap() > 1e-4, "{:?}", sol.margin);

@@ -17,7 +17,7 @@ mod common;
 use common::{check_certificate, poly, q};
 use rasp_poly::Poly;
 use rasp_sos::{
-    CertifyOptions, FaceOptions, LinExpr, LinPoly, Margin, SolveOptions, SosProgram, Status, Var,
+    CertifyOptions, FaceOptions, LinExpr, LinPoly, SolveOptions, SosProgram, Status, Var,
 };
 
 fn sosdemo9_data() -> Vec<Vec<Poly>> {
@@ -124,10 +124,7 @@ fn least_eigenvalue_bound_is_three_quarters() {
     let b = sol.objective.unwrap();
     assert!((b - 0.75).abs() < 1e-6, "{b}");
 
-    let margin = SolveOptions {
-        margin: Some(Margin { cap: 1.0 }),
-        ..SolveOptions::default()
-    };
+    let margin = common::margin_options();
     let (prog, _) = shifted(Some("7499/10000"));
     let sol = prog.solve(&margin).unwrap();
     assert_eq!(sol.status, Status::Solved);

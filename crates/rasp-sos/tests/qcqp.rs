@@ -12,8 +12,7 @@ mod common;
 use common::{check_certificate, poly, q};
 use rasp_poly::Poly;
 use rasp_sos::{
-    CertValue, CertifyOptions, LinExpr, LinPoly, Margin, SProcedure, SolveOptions, SosProgram,
-    Status, Var,
+    CertValue, CertifyOptions, LinExpr, LinPoly, SProcedure, SolveOptions, SosProgram, Status, Var,
 };
 
 fn qcqp_data() -> (Poly, Vec<Poly>) {
@@ -75,12 +74,7 @@ fn qcqp_bound_below_the_optimum_is_certified_with_exact_multipliers() {
     // The Newton basis leaves z and w out.
     let basis = prog.sos_basis(sp.sos).unwrap().to_vec();
     assert_eq!(basis.len(), 3, "{basis:?}");
-    let sol = prog
-        .solve(&SolveOptions {
-            margin: Some(Margin { cap: 1.0 }),
-            ..SolveOptions::default()
-        })
-        .unwrap();
+    let sol = prog.solve(&common::margin_options()).unwrap();
     assert_eq!(sol.status, Status::Solved);
     assert!(sol.margin.unwrap() > 1e-4);
     // Numerically the multipliers are 3/7 and 2/3 only to the solver's tolerance.

@@ -10,7 +10,7 @@ mod common;
 
 use common::{check_certificate, poly, q};
 use rasp_poly::Poly;
-use rasp_sos::{CertifyOptions, LinExpr, Margin, SolveOptions, SosProgram, Status};
+use rasp_sos::{CertifyOptions, LinExpr, SosProgram, Status};
 
 fn reach_avoid_data(r2: &str) -> (Poly, Poly) {
     let psi = poly(2, &[("1", &[0, 0]), ("-1", &[2, 0]), ("-1", &[0, 2])]);
@@ -48,10 +48,7 @@ fn program(r2: &str) -> SosProgram {
 fn step_one_on_the_disk() {
     for (r2, feasible) in reach_avoid_solution() {
         let prog = program(r2);
-        let opts = SolveOptions {
-            margin: Some(Margin { cap: 1.0 }),
-            ..SolveOptions::default()
-        };
+        let opts = common::margin_options();
         let sol = prog.solve(&opts).unwrap();
         let margin = sol.margin.unwrap_or(f64::NAN);
         if feasible {

@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use rasp_poly::{Poly, Q, q_parse};
-use rasp_sos::{CertValue, Certificate, verify};
+use rasp_sos::{CertValue, Certificate, Margin, SolveOptions, verify};
 
 /// A polynomial from `(coefficient text, exponents)` pairs.
 pub fn poly(nvars: usize, terms: &[(&str, &[u32])]) -> Poly {
@@ -17,6 +17,15 @@ pub fn poly(nvars: usize, terms: &[(&str, &[u32])]) -> Poly {
 /// The rational `text`.
 pub fn q(text: &str) -> Q {
     q_parse(text).expect("test rational")
+}
+
+/// Solve options of the margin form with cap 1, the form certificates are
+/// rounded from; the rest default.
+pub fn margin_options() -> SolveOptions {
+    SolveOptions {
+        margin: Some(Margin { cap: 1.0 }),
+        ..SolveOptions::default()
+    }
 }
 
 /// Verifies `cert`, its JSON round trip, and that tampering is caught.
