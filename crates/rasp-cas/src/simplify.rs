@@ -127,6 +127,20 @@ impl Cas {
     }
 }
 
+/// Largest multiple of an angle unit that `simplify` expands: `cos(k a)` is
+/// a polynomial of degree `k` in `cos(a)` whose coefficients grow like
+/// `2^k`, so its value in doubles loses every digit long before `k = 64`.
+const MAX_MULTIPLE: u32 = 8;
+
+/// Whether the term `c * key` of an angle may be expanded: not a constant
+/// part (`cos(64)` would become a polynomial in `cos(1)`) and not a large
+/// multiple.
+fn expandable(key: &AtomKey, c: &Q) -> bool {
+    let constant = matches!(key, AtomKey::Mono(m) if m.is_empty());
+    let bound = Q::from_integer(MAX_MULTIPLE.into());
+    !constant && *c <= bound && -c <= bound
+}
+
 impl<'a> Simp<'a> {
     /// Chooses the variables: symbols, opaque nodes and angle units.
     fn prepare(cas: &'a Cas, root: Id) -> Simp<'a> {
@@ -146,7 +160,7 @@ impl<'a> Simp<'a> {
                 Node::Sym(_) | Node::Pi => opaque.push(id),
                 Node::Func(Fun::Sin | Fun::Cos, a) => {
                     let lf = cas.linear_form(*a, true);
-                    if lf.exact {
+                    if lf.exact && lf.terms.iter().all(|(k, c)| expandable(k, c)) {
                         for (k, c) in lf.terms {
                             let e = lcm.entry(k).or_insert_with(|| 1.into());
                             *e = e.lcm(c.denom());

@@ -250,3 +250,26 @@ fn derivative_table() {
         );
     }
 }
+
+/// Found by `simplify_keeps_values_and_is_equal`: `cos(64)` was expanded
+/// into a degree-64 polynomial in `cos(1)` whose double value (0.3919) is
+/// far from `cos(64)` (0.3950). Constant parts and large multiples of an
+/// angle stay whole, and the value keeps every digit.
+#[test]
+fn simplify_keeps_constant_and_large_angle_multiples_whole() {
+    let mut cas = Cas::new();
+    let x = cas.symbol("x");
+    let k = cas.constant(Q::from_integer(64.into()));
+    let kx = cas.mul(k, x);
+    let cases = [cas.cos(k), cas.sin(kx)];
+    for root in cases {
+        let s = cas.simplify(root).expect("small");
+        let v = cas.eval_f64(&[root, s.id], &[(x, 0.37)]);
+        assert!(
+            (v[0] - v[1]).abs() < 1e-12,
+            "{} -> {}: {v:?}",
+            cas.to_text(root),
+            cas.to_text(s.id)
+        );
+    }
+}
