@@ -90,6 +90,8 @@ struct Evaluated {
     b: Vec<Interval>,
     /// Objective upper bounds: `u_i`, `-u_i` per input, then `-|det A|`.
     upper: Vec<f64>,
+    /// Per function (each input, then `det A`): its smear per side.
+    smear: Vec<f64>,
     key: f64,
 }
 
@@ -131,6 +133,7 @@ const SAMPLE_STREAMS: usize = 64;
 struct Child {
     b: Vec<Interval>,
     upper: Vec<f64>,
+    smear: Vec<f64>,
     point: Option<(Option<Vec<f64>>, f64)>,
 }
 
@@ -264,7 +267,28 @@ impl Problem {
             }
         }
         upper[2 * m] = -f.det.mig();
-        Some(Child { b, upper, point })
+        let smear = self.smears(&b, w);
+        Some(Child {
+            b,
+            upper,
+            smear,
+            point,
+        })
+    }
+
+    /// The smears `max |df/dz_j| * width_j` of each input and of `det A`
+    /// over the box `enclose` last saw (empty without them in the tape):
+    /// how much each side can move the function, for choosing splits.
+    fn smears(&self, b: &[Interval], w: &Work) -> Vec<f64> {
+        let Some(at) = self.u_at() else {
+            return Vec::new();
+        };
+        (0..=self.nu)
+            .flat_map(|i| {
+                let g = self.tape.mean_value(&w.centred, at + i).grad;
+                g.iter().zip(b).map(|(g, x)| g.mag() * x.width())
+            })
+            .collect()
     }
 
     /// Proven bounds of the inputs and of `|det A|` over `S_c \ Xr`.
@@ -275,6 +299,11 @@ impl Problem {
         let mut closed = vec![f64::NEG_INFINITY; nobj];
         let mut leaves = Vec::new();
         let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
+        let min_side = if self.errors_coords {
+            SMEAR_MIN_SIDE_ERRORS
+        } else {
+            SMEAR_MIN_SIDE_STATES
+        };
         let mut heap = BinaryHeap::new();
         let mut boxes = 0;
         let merge = |c: Child, best: &mut Vec<f64>, heap: &mut BinaryHeap<Evaluated>| {
@@ -290,6 +319,7 @@ impl Problem {
             heap.push(Evaluated {
                 key: gap(&c.upper, best),
                 upper: c.upper,
+                smear: c.smear,
                 b: c.b,
             });
         };
@@ -315,7 +345,16 @@ impl Problem {
                     continue;
                 }
                 boxes += 2;
-                let k = split_dim(&e.b, &widths);
+                // The function of the objective furthest from settled.
+                let gaps = e.upper.iter().zip(&best).map(|(u, b)| {
+                    if u.is_finite() {
+                        (u - b) / (b.abs() + 1e-9)
+                    } else {
+                        f64::MAX
+                    }
+                });
+                let f = argmax(gaps) / 2;
+                let k = smear_side(&e.b, smears_of(&e.smear, f, e.b.len()), &widths, min_side);
                 let (lo, hi) = e.b[k].split();
                 for half in [lo, hi] {
                     let mut c = e.b.clone();
@@ -384,6 +423,8 @@ impl Problem {
                 return Step::Fails(Verdict::Fails { state, ratio });
             }
         }
+        // Widest first: smear splits here cost the racetrack's deployment
+        // most of its level set (level 487/10 against 143/10).
         let k = split_dim(&b, widths);
         let (lo, hi) = b[k].split();
         let mut other = b.clone();
@@ -524,6 +565,59 @@ fn gap(upper: &[f64], best: &[f64]) -> f64 {
             }
         })
         .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Sides narrower than this share of the widest (relative to the starting
+/// box) are not split by smear, over the outputs and the errors: a side
+/// whose smear stays largest while the others stay wide starves them (the
+/// mixed13 search settles in 37,000 boxes with it, 82,000 at 1/2).
+const SMEAR_MIN_SIDE_ERRORS: f64 = 0.1;
+
+/// [`SMEAR_MIN_SIDE_ERRORS`] over the states, where angles and contracted
+/// solved states make smears mislead more often (in 200,000 boxes, the
+/// unicycle of `tests/systems` proves 0.506 at 1/2 and 0.644 at 1/10
+/// where 0.403 is sampled; the racetrack settles in 68,000 boxes at 1/2).
+const SMEAR_MIN_SIDE_STATES: f64 = 0.5;
+
+/// Index of the largest score (the first of equals; 0 when empty).
+fn argmax(scores: impl Iterator<Item = f64>) -> usize {
+    scores
+        .enumerate()
+        .fold(
+            (0, f64::NEG_INFINITY),
+            |a, (k, g)| if g > a.1 { (k, g) } else { a },
+        )
+        .0
+}
+
+/// The side to split for a function with smears `smear` over the box: the
+/// largest smear (Kearfott's rule) among the sides not much narrower than
+/// the widest (`min_side` of it), else the widest.
+fn smear_side(b: &[Interval], smear: Option<&[f64]>, widths: &[f64], min_side: f64) -> usize {
+    let Some(s) = smear else {
+        return split_dim(b, widths);
+    };
+    let rel: Vec<f64> = b
+        .iter()
+        .zip(widths)
+        .map(|(i, w)| if *w > 0.0 { i.width() / w } else { 0.0 })
+        .collect();
+    let widest = rel.iter().copied().fold(0.0, f64::max);
+    let (j, top) = s
+        .iter()
+        .enumerate()
+        .filter(|&(j, _)| rel[j] >= min_side * widest)
+        .fold((0, 0.0), |a, (j, &v)| if v > a.1 { (j, v) } else { a });
+    if top > 0.0 && top.is_finite() {
+        j
+    } else {
+        split_dim(b, widths)
+    }
+}
+
+/// The smears of function `f` (input `f`, or `det A` at `f = m`).
+fn smears_of(smear: &[f64], f: usize, n: usize) -> Option<&[f64]> {
+    smear.get(f * n..f * n + n)
 }
 
 /// The side to split: the widest relative to the starting box.
