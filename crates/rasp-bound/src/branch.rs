@@ -576,7 +576,9 @@ const SMEAR_MIN_SIDE_ERRORS: f64 = 0.1;
 /// [`SMEAR_MIN_SIDE_ERRORS`] over the states, where angles and contracted
 /// solved states make smears mislead more often (in 200,000 boxes, the
 /// unicycle of `tests/systems` proves 0.506 at 1/2 and 0.644 at 1/10
-/// where 0.403 is sampled; the racetrack settles in 68,000 boxes at 1/2).
+/// where 0.403 is sampled; the guided racetrack settles in 68,000 boxes
+/// at 1/2, 91,000 at 7/10 and 153,000 by width alone, but dubins-deploy's
+/// clearance is 0.044 at 1/2 against 0.058 by width alone).
 const SMEAR_MIN_SIDE_STATES: f64 = 0.5;
 
 /// Index of the largest score (the first of equals; 0 when empty).
