@@ -141,8 +141,18 @@ struct Child {
 enum Step {
     Done,
     Fails(Verdict),
-    Split(Vec<Interval>, Vec<Interval>),
+    /// The halves, and the sign of `det A` at the box's midpoint with that
+    /// midpoint, when it lies in `S_c \ Xr`.
+    Split(Vec<Interval>, Vec<Interval>, Option<Witness>),
 }
+
+/// A point of the search coordinates in `S_c \ Xr` and the sign of
+/// `det A` there (`true`: positive).
+type Witness = (bool, Vec<f64>);
+
+/// Points at which a segment between two witnesses is checked to lie in
+/// `S_c \ Xr`.
+const SEGMENT_POINTS: usize = 16;
 
 /// Interval facts about one box.
 struct BoxFacts {
@@ -391,7 +401,7 @@ impl Problem {
     /// where a limit fails, or the box's halves to search.
     fn decide_box(
         &self,
-        mut b: Vec<Interval>,
+        (mut b, parent): (Vec<Interval>, Option<Witness>),
         r: &Region,
         limits: &[Option<Interval>],
         widths: &[f64],
@@ -413,14 +423,27 @@ impl Problem {
             return Step::Done;
         }
         let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
+        let mut sign = None;
         if let Some((u, _)) = self.at_point(&mid, r, w) {
             let ratio = match u {
                 None => f64::INFINITY,
                 Some(u) => ratio(&u, limits),
             };
+            let state = w.fout[self.x_at()..self.x_at() + self.nx].to_vec();
             if ratio > 1.0 {
-                let state = w.fout[self.x_at()..self.x_at() + self.nx].to_vec();
                 return Step::Fails(Verdict::Fails { state, ratio });
+            }
+            let det = self.u_at().map_or(f64::NAN, |at| w.fout[at + self.nu]);
+            if det != 0.0 && det.is_finite() {
+                let positive = det > 0.0;
+                if let Some((p, from)) = &parent
+                    && *p != positive
+                    && self.segment_inside(from, &mid, r, w)
+                {
+                    let ratio = f64::INFINITY;
+                    return Step::Fails(Verdict::Fails { state, ratio });
+                }
+                sign = Some((positive, mid.clone()));
             }
         }
         // Widest first: smear splits here cost the racetrack's deployment
@@ -430,14 +453,36 @@ impl Problem {
         let mut other = b.clone();
         other[k] = hi;
         b[k] = lo;
-        Step::Split(b, other)
+        // A midpoint outside S_c hands down the nearest ancestor's.
+        Step::Split(b, other, sign.or(parent))
+    }
+
+    /// Whether the segment from `a` to `b` (search coordinates) lies in
+    /// `S_c \ Xr` at [`SEGMENT_POINTS`] points (doubles: evidence, not proof).
+    fn segment_inside(&self, a: &[f64], b: &[f64], r: &Region, w: &mut Work) -> bool {
+        (1..SEGMENT_POINTS).all(|k| {
+            let t = k as f64 / SEGMENT_POINTS as f64;
+            let x: Vec<f64> = a.iter().zip(b).map(|(p, q)| p + t * (q - p)).collect();
+            self.inside_at(&x, r, w)
+        })
     }
 
     /// Whether every input stays within its limit (`None`: only bounded)
     /// and `A(x)` is nonsingular on `S_c \ Xr`.
+    ///
+    /// A box's midpoint in `S_c \ Xr` where `det A` has the sign opposite
+    /// to the nearest ancestor box's midpoint in `S_c \ Xr`, joined to it by a segment that stays in
+    /// `S_c \ Xr`, is a failure (ratio infinite): `det A` vanishes on that
+    /// segment. Without it a level that meets the singular set was searched
+    /// to the end of the budget, since an exactly singular midpoint never
+    /// comes (the guided racetrack: two of its six open decisions, 0.9 s
+    /// each, now end in 10 ms).
+    /// Signs alone would not do: the deployable racetrack's `S_c` has a
+    /// forward and a backward piece, `v > 0` and `v < 0`, and is nonsingular.
+    /// Only a proven `Holds` certifies, so evidence suffices to refuse.
     pub fn decide(&self, r: &Region, limits: &[Option<Interval>], budget: usize) -> Verdict {
         let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
-        let mut stack = vec![r.z.clone()];
+        let mut stack: Vec<(Vec<Interval>, Option<Witness>)> = vec![(r.z.clone(), None)];
         let mut spent = 0;
         while !stack.is_empty() {
             // The top of the depth-first stack, decided in parallel; the
@@ -448,7 +493,8 @@ impl Problem {
                 return Verdict::Unknown;
             }
             spent += take;
-            let batch: Vec<Vec<Interval>> = stack.drain(stack.len() - take..).rev().collect();
+            let batch: Vec<(Vec<Interval>, Option<Witness>)> =
+                stack.drain(stack.len() - take..).rev().collect();
             let steps: Vec<Step> = batch
                 .into_par_iter()
                 .map_init(Work::default, |w, b| {
@@ -460,13 +506,13 @@ impl Problem {
                 match s {
                     Step::Done => {}
                     Step::Fails(v) => return v,
-                    Step::Split(lo, hi) => halves.push((lo, hi)),
+                    Step::Split(lo, hi, sign) => halves.push((lo, hi, sign)),
                 }
             }
             // Pushed so that the first box's lower half is searched first.
-            for (lo, hi) in halves.into_iter().rev() {
-                stack.push(hi);
-                stack.push(lo);
+            for (lo, hi, sign) in halves.into_iter().rev() {
+                stack.push((hi, sign.clone()));
+                stack.push((lo, sign));
             }
         }
         Verdict::Holds

@@ -146,3 +146,35 @@ fn bounds_with_a_contracted_solved_state_hold_at_sampled_states() {
     assert!(p.kinds().contains(&StateKind::Solved), "{:?}", p.kinds());
     assert!(p.kinds().contains(&StateKind::Angle), "{:?}", p.kinds());
 }
+
+/// The unicycle with `mu = 1`: at low levels `S_c` holds states that stop
+/// the car (`v = 0`, where `det A = v` vanishes), so no such level has
+/// bounded inputs. A midpoint whose `det A` has the sign opposite to its
+/// ancestor's, joined to it inside `S_c`, ends the decision as a failure
+/// within 3,000 boxes, where the search for a proof would spend its whole
+/// budget: the state reported is that midpoint, with `v != 0` (not an
+/// exactly singular midpoint, which fails on its own).
+#[test]
+fn a_level_set_across_the_singular_set_fails_fast() {
+    let path = format!(
+        "{}/../../tests/systems/unicycle_disc.rasp",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let source = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("mu = 1/100", "mu = 1");
+    let model = rasp_dsl::parse_model(&source, &path).unwrap();
+    let mut s = synthesize(&model, &SynthConfig::default()).unwrap();
+    let p = bound_problem(&mut s).unwrap().unwrap();
+    let none = vec![None; p.nu()];
+    for c in [q(1, 10), q(1, 2)] {
+        let r = p.region(&c).unwrap();
+        match p.decide(&r, &none, 3_000) {
+            rasp_bound::Verdict::Fails { ratio, state } => {
+                assert!(ratio.is_infinite(), "c = {c}: {ratio}");
+                assert!(state[3].abs() > 1e-3, "c = {c}: {state:?}");
+            }
+            v => panic!("c = {c}: {v:?}"),
+        }
+    }
+}
