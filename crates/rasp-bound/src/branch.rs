@@ -129,6 +129,16 @@ const BATCH: usize = 32;
 /// Random streams that sample a level set in parallel.
 const SAMPLE_STREAMS: usize = 64;
 
+/// What one search of [`Problem::bounds`] proved.
+struct Search {
+    /// Per objective: the largest upper bound of the boxes it closed.
+    closed: Vec<f64>,
+    /// The boxes it closed, which cover `S_c \ Xr`.
+    leaves: Vec<Vec<Interval>>,
+    boxes: usize,
+    settled: bool,
+}
+
 /// One box evaluated by [`Problem::bounds`].
 struct Child {
     b: Vec<Interval>,
@@ -302,83 +312,46 @@ impl Problem {
     }
 
     /// Proven bounds of the inputs and of `|det A|` over `S_c \ Xr`.
+    ///
+    /// Over the outputs and the errors, one search per function (`det A`
+    /// first, which mostly settles at once, then each input for both its
+    /// signs), each with an equal share of what is left of the budget: the
+    /// inputs peak at different places of the boundary of `S_c`, and a
+    /// shared search keeps open every box that any of them needs
+    /// (pointmass3 in 200,000 boxes: 30.9 / 30.2 / 38.4 against 64.0 /
+    /// 57.7 / 83.7). Over the states one search serves all: near the
+    /// singular set every input is large at once, and splitting the budget
+    /// loosens them (the arm: 32,818 / 9,003 against 22,025 / 5,378; the
+    /// unicycle of `tests/systems`: 0.759 against 0.506).
     pub fn bounds(&self, r: &Region, opt: SearchOptions) -> Bounds {
         let m = self.nu;
         let nobj = 2 * m + 1;
         let mut best = vec![f64::NEG_INFINITY; nobj];
-        let mut closed = vec![f64::NEG_INFINITY; nobj];
-        let mut leaves = Vec::new();
-        let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
-        let min_side = if self.errors_coords {
-            SMEAR_MIN_SIDE_ERRORS
+        let groups: Vec<Vec<usize>> = if self.errors_coords {
+            std::iter::once(vec![2 * m])
+                .chain((0..m).map(|i| vec![2 * i, 2 * i + 1]))
+                .collect()
         } else {
-            SMEAR_MIN_SIDE_STATES
+            vec![(0..nobj).collect()]
         };
-        let mut heap = BinaryHeap::new();
-        let mut boxes = 0;
-        let merge = |c: Child, best: &mut Vec<f64>, heap: &mut BinaryHeap<Evaluated>| {
-            if let Some((u, det)) = c.point {
-                if let Some(u) = u {
-                    for (i, v) in u.iter().enumerate() {
-                        best[2 * i] = best[2 * i].max(*v);
-                        best[2 * i + 1] = best[2 * i + 1].max(-v);
-                    }
-                }
-                best[2 * m] = best[2 * m].max(-det);
+        let mut closed = vec![f64::NEG_INFINITY; nobj];
+        let (mut leaves, mut boxes, mut settled) = (Vec::new(), 0, true);
+        for (g, group) in groups.iter().enumerate() {
+            let share = (opt.budget - boxes.min(opt.budget)) / (groups.len() - g);
+            let o = SearchOptions {
+                budget: share,
+                ..opt
+            };
+            let found = self.search(r, o, group, &mut best);
+            for &k in group {
+                closed[k] = found.closed[k];
             }
-            heap.push(Evaluated {
-                key: gap(&c.upper, best),
-                upper: c.upper,
-                smear: c.smear,
-                b: c.b,
-            });
-        };
-        if let Some(c) = self.evaluate(r.z.clone(), r, &mut Work::default()) {
-            merge(c, &mut best, &mut heap);
-        }
-        let mut settled = true;
-        let mut batch = Vec::with_capacity(2 * BATCH);
-        while !heap.is_empty() {
-            // The most open boxes, split in order; their halves are then
-            // evaluated in parallel and merged in that same order, so the
-            // search does not depend on the number of threads.
-            batch.clear();
-            while batch.len() < 2 * BATCH {
-                let Some(e) = heap.pop() else { break };
-                let open = (0..nobj).any(|k| !done(e.upper[k], best[k], opt.rtol));
-                if !open || boxes >= opt.budget {
-                    settled &= !open;
-                    for (c, u) in closed.iter_mut().zip(&e.upper) {
-                        *c = c.max(*u);
-                    }
-                    leaves.push(e.b);
-                    continue;
-                }
-                boxes += 2;
-                // The function of the objective furthest from settled.
-                let gaps = e.upper.iter().zip(&best).map(|(u, b)| {
-                    if u.is_finite() {
-                        (u - b) / (b.abs() + 1e-9)
-                    } else {
-                        f64::MAX
-                    }
-                });
-                let f = argmax(gaps) / 2;
-                let k = smear_side(&e.b, smears_of(&e.smear, f, e.b.len()), &widths, min_side);
-                let (lo, hi) = e.b[k].split();
-                for half in [lo, hi] {
-                    let mut c = e.b.clone();
-                    c[k] = half;
-                    batch.push(c);
-                }
+            // Every search's leaves cover S_c; the finest sample it best.
+            if found.leaves.len() > leaves.len() {
+                leaves = found.leaves;
             }
-            let children: Vec<Option<Child>> = batch
-                .par_drain(..)
-                .map_init(Work::default, |w, b| self.evaluate(b, r, w))
-                .collect();
-            for c in children.into_iter().flatten() {
-                merge(c, &mut best, &mut heap);
-            }
+            boxes += found.boxes;
+            settled &= found.settled;
         }
         let input_range = (0..m)
             .map(|i| Interval::new(-closed[2 * i + 1], closed[2 * i]))
@@ -394,6 +367,99 @@ impl Problem {
             boxes,
             settled,
             leaves,
+        }
+    }
+
+    /// One best-first search for the objectives `group` (of `u_i`, `-u_i`
+    /// per input, then `-|det A|`), in the order of their largest relative
+    /// gap to the best values seen, which it raises.
+    fn search(&self, r: &Region, opt: SearchOptions, group: &[usize], best: &mut [f64]) -> Search {
+        let m = self.nu;
+        let nobj = 2 * m + 1;
+        let mut closed = vec![f64::NEG_INFINITY; nobj];
+        let mut leaves = Vec::new();
+        let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
+        let min_side = if self.errors_coords {
+            SMEAR_MIN_SIDE_ERRORS
+        } else {
+            SMEAR_MIN_SIDE_STATES
+        };
+        let mut heap = BinaryHeap::new();
+        let mut boxes = 0;
+        let one_function = group.iter().all(|&k| k / 2 == group[0] / 2);
+        let merge = |c: Child, best: &mut [f64], heap: &mut BinaryHeap<Evaluated>| {
+            if let Some((u, det)) = c.point {
+                if let Some(u) = u {
+                    for (i, v) in u.iter().enumerate() {
+                        best[2 * i] = best[2 * i].max(*v);
+                        best[2 * i + 1] = best[2 * i + 1].max(-v);
+                    }
+                }
+                best[2 * m] = best[2 * m].max(-det);
+            }
+            // One function's objectives share a scale, and a key that does
+            // not go stale as the best values rise orders them best; across
+            // functions the relative gap (at merge time) has to do.
+            let key = if one_function {
+                group
+                    .iter()
+                    .map(|&k| c.upper[k])
+                    .fold(f64::NEG_INFINITY, f64::max)
+            } else {
+                gap(&c.upper, best, group)
+            };
+            heap.push(Evaluated {
+                key,
+                upper: c.upper,
+                smear: c.smear,
+                b: c.b,
+            });
+        };
+        if let Some(c) = self.evaluate(r.z.clone(), r, &mut Work::default()) {
+            merge(c, best, &mut heap);
+        }
+        let mut settled = true;
+        let mut batch = Vec::with_capacity(2 * BATCH);
+        while !heap.is_empty() {
+            // The most open boxes, split in order; their halves are then
+            // evaluated in parallel and merged in that same order, so the
+            // search does not depend on the number of threads.
+            batch.clear();
+            while batch.len() < 2 * BATCH {
+                let Some(e) = heap.pop() else { break };
+                let open = group.iter().any(|&k| !done(e.upper[k], best[k], opt.rtol));
+                if !open || boxes >= opt.budget {
+                    settled &= !open;
+                    for (c, u) in closed.iter_mut().zip(&e.upper) {
+                        *c = c.max(*u);
+                    }
+                    leaves.push(e.b);
+                    continue;
+                }
+                boxes += 2;
+                // The function of the objective furthest from settled.
+                let f = group[argmax(group.iter().map(|&k| rel_gap(e.upper[k], best[k])))] / 2;
+                let k = smear_side(&e.b, smears_of(&e.smear, f, e.b.len()), &widths, min_side);
+                let (lo, hi) = e.b[k].split();
+                for half in [lo, hi] {
+                    let mut c = e.b.clone();
+                    c[k] = half;
+                    batch.push(c);
+                }
+            }
+            let children: Vec<Option<Child>> = batch
+                .par_drain(..)
+                .map_init(Work::default, |w, b| self.evaluate(b, r, w))
+                .collect();
+            for c in children.into_iter().flatten() {
+                merge(c, best, &mut heap);
+            }
+        }
+        Search {
+            closed,
+            leaves,
+            boxes,
+            settled,
         }
     }
 
@@ -596,21 +662,23 @@ fn done(upper: f64, best: f64, rtol: f64) -> bool {
     upper <= best + rtol * best.abs() + 1e-12
 }
 
-/// Largest relative gap of the open objectives (the search order).
-fn gap(upper: &[f64], best: &[f64]) -> f64 {
-    upper
+/// Largest relative gap of the objectives `group` (the search order).
+fn gap(upper: &[f64], best: &[f64], group: &[usize]) -> f64 {
+    group
         .iter()
-        .zip(best)
-        .map(|(u, b)| {
-            if !u.is_finite() {
-                f64::MAX
-            } else if !b.is_finite() {
-                f64::MAX / 2.0
-            } else {
-                (u - b) / (b.abs() + 1e-9)
-            }
-        })
+        .map(|&k| rel_gap(upper[k], best[k]))
         .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// How far an upper bound is above the best value seen, relatively.
+fn rel_gap(upper: f64, best: f64) -> f64 {
+    if !upper.is_finite() {
+        f64::MAX
+    } else if !best.is_finite() {
+        f64::MAX / 2.0
+    } else {
+        (upper - best) / (best.abs() + 1e-9)
+    }
 }
 
 /// Sides narrower than this share of the widest (relative to the starting
