@@ -196,6 +196,13 @@ impl Problem {
         virtuals.sort_by_key(|v| v.1);
 
         let kinds = classify(d.cas, sys, &eta)?;
+        // Every polynomial of the tape is expanded about the peak of psi,
+        // where the level sets near the top lie (tape::Tape::poly_about).
+        let centre_y = peak(d.psi, d.domain);
+        let mut centre_eta = vec![Q::from_integer(0.into()); neta];
+        for (&j, c) in output_vars.iter().zip(&centre_y) {
+            centre_eta[j] = c.clone();
+        }
         // Where every state is a chain coordinate, the search runs over the
         // outputs and the errors e^i_l instead of the states: the level set
         // is round there, and the map (x = e + k(lower levels)) has a unit
@@ -218,7 +225,7 @@ impl Problem {
             for (i, l, k, _) in &virtuals {
                 let j = output_vars[*i] + l;
                 let lower: Vec<Slot> = es.iter().map(|e| e.unwrap_or(unknown)).collect();
-                let kv = tape.poly(k, &lower);
+                let kv = tape.poly_about(k, &lower, &centre_eta);
                 let e = tape.input(state_of(j));
                 es[j] = Some(tape.add(e, kv));
             }
@@ -254,22 +261,26 @@ impl Problem {
             b.v.iter()
                 .zip(&alpha_s)
                 .map(|(v, &al)| {
-                    let v = tape.poly(v, &eta_s);
+                    let v = tape.poly_about(v, &eta_s, &centre_eta);
                     tape.sub(v, al)
                 })
                 .collect();
-        let mut cert = tape.poly(&psi_eta, &eta_s);
+        let mut cert = tape.poly_about(&psi_eta, &eta_s, &centre_eta);
         for &(i, l, _, ref mu) in &virtuals {
-            let e = tape.poly(&b.errors[i][l - 1], &eta_s);
+            let e = tape.poly_about(&b.errors[i][l - 1], &eta_s, &centre_eta);
             let e2 = tape.pow(e, 2);
             let w = tape.constant(&(Q::from_integer(2.into()) * mu));
             let t = tape.div(e2, w);
             cert = tape.sub(cert, t);
         }
         let y: Vec<Slot> = output_vars.iter().map(|&j| eta_s[j]).collect();
-        let phi = tape.poly(d.phi, &y);
-        let psi_y = tape.poly(d.psi, &y);
-        let dom: Vec<Slot> = d.domain.iter().map(|p| tape.poly(p, &y)).collect();
+        let phi = tape.poly_about(d.phi, &y, &centre_y);
+        let psi_y = tape.poly_about(d.psi, &y, &centre_y);
+        let dom: Vec<Slot> = d
+            .domain
+            .iter()
+            .map(|p| tape.poly_about(p, &y, &centre_y))
+            .collect();
         let mut outs = eta_s.clone();
         outs.extend(&a_s);
         outs.extend(&rhs);
@@ -386,6 +397,79 @@ fn disturbance_outputs(
         outs.push(sum);
     }
     outs
+}
+
+/// Draws of the peak search of [`peak`].
+const PEAK_DRAWS: usize = 4096;
+
+/// A point near the largest value of `psi` where the domain facts hold, on a
+/// grid of `1/64` so that polynomials expanded about it keep small exact
+/// coefficients; the origin when `psi` is not coercive. Seeded draws in the
+/// box of [`crate::region::coercive_radius`], then coordinate steps: any
+/// point is sound, a good one only tightens the enclosures.
+fn peak(psi: &Poly, domain: &[Poly]) -> Vec<Q> {
+    use rand::{Rng, SeedableRng};
+    let m = psi.nvars();
+    let zero = || vec![Q::from_integer(0.into()); m];
+    let radius = std::iter::once(crate::region::coercive_radius(psi, 0.0))
+        .chain(
+            domain
+                .iter()
+                .map(|d| crate::region::coercive_radius(d, 0.0)),
+        )
+        .flatten()
+        .filter(|r| r.is_finite())
+        .fold(None, |a: Option<f64>, r| Some(a.map_or(r, |a| a.min(r))));
+    let Some(r) = radius else {
+        return zero();
+    };
+    let f = psi.to_f64_poly();
+    let dom: Vec<_> = domain.iter().map(Poly::to_f64_poly).collect();
+    let value = |y: &[f64]| {
+        if dom.iter().all(|d| d.eval(y) >= 0.0) {
+            f.eval(y)
+        } else {
+            f64::NEG_INFINITY
+        }
+    };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+    let mut best = vec![0.0; m];
+    let mut top = value(&best);
+    for _ in 0..PEAK_DRAWS {
+        let y: Vec<f64> = (0..m).map(|_| rng.gen_range(-r..=r)).collect();
+        let v = value(&y);
+        if v > top {
+            (best, top) = (y, v);
+        }
+    }
+    let mut step = r / 8.0;
+    while step > 1.0 / 256.0 {
+        let mut moved = false;
+        for i in 0..m {
+            for s in [step, -step] {
+                let mut y = best.clone();
+                y[i] += s;
+                let v = value(&y);
+                if v > top {
+                    (best, top, moved) = (y, v, true);
+                }
+            }
+        }
+        if !moved {
+            step /= 2.0;
+        }
+    }
+    if !top.is_finite() {
+        return zero();
+    }
+    best.iter()
+        .map(|y| {
+            Q::new(
+                num_bigint::BigInt::from((y * 64.0).round() as i64),
+                64.into(),
+            )
+        })
+        .collect()
 }
 
 /// psi, phi and the domain facts over the outputs.

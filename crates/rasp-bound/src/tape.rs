@@ -24,6 +24,8 @@ enum Op {
     Neg(u32),
     Pow(u32, i64),
     Func(Fun, u32),
+    /// Two enclosures of one value: their intersection.
+    Meet(u32, u32),
 }
 
 /// A register of a [`Tape`].
@@ -43,6 +45,8 @@ pub struct Tape {
     powers: HashMap<(u32, i64), Slot>,
     /// Monomials already computed (by their variables' slots and powers).
     monomials: HashMap<Vec<(u32, u32)>, Slot>,
+    /// `value - centre` already computed, by value and centre.
+    offsets: HashMap<(u32, Q), Slot>,
 }
 
 impl Tape {
@@ -221,6 +225,49 @@ impl Tape {
         acc.unwrap_or_else(|| self.constant(&Q::from_integer(0.into())))
     }
 
+    /// The polynomial `p` in the values `vars`, expanded exactly in the
+    /// powers of `vars - centre`. Near the centre those powers are small, so
+    /// the interval values of the terms (and of their derivatives) no longer
+    /// cancel: the guided arm's `psi` over a box `0.006` wide in the angles
+    /// next to its peak had derivative enclosures of `+-15,000` in the powers
+    /// of `y` itself, from terms of ten thousand that cancel (its proven
+    /// torques in 200,000 boxes: 12,562 / 2,923 against 22,025 / 5,378).
+    ///
+    /// Far from the centre the powers are large instead, so the result is
+    /// the intersection with the plain expansion: where the level set is
+    /// wide (the deployable racetrack, far below the peak) the shifted form
+    /// alone loosened `Psi` until singular boxes were no longer pruned.
+    pub fn poly_about(&mut self, p: &Poly, vars: &[Slot], centre: &[Q]) -> Slot {
+        use num_traits::Zero;
+        if centre.iter().all(Q::is_zero) {
+            return self.poly(p, vars);
+        }
+        let n = p.nvars();
+        let subs: Vec<Poly> = (0..n)
+            .map(|i| &Poly::var(n, i) + &Poly::constant(n, centre[i].clone()))
+            .collect();
+        let shifted = p.compose(&subs);
+        let d: Vec<Slot> = vars
+            .iter()
+            .zip(centre)
+            .map(|(&v, c)| {
+                if c.is_zero() {
+                    return v;
+                }
+                if let Some(&s) = self.offsets.get(&(v.0, c.clone())) {
+                    return s;
+                }
+                let k = self.constant(c);
+                let s = self.sub(v, k);
+                self.offsets.insert((v.0, c.clone()), s);
+                s
+            })
+            .collect();
+        let about = self.poly(&shifted, &d);
+        let plain = self.poly(p, vars);
+        self.push(Op::Meet(plain.0, about.0))
+    }
+
     /// Number of instructions.
     pub fn len(&self) -> usize {
         self.ops.len()
@@ -293,6 +340,12 @@ impl Tape {
                         me[j] = d.mul(a[j]);
                     }
                 }
+                Op::Meet(a, b) => {
+                    let (a, b) = (arg(a), arg(b));
+                    for j in 0..s {
+                        me[j] = a[j].meet(b[j]).unwrap_or(a[j]);
+                    }
+                }
                 Op::Func(f, a) => {
                     let a = arg(a);
                     let (v, d) = match f {
@@ -351,6 +404,7 @@ impl Tape {
                 Op::Div(a, b) => r(a).div(r(b)),
                 Op::Neg(a) => r(a).neg(),
                 Op::Pow(a, k) => r(a).powi(k),
+                Op::Meet(a, b) => r(a).meet(r(b)).unwrap_or(r(a)),
                 Op::Func(f, a) => match f {
                     Fun::Sin => r(a).sin(),
                     Fun::Cos => r(a).cos(),
@@ -379,6 +433,8 @@ impl Tape {
                 Op::Div(a, b) => r(a) / r(b),
                 Op::Neg(a) => -r(a),
                 Op::Pow(a, k) => r(a).powi(k as i32),
+                // The plain expansion: sampling reads values, not bounds.
+                Op::Meet(a, _) => r(a),
                 Op::Func(f, a) => match f {
                     Fun::Sin => r(a).sin(),
                     Fun::Cos => r(a).cos(),
@@ -425,6 +481,31 @@ mod tests {
 
     fn q(n: i64, d: i64) -> Q {
         Q::new(n.into(), d.into())
+    }
+
+    #[test]
+    fn a_polynomial_about_a_centre_is_tight_near_it_and_never_looser_than_plain() {
+        // (y - 19/10)^4 expanded has terms near 30 that cancel at y = 1.9.
+        let y = Poly::var(1, 0);
+        let p = (&y - &Poly::constant(1, q(19, 10))).pow(4);
+        let centre = [q(19, 10)];
+        let mut t = Tape::new(1);
+        let v = t.input(0);
+        let plain = t.poly(&p, &[v]);
+        let about = t.poly_about(&p, &[v], &centre);
+        t.set_outputs(&[plain, about]);
+        let mut out = Vec::new();
+        let near = [Interval::new(1.85, 1.95)];
+        t.eval(&near, &mut Vec::new(), &mut out);
+        let exact = 0.05f64.powi(4);
+        assert!(out[1].lo <= 0.0 && exact <= out[1].hi, "{out:?}");
+        assert!(out[1].width() < 1e-4 && out[0].width() > 1.0, "{out:?}");
+        // Far from the centre it is the plain expansion's enclosure or better.
+        let far = [Interval::new(-3.0, -2.9)];
+        t.eval(&far, &mut Vec::new(), &mut out);
+        assert!(out[1].width() <= out[0].width(), "{out:?}");
+        let (lo, hi) = (4.8f64.powi(4), 4.9f64.powi(4));
+        assert!(out[1].lo <= lo && hi <= out[1].hi, "{out:?}");
     }
 
     #[test]
