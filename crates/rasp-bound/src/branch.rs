@@ -175,17 +175,17 @@ impl Problem {
     /// box provably misses `S_c \ Xr`.
     pub(crate) fn enclose(&self, b: &[Interval], r: &Region, w: &mut Work) -> bool {
         // The natural enclosure is five times cheaper and often prunes.
-        self.tape.eval(b, &mut w.regs, &mut w.out);
+        self.tape_for(r).eval(b, &mut w.regs, &mut w.out);
         if self.outside(&w.out, &r.eta, r.level) {
             return false;
         }
-        self.tape.eval_centred(b, &mut w.centred, &mut w.out);
+        self.tape_for(r).eval_centred(b, &mut w.centred, &mut w.out);
         !self.outside(&w.out, &r.eta, r.level)
     }
 
     /// Evaluates the tape at a point in `w.fout`; false outside `S_c \ Xr`.
     pub(crate) fn inside_at(&self, x: &[f64], r: &Region, w: &mut Work) -> bool {
-        self.tape.eval_f64(x, &mut w.fregs, &mut w.fout);
+        self.tape_for(r).eval_f64(x, &mut w.fregs, &mut w.fout);
         let o = &w.fout;
         o[self.psi_at()] >= r.level.hi
             && o[self.phi_at()] >= 0.0
@@ -236,14 +236,14 @@ impl Problem {
         if w.out[self.psi_at()].lo >= r.level.hi {
             return true;
         }
-        let psi = self.tape.mean_value(&w.centred, self.psi_at());
+        let psi = self.tape_for(r).mean_value(&w.centred, self.psi_at());
         // On S_c, Psi - c >= Psi - c.lo >= 0.
         let h = MeanValue {
             value: psi.value.sub(Interval::point(r.level.lo)),
             grad: psi.grad,
         };
         for (i, v) in vals.iter_mut().enumerate() {
-            let g = self.tape.mean_value(&w.centred, first + i);
+            let g = self.tape_for(r).mean_value(&w.centred, first + i);
             let hi = v.hi.min(penalised_upper(g, 1.0, h, b));
             let lo = v.lo.max(-penalised_upper(g, -1.0, h, b));
             if lo > hi {
@@ -287,7 +287,7 @@ impl Problem {
             }
         }
         upper[2 * m] = -f.det.mig();
-        let smear = self.smears(&b, w);
+        let smear = self.smears(&b, r, w);
         Some(Child {
             b,
             upper,
@@ -299,13 +299,13 @@ impl Problem {
     /// The smears `max |df/dz_j| * width_j` of each input and of `det A`
     /// over the box `enclose` last saw (empty without them in the tape):
     /// how much each side can move the function, for choosing splits.
-    fn smears(&self, b: &[Interval], w: &Work) -> Vec<f64> {
+    fn smears(&self, b: &[Interval], r: &Region, w: &Work) -> Vec<f64> {
         let Some(at) = self.u_at() else {
             return Vec::new();
         };
         (0..=self.nu)
             .flat_map(|i| {
-                let g = self.tape.mean_value(&w.centred, at + i).grad;
+                let g = self.tape_for(r).mean_value(&w.centred, at + i).grad;
                 g.iter().zip(b).map(|(g, x)| g.mag() * x.width())
             })
             .collect()

@@ -75,6 +75,9 @@ pub struct Problem {
     pub(crate) kinds: Vec<StateKind>,
     /// The law, the certificate and the sets over the search coordinates.
     pub(crate) tape: Tape,
+    /// The same with its polynomials also expanded about the peak of `psi`
+    /// (`None` when that is the origin), for levels near the top.
+    pub(crate) tape_about: Option<Tape>,
     /// Outputs: for each row of `rows`, `J[row][u]` for the solved states,
     /// then `c[row]`: `eta[row] = J x_solved + c`.
     pub(crate) linear: Tape,
@@ -133,6 +136,14 @@ impl Problem {
             0
         };
         self.x_at() + self.nx + solved
+    }
+
+    /// The tape the searches of a region evaluate.
+    pub(crate) fn tape_for(&self, r: &crate::region::Region) -> &Tape {
+        match &self.tape_about {
+            Some(t) if r.about => t,
+            _ => &self.tape,
+        }
     }
 
     /// The certificate's rate `lambda`.
@@ -196,8 +207,8 @@ impl Problem {
         virtuals.sort_by_key(|v| v.1);
 
         let kinds = classify(d.cas, sys, &eta)?;
-        // Every polynomial of the tape is expanded about the peak of psi,
-        // where the level sets near the top lie (tape::Tape::poly_about).
+        // A second tape has every polynomial expanded about the peak of psi,
+        // for the level sets near the top (tape::Tape::poly_about).
         let centre_y = peak(d.psi, d.domain);
         let mut centre_eta = vec![Q::from_integer(0.into()); neta];
         for (&j, c) in output_vars.iter().zip(&centre_y) {
@@ -208,117 +219,122 @@ impl Problem {
         // is round there, and the map (x = e + k(lower levels)) has a unit
         // triangular Jacobian, so uniform samples stay uniform.
         let errors_coords = kinds.iter().all(|k| matches!(k, StateKind::Chain(_)));
-        let mut tape = Tape::new(nx);
-        let (eta_s, x_s): (Vec<Slot>, Vec<Slot>) = if errors_coords {
-            let state_of = |j: usize| {
-                kinds
-                    .iter()
-                    .position(|k| *k == StateKind::Chain(j))
-                    .unwrap()
-            };
-            let mut es: Vec<Option<Slot>> = vec![None; neta];
-            for &j in &output_vars {
-                es[j] = Some(tape.input(state_of(j)));
-            }
-            // Levels not built yet; the virtual controls never read them.
-            let unknown = tape.entire();
-            for (i, l, k, _) in &virtuals {
-                let j = output_vars[*i] + l;
-                let lower: Vec<Slot> = es.iter().map(|e| e.unwrap_or(unknown)).collect();
-                let kv = tape.poly_about(k, &lower, &centre_eta);
-                let e = tape.input(state_of(j));
-                es[j] = Some(tape.add(e, kv));
-            }
-            let es: Vec<Slot> = es
-                .into_iter()
-                .map(|e| e.expect("every level is built"))
-                .collect();
-            let xs: Vec<Slot> = kinds
-                .iter()
-                .map(|k| match k {
-                    StateKind::Chain(j) => es[*j],
-                    _ => unreachable!(),
-                })
-                .collect();
-            tape.set_state_slots(xs.clone());
-            (es, xs)
-        } else {
-            let es = eta.iter().map(|&e| tape.cas(d.cas, e, states)).collect();
-            (es, (0..nx).map(|k| tape.input(k)).collect())
-        };
-        let a_s: Vec<Slot> = sys
-            .a
-            .iter()
-            .flatten()
-            .map(|&e| tape.cas(d.cas, e, states))
-            .collect();
-        let alpha_s: Vec<Slot> = sys
-            .alpha
-            .iter()
-            .map(|&e| tape.cas(d.cas, e, states))
-            .collect();
-        let rhs: Vec<Slot> =
-            b.v.iter()
-                .zip(&alpha_s)
-                .map(|(v, &al)| {
-                    let v = tape.poly_about(v, &eta_s, &centre_eta);
-                    tape.sub(v, al)
-                })
-                .collect();
-        let mut cert = tape.poly_about(&psi_eta, &eta_s, &centre_eta);
-        for &(i, l, _, ref mu) in &virtuals {
-            let e = tape.poly_about(&b.errors[i][l - 1], &eta_s, &centre_eta);
-            let e2 = tape.pow(e, 2);
-            let w = tape.constant(&(Q::from_integer(2.into()) * mu));
-            let t = tape.div(e2, w);
-            cert = tape.sub(cert, t);
-        }
-        let y: Vec<Slot> = output_vars.iter().map(|&j| eta_s[j]).collect();
-        let phi = tape.poly_about(d.phi, &y, &centre_y);
-        let psi_y = tape.poly_about(d.psi, &y, &centre_y);
-        let dom: Vec<Slot> = d
-            .domain
-            .iter()
-            .map(|p| tape.poly_about(p, &y, &centre_y))
-            .collect();
-        let mut outs = eta_s.clone();
-        outs.extend(&a_s);
-        outs.extend(&rhs);
-        outs.push(cert);
-        outs.push(phi);
-        outs.push(psi_y);
-        outs.extend(&dom);
-        outs.extend(&x_s);
-        if nu <= CRAMER_MAX {
-            // u by Cramer's rule inside the tape, so that the centred form
-            // sees u itself rather than A and v - alpha apart.
-            let rows: Vec<Vec<Slot>> = (0..nu)
-                .map(|i| a_s[i * nu..(i + 1) * nu].to_vec())
-                .collect();
-            let det = det_tape(&mut tape, &rows);
-            for i in 0..nu {
-                let mut ri = rows.clone();
-                for (r, row) in ri.iter_mut().enumerate() {
-                    row[i] = rhs[r];
-                }
-                let num = det_tape(&mut tape, &ri);
-                outs.push(tape.div(num, det));
-            }
-            outs.push(det);
-        }
+        let (psi_p, phi_p, dom_p, lambda_p) = (d.psi, d.phi, d.domain, d.lambda);
         let nd = sys.p.len();
-        if nd > 0 {
-            outs.extend(disturbance_outputs(
-                &mut tape,
-                &mut *d.cas,
-                sys,
-                b,
-                d.lambda,
-                &eta,
-                &eta_s,
-            ));
-        }
-        tape.set_outputs(&outs);
+        let build = |cas: &mut Cas, centre_eta: &[Q], centre_y: &[Q]| -> Tape {
+            let mut tape = Tape::new(nx);
+            let (eta_s, x_s): (Vec<Slot>, Vec<Slot>) = if errors_coords {
+                let state_of = |j: usize| {
+                    kinds
+                        .iter()
+                        .position(|k| *k == StateKind::Chain(j))
+                        .unwrap()
+                };
+                let mut es: Vec<Option<Slot>> = vec![None; neta];
+                for &j in &output_vars {
+                    es[j] = Some(tape.input(state_of(j)));
+                }
+                // Levels not built yet; the virtual controls never read them.
+                let unknown = tape.entire();
+                for (i, l, k, _) in &virtuals {
+                    let j = output_vars[*i] + l;
+                    let lower: Vec<Slot> = es.iter().map(|e| e.unwrap_or(unknown)).collect();
+                    let kv = tape.poly_about(k, &lower, centre_eta);
+                    let e = tape.input(state_of(j));
+                    es[j] = Some(tape.add(e, kv));
+                }
+                let es: Vec<Slot> = es
+                    .into_iter()
+                    .map(|e| e.expect("every level is built"))
+                    .collect();
+                let xs: Vec<Slot> = kinds
+                    .iter()
+                    .map(|k| match k {
+                        StateKind::Chain(j) => es[*j],
+                        _ => unreachable!(),
+                    })
+                    .collect();
+                tape.set_state_slots(xs.clone());
+                (es, xs)
+            } else {
+                let es = eta.iter().map(|&e| tape.cas(cas, e, states)).collect();
+                (es, (0..nx).map(|k| tape.input(k)).collect())
+            };
+            let a_s: Vec<Slot> = sys
+                .a
+                .iter()
+                .flatten()
+                .map(|&e| tape.cas(cas, e, states))
+                .collect();
+            let alpha_s: Vec<Slot> = sys
+                .alpha
+                .iter()
+                .map(|&e| tape.cas(cas, e, states))
+                .collect();
+            let rhs: Vec<Slot> =
+                b.v.iter()
+                    .zip(&alpha_s)
+                    .map(|(v, &al)| {
+                        let v = tape.poly_about(v, &eta_s, centre_eta);
+                        tape.sub(v, al)
+                    })
+                    .collect();
+            let mut cert = tape.poly_about(&psi_eta, &eta_s, centre_eta);
+            for &(i, l, _, ref mu) in &virtuals {
+                let e = tape.poly_about(&b.errors[i][l - 1], &eta_s, centre_eta);
+                let e2 = tape.pow(e, 2);
+                let w = tape.constant(&(Q::from_integer(2.into()) * mu));
+                let t = tape.div(e2, w);
+                cert = tape.sub(cert, t);
+            }
+            let y: Vec<Slot> = output_vars.iter().map(|&j| eta_s[j]).collect();
+            let phi = tape.poly_about(phi_p, &y, centre_y);
+            let psi_y = tape.poly_about(psi_p, &y, centre_y);
+            let dom: Vec<Slot> = dom_p
+                .iter()
+                .map(|p| tape.poly_about(p, &y, centre_y))
+                .collect();
+            let mut outs = eta_s.clone();
+            outs.extend(&a_s);
+            outs.extend(&rhs);
+            outs.push(cert);
+            outs.push(phi);
+            outs.push(psi_y);
+            outs.extend(&dom);
+            outs.extend(&x_s);
+            if nu <= CRAMER_MAX {
+                // u by Cramer's rule inside the tape, so that the centred form
+                // sees u itself rather than A and v - alpha apart.
+                let rows: Vec<Vec<Slot>> = (0..nu)
+                    .map(|i| a_s[i * nu..(i + 1) * nu].to_vec())
+                    .collect();
+                let det = det_tape(&mut tape, &rows);
+                for i in 0..nu {
+                    let mut ri = rows.clone();
+                    for (r, row) in ri.iter_mut().enumerate() {
+                        row[i] = rhs[r];
+                    }
+                    let num = det_tape(&mut tape, &ri);
+                    outs.push(tape.div(num, det));
+                }
+                outs.push(det);
+            }
+            if nd > 0 {
+                outs.extend(disturbance_outputs(
+                    &mut tape, &mut *cas, sys, b, lambda_p, &eta, &eta_s,
+                ));
+            }
+            tape.set_outputs(&outs);
+            tape
+        };
+        let zero = Q::from_integer(0.into());
+        let tape = build(
+            d.cas,
+            &vec![zero.clone(); neta],
+            &vec![zero; centre_y.len()],
+        );
+        let tape_about = (!centre_y.iter().all(num_traits::Zero::is_zero))
+            .then(|| build(d.cas, &centre_eta, &centre_y));
 
         let solved: Vec<usize> = (0..nx).filter(|&k| kinds[k] == StateKind::Solved).collect();
         let (linear, rows) = linear_part(d.cas, states, &eta, &solved, &state_names)?;
@@ -331,6 +347,7 @@ impl Problem {
             input_names,
             kinds,
             tape,
+            tape_about,
             linear,
             rows,
             solved,

@@ -31,6 +31,8 @@ pub struct Region {
     /// The box of the search coordinates (the states, or the outputs and
     /// the errors).
     pub z: Vec<Interval>,
+    /// Whether the searches use the tape expanded about the peak of `psi`.
+    pub about: bool,
 }
 
 /// Scratch buffers of [`Problem::contract`].
@@ -40,6 +42,10 @@ pub(crate) struct Contraction {
     out: Vec<Interval>,
     lin: Vec<Interval>,
 }
+
+/// Levels at or above this share of the top of `psi` are searched with
+/// the tape expanded about its peak.
+const ABOUT_LEVEL: f64 = 0.5;
 
 /// Most boxes any enclosure search evaluates.
 const SEARCH_BUDGET: usize = 60_000;
@@ -63,12 +69,17 @@ impl Problem {
         } else {
             x.clone()
         };
+        // Near the top, S_c lies next to the peak, where the expansion about
+        // it is tight; further down it only costs (the deployable racetrack
+        // at a quarter of the top: 158 s against 85 s, the same level).
+        let about = self.tape_about.is_some() && level.lo >= ABOUT_LEVEL * psi_max;
         Ok(Region {
             level,
             psi_max,
             eta,
             x,
             z,
+            about,
         })
     }
 
@@ -316,7 +327,7 @@ impl Problem {
         if self.solved.is_empty() {
             return true;
         }
-        self.tape.eval(b, &mut w.regs, &mut w.out);
+        self.tape_for(r).eval(b, &mut w.regs, &mut w.out);
         let mut allowed: Vec<Interval> = w.out[..self.neta].to_vec();
         let slack = w.out[self.psi_y_at()].sub(r.level);
         if slack.hi < 0.0 {
