@@ -373,8 +373,9 @@ impl Problem {
     }
 
     /// One best-first search for the objectives `group` (of `u_i`, `-u_i`
-    /// per input, then `-|det A|`), in the order of their largest relative
-    /// gap to the best values seen, which it raises.
+    /// per input, then `-|det A|`): for one function in the order of its
+    /// upper bound, else of the largest relative gap to the best values
+    /// seen, which it raises.
     fn search(&self, r: &Region, opt: SearchOptions, group: &[usize], best: &mut [f64]) -> Search {
         let m = self.nu;
         let nobj = 2 * m + 1;
@@ -539,15 +540,15 @@ impl Problem {
     /// and `A(x)` is nonsingular on `S_c \ Xr`.
     ///
     /// A box's midpoint in `S_c \ Xr` where `det A` has the sign opposite
-    /// to the nearest ancestor box's midpoint in `S_c \ Xr`, joined to it by a segment that stays in
-    /// `S_c \ Xr`, is a failure (ratio infinite): `det A` vanishes on that
-    /// segment. Without it a level that meets the singular set was searched
-    /// to the end of the budget, since an exactly singular midpoint never
-    /// comes (the guided racetrack: two of its six open decisions, 0.9 s
-    /// each, now end in 10 ms).
-    /// Signs alone would not do: the deployable racetrack's `S_c` has a
-    /// forward and a backward piece, `v > 0` and `v < 0`, and is nonsingular.
-    /// Only a proven `Holds` certifies, so evidence suffices to refuse.
+    /// to the nearest ancestor box's midpoint in `S_c \ Xr`, joined to it
+    /// by a segment that stays in `S_c \ Xr`, is a failure (ratio
+    /// infinite): `det A` vanishes on that segment. Without it a level that
+    /// meets the singular set was searched to the end of the budget, since
+    /// an exactly singular midpoint never comes (the guided racetrack: two
+    /// of its six open decisions, 0.9 s each, now end in 10 ms). Signs
+    /// alone would not do: the deployable racetrack's `S_c` has a forward
+    /// and a backward piece, `v > 0` and `v < 0`, and is nonsingular. Only
+    /// a proven `Holds` certifies, so evidence suffices to refuse.
     pub fn decide(&self, r: &Region, limits: &[Option<Interval>], budget: usize) -> Verdict {
         let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
         let mut stack: Vec<(Vec<Interval>, Option<Witness>)> = vec![(r.z.clone(), None)];
