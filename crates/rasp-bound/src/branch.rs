@@ -134,7 +134,7 @@ struct Search {
     /// Per objective: the largest upper bound of the boxes it closed.
     closed: Vec<f64>,
     /// The boxes it closed, which cover `S_c \ Xr`.
-    leaves: Vec<Vec<Interval>>,
+    leaves: Vec<Evaluated>,
     boxes: usize,
     settled: bool,
 }
@@ -337,24 +337,25 @@ impl Problem {
             vec![(0..nobj).collect()]
         };
         let mut closed = vec![f64::NEG_INFINITY; nobj];
-        let (mut leaves, mut boxes, mut settled) = (Vec::new(), 0, true);
+        let (mut start, mut boxes, mut settled) = (Vec::new(), 0, true);
         for (g, group) in groups.iter().enumerate() {
             let share = (opt.budget - boxes.min(opt.budget)) / (groups.len() - g);
             let o = SearchOptions {
                 budget: share,
                 ..opt
             };
-            let found = self.search(r, o, group, &mut best);
+            // Each search starts from the boxes the one before closed, with
+            // their enclosures of every objective (pointmass3: 30.9 / 29.3 /
+            // 36.8 against 30.9 / 30.2 / 38.4 from the whole box each time).
+            let found = self.search(r, o, group, std::mem::take(&mut start), &mut best);
             for &k in group {
                 closed[k] = found.closed[k];
             }
-            // Every search's leaves cover S_c; the finest sample it best.
-            if found.leaves.len() > leaves.len() {
-                leaves = found.leaves;
-            }
+            start = found.leaves;
             boxes += found.boxes;
             settled &= found.settled;
         }
+        let leaves = start.into_iter().map(|e| e.b).collect();
         let input_range = (0..m)
             .map(|i| Interval::new(-closed[2 * i + 1], closed[2 * i]))
             .collect();
@@ -373,10 +374,18 @@ impl Problem {
     }
 
     /// One best-first search for the objectives `group` (of `u_i`, `-u_i`
-    /// per input, then `-|det A|`): for one function in the order of its
-    /// upper bound, else of the largest relative gap to the best values
-    /// seen, which it raises.
-    fn search(&self, r: &Region, opt: SearchOptions, group: &[usize], best: &mut [f64]) -> Search {
+    /// per input, then `-|det A|`) from the boxes `start` (which cover
+    /// `S_c \ Xr`; the whole box when empty): for one function in the order
+    /// of its upper bound, else of the largest relative gap to the best
+    /// values seen, which it raises.
+    fn search(
+        &self,
+        r: &Region,
+        opt: SearchOptions,
+        group: &[usize],
+        start: Vec<Evaluated>,
+        best: &mut [f64],
+    ) -> Search {
         let m = self.nu;
         let nobj = 2 * m + 1;
         let mut closed = vec![f64::NEG_INFINITY; nobj];
@@ -418,8 +427,21 @@ impl Problem {
                 b: c.b,
             });
         };
-        if let Some(c) = self.evaluate(r.z.clone(), r, &mut Work::default()) {
+        if start.is_empty()
+            && let Some(c) = self.evaluate(r.z.clone(), r, &mut Work::default())
+        {
             merge(c, best, &mut heap);
+        }
+        for e in start {
+            let key = if one_function {
+                group
+                    .iter()
+                    .map(|&k| e.upper[k])
+                    .fold(f64::NEG_INFINITY, f64::max)
+            } else {
+                gap(&e.upper, best, group)
+            };
+            heap.push(Evaluated { key, ..e });
         }
         let mut settled = true;
         let mut batch = Vec::with_capacity(2 * BATCH);
@@ -436,7 +458,7 @@ impl Problem {
                     for (c, u) in closed.iter_mut().zip(&e.upper) {
                         *c = c.max(*u);
                     }
-                    leaves.push(e.b);
+                    leaves.push(e);
                     continue;
                 }
                 boxes += 2;
