@@ -398,7 +398,20 @@ impl Problem {
         };
         let mut heap = BinaryHeap::new();
         let mut boxes = 0;
+        // One function's objectives share a scale, and a key that does not
+        // go stale as the best values rise orders them best; across
+        // functions the relative gap (when the box is queued) has to do.
         let one_function = group.iter().all(|&k| k / 2 == group[0] / 2);
+        let key_of = |upper: &[f64], best: &[f64]| {
+            if one_function {
+                group
+                    .iter()
+                    .map(|&k| upper[k])
+                    .fold(f64::NEG_INFINITY, f64::max)
+            } else {
+                gap(upper, best, group)
+            }
+        };
         let merge = |c: Child, best: &mut [f64], heap: &mut BinaryHeap<Evaluated>| {
             if let Some((u, det)) = c.point {
                 if let Some(u) = u {
@@ -409,19 +422,8 @@ impl Problem {
                 }
                 best[2 * m] = best[2 * m].max(-det);
             }
-            // One function's objectives share a scale, and a key that does
-            // not go stale as the best values rise orders them best; across
-            // functions the relative gap (at merge time) has to do.
-            let key = if one_function {
-                group
-                    .iter()
-                    .map(|&k| c.upper[k])
-                    .fold(f64::NEG_INFINITY, f64::max)
-            } else {
-                gap(&c.upper, best, group)
-            };
             heap.push(Evaluated {
-                key,
+                key: key_of(&c.upper, best),
                 upper: c.upper,
                 smear: c.smear,
                 b: c.b,
@@ -433,14 +435,7 @@ impl Problem {
             merge(c, best, &mut heap);
         }
         for e in start {
-            let key = if one_function {
-                group
-                    .iter()
-                    .map(|&k| e.upper[k])
-                    .fold(f64::NEG_INFINITY, f64::max)
-            } else {
-                gap(&e.upper, best, group)
-            };
+            let key = key_of(&e.upper, best);
             heap.push(Evaluated { key, ..e });
         }
         let mut settled = true;
