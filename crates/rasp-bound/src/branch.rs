@@ -515,8 +515,9 @@ impl Problem {
                 None => f64::INFINITY,
                 Some(u) => ratio(&u, limits),
             };
-            let state = w.fout[self.x_at()..self.x_at() + self.nx].to_vec();
+            let state = |w: &Work| w.fout[self.x_at()..self.x_at() + self.nx].to_vec();
             if ratio > 1.0 {
+                let state = state(w);
                 return Step::Fails(Verdict::Fails { state, ratio });
             }
             let det = self.u_at().map_or(f64::NAN, |at| w.fout[at + self.nu]);
@@ -524,12 +525,15 @@ impl Problem {
                 let positive = det > 0.0;
                 if let Some((p, from)) = &parent
                     && *p != positive
-                    && self.segment_inside(from, &mid, r, w)
                 {
-                    let ratio = f64::INFINITY;
-                    return Step::Fails(Verdict::Fails { state, ratio });
+                    // Read before the segment's points overwrite `w.fout`.
+                    let state = state(w);
+                    if self.segment_inside(from, &mid, r, w) {
+                        let ratio = f64::INFINITY;
+                        return Step::Fails(Verdict::Fails { state, ratio });
+                    }
                 }
-                sign = Some((positive, mid.clone()));
+                sign = Some((positive, mid));
             }
         }
         // Widest first: smear splits here cost the racetrack's deployment
@@ -736,7 +740,7 @@ fn smear_side(b: &[Interval], smear: Option<&[f64]>, widths: &[f64], min_side: f
     let rel: Vec<f64> = b
         .iter()
         .zip(widths)
-        .map(|(i, w)| if *w > 0.0 { i.width() / w } else { 0.0 })
+        .map(|(i, w)| relative_width(*i, *w))
         .collect();
     let widest = rel.iter().copied().fold(0.0, f64::max);
     let (j, top) = s
@@ -756,15 +760,18 @@ fn smears_of(smear: &[f64], f: usize, n: usize) -> Option<&[f64]> {
     smear.get(f * n..f * n + n)
 }
 
+/// The width of a side relative to its width `w` in the starting box (0
+/// for a side that started as a point).
+fn relative_width(i: Interval, w: f64) -> f64 {
+    if w > 0.0 { i.width() / w } else { 0.0 }
+}
+
 /// The side to split: the widest relative to the starting box.
 pub(crate) fn split_dim(b: &[Interval], widths: &[f64]) -> usize {
     let rel: Vec<Interval> = b
         .iter()
         .zip(widths)
-        .map(|(i, w)| {
-            let r = if *w > 0.0 { i.width() / w } else { 0.0 };
-            Interval::new(0.0, r)
-        })
+        .map(|(i, w)| Interval::new(0.0, relative_width(*i, *w)))
         .collect();
     widest(&rel).0
 }

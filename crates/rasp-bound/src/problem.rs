@@ -43,6 +43,11 @@ pub enum StateKind {
     Solved,
 }
 
+/// The state that is chain coordinate `eta[j]`, if one is.
+pub(crate) fn chain_state(kinds: &[StateKind], j: usize) -> Option<usize> {
+    kinds.iter().position(|k| *k == StateKind::Chain(j))
+}
+
 /// What a bound needs to know about a synthesis.
 pub struct LawData<'a> {
     /// The expression arena (gains derivatives on the way).
@@ -224,12 +229,7 @@ impl Problem {
         let build = |cas: &mut Cas, centre_eta: &[Q], centre_y: &[Q]| -> Tape {
             let mut tape = Tape::new(nx);
             let (eta_s, x_s): (Vec<Slot>, Vec<Slot>) = if errors_coords {
-                let state_of = |j: usize| {
-                    kinds
-                        .iter()
-                        .position(|k| *k == StateKind::Chain(j))
-                        .unwrap()
-                };
+                let state_of = |j: usize| chain_state(&kinds, j).unwrap();
                 let mut es: Vec<Option<Slot>> = vec![None; neta];
                 for &j in &output_vars {
                     es[j] = Some(tape.input(state_of(j)));
@@ -428,15 +428,7 @@ fn peak(psi: &Poly, domain: &[Poly]) -> Vec<Q> {
     use rand::{Rng, SeedableRng};
     let m = psi.nvars();
     let zero = || vec![Q::from_integer(0.into()); m];
-    let radius = std::iter::once(crate::region::coercive_radius(psi, 0.0))
-        .chain(
-            domain
-                .iter()
-                .map(|d| crate::region::coercive_radius(d, 0.0)),
-        )
-        .flatten()
-        .filter(|r| r.is_finite())
-        .fold(None, |a: Option<f64>, r| Some(a.map_or(r, |a| a.min(r))));
+    let radius = crate::region::outputs_radius(psi, domain, 0.0).filter(|r| r.is_finite());
     let Some(r) = radius else {
         return zero();
     };

@@ -13,7 +13,7 @@ use std::ops::{Add, Div, Mul, Neg, Sub};
 
 use crate::error::BoundError;
 use crate::interval::Interval;
-use crate::problem::{Problem, StateKind};
+use crate::problem::{Problem, StateKind, chain_state};
 use crate::solve::solve;
 use crate::tape::{CentredWork, poly_interval};
 
@@ -114,13 +114,7 @@ impl Problem {
 
     /// A radius `R` with `|y|_inf >= R` outside `{psi >= c} ∩ domain`.
     fn radius(&self, c: f64) -> Result<f64, BoundError> {
-        let mut best: Option<f64> = coercive_radius(&self.psi, c);
-        for d in &self.domain {
-            if let Some(r) = coercive_radius(d, 0.0) {
-                best = Some(best.map_or(r, |b| b.min(r)));
-            }
-        }
-        best.ok_or(BoundError::Unbounded)
+        outputs_radius(&self.psi, &self.domain, c).ok_or(BoundError::Unbounded)
     }
 
     /// Subdivides the output box, keeping the boxes that may meet the level
@@ -407,10 +401,7 @@ impl Problem {
     /// the box provably misses `S_c`.
     fn contract_errors(&self, b: &mut [Interval], r: &Region) -> bool {
         let z_of = |j: usize| {
-            self.kinds
-                .iter()
-                .position(|k| *k == StateKind::Chain(j))
-                .expect("every chain coordinate is a search coordinate")
+            chain_state(&self.kinds, j).expect("every chain coordinate is a search coordinate")
         };
         let y: Vec<Interval> = (0..self.output_vars.len())
             .map(|i| b[z_of(self.output_vars[i])])
@@ -466,6 +457,16 @@ fn b_rel(b: &[Interval], k: usize, widths: &[f64]) -> f64 {
     } else {
         0.0
     }
+}
+
+/// The least of [`coercive_radius`] of `psi` at `c` and of each domain
+/// fact at 0: outside it `{psi >= c} ∩ domain` is empty; `None` when none
+/// of them is coercive.
+pub(crate) fn outputs_radius(psi: &Poly, domain: &[Poly], c: f64) -> Option<f64> {
+    std::iter::once(coercive_radius(psi, c))
+        .chain(domain.iter().map(|d| coercive_radius(d, 0.0)))
+        .flatten()
+        .reduce(f64::min)
 }
 
 /// Index and width of the widest side.

@@ -77,11 +77,17 @@ fn the_double_integrator_input_bound_is_within_ten_percent_of_the_exact_supremum
     }
 }
 
-fn example(name: &str) -> rasp_synth::Synthesis {
-    let path = format!("{}/../../examples/{name}.rasp", env!("CARGO_MANIFEST_DIR"));
-    let source = std::fs::read_to_string(&path).unwrap();
+/// The synthesis of the model file at `rel` (from the repository root),
+/// with `edit` applied to its text first.
+fn synthesised(rel: &str, edit: impl Fn(String) -> String) -> rasp_synth::Synthesis {
+    let path = format!("{}/../../{rel}", env!("CARGO_MANIFEST_DIR"));
+    let source = edit(std::fs::read_to_string(&path).unwrap());
     let model = rasp_dsl::parse_model(&source, &path).unwrap();
     synthesize(&model, &SynthConfig::default()).unwrap()
+}
+
+fn example(name: &str) -> rasp_synth::Synthesis {
+    synthesised(&format!("examples/{name}.rasp"), |s| s)
 }
 
 /// Checks the proven bounds of the level chosen without limits against
@@ -134,13 +140,7 @@ fn proven_bounds_hold_at_sampled_states_of_the_level_set() {
 /// must hold at the sampled states as well.
 #[test]
 fn bounds_with_a_contracted_solved_state_hold_at_sampled_states() {
-    let path = format!(
-        "{}/../../tests/systems/unicycle_disc.rasp",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let source = std::fs::read_to_string(&path).unwrap();
-    let model = rasp_dsl::parse_model(&source, &path).unwrap();
-    let s = synthesize(&model, &SynthConfig::default()).unwrap();
+    let s = synthesised("tests/systems/unicycle_disc.rasp", |s| s);
     let p = check_against_samples(s, 11);
     use rasp_bound::StateKind;
     assert!(p.kinds().contains(&StateKind::Solved), "{:?}", p.kinds());
@@ -156,15 +156,9 @@ fn bounds_with_a_contracted_solved_state_hold_at_sampled_states() {
 /// exactly singular midpoint, which fails on its own).
 #[test]
 fn a_level_set_across_the_singular_set_fails_fast() {
-    let path = format!(
-        "{}/../../tests/systems/unicycle_disc.rasp",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let source = std::fs::read_to_string(&path)
-        .unwrap()
-        .replace("mu = 1/100", "mu = 1");
-    let model = rasp_dsl::parse_model(&source, &path).unwrap();
-    let mut s = synthesize(&model, &SynthConfig::default()).unwrap();
+    let mut s = synthesised("tests/systems/unicycle_disc.rasp", |s| {
+        s.replace("mu = 1/100", "mu = 1")
+    });
     let p = bound_problem(&mut s).unwrap().unwrap();
     let none = vec![None; p.nu()];
     for c in [q(1, 10), q(1, 2)] {
