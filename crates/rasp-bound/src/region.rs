@@ -168,7 +168,7 @@ impl Problem {
             }
             let slack = self.psi_over(leaf).sub(level);
             for (i, l, k, mu) in &self.virtuals {
-                let two_mu = Interval::from_q(mu).mul(Interval::point(2.0));
+                let two_mu = two_mu(mu);
                 let r = two_mu.mul(slack).hi.max(0.0);
                 let r = Interval::point(r).sqrt().hi;
                 let j = self.output_vars[*i] + l;
@@ -192,7 +192,7 @@ impl Problem {
         let mut z = eta.to_vec();
         let slack = Interval::point(psi_max).sub(level);
         for (i, l, _, mu) in &self.virtuals {
-            let r = Interval::from_q(mu).mul(Interval::point(2.0)).mul(slack);
+            let r = two_mu(mu).mul(slack);
             let r = Interval::point(r.hi.max(0.0)).sqrt().hi;
             z[self.output_vars[*i] + l] = Interval::new(-r, r);
         }
@@ -328,7 +328,7 @@ impl Problem {
             return false;
         }
         for (i, l, k, mu) in &self.virtuals {
-            let two_mu = Interval::from_q(mu).mul(Interval::point(2.0));
+            let two_mu = two_mu(mu);
             let rad = Interval::point(two_mu.mul(slack).hi.max(0.0)).sqrt().hi;
             let j = self.output_vars[*i] + l;
             let band = poly_interval(k, &allowed).add(Interval::new(-rad, rad));
@@ -412,7 +412,7 @@ impl Problem {
             .virtuals
             .iter()
             .map(|(i, l, _, mu)| {
-                let two_mu = Interval::from_q(mu).mul(Interval::point(2.0));
+                let two_mu = two_mu(mu);
                 (z_of(self.output_vars[*i] + l), two_mu)
             })
             .collect();
@@ -467,6 +467,12 @@ pub(crate) fn outputs_radius(psi: &Poly, domain: &[Poly], c: f64) -> Option<f64>
         .chain(domain.iter().map(|d| coercive_radius(d, 0.0)))
         .flatten()
         .reduce(f64::min)
+}
+
+/// `2 mu`, enclosed: `|e|^2 <= 2 mu (psi - c)` on `S_c` for the error of
+/// weight `mu`.
+fn two_mu(mu: &Q) -> Interval {
+    Interval::from_q(mu).mul(Interval::point(2.0))
 }
 
 /// Index and width of the widest side.
