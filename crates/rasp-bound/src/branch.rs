@@ -180,7 +180,21 @@ impl Problem {
             return false;
         }
         self.tape_for(r).eval_centred(b, &mut w.centred, &mut w.out);
-        !self.outside(&w.out, &r.eta, r.level)
+        if self.outside(&w.out, &r.eta, r.level) {
+            return false;
+        }
+        // A box across the boundary of S_c: the bound of Psi about its
+        // best centre may still prove it outside.
+        if w.out[self.psi_at()].lo < r.level.lo {
+            let tape = self.tape_for(r);
+            let hi = tape.corner(&self.tape, b, &mut w.centred, self.psi_at(), true);
+            if hi < r.level.lo {
+                return false;
+            }
+            let p = &mut w.out[self.psi_at()];
+            *p = Interval::new(p.lo, p.hi.min(hi));
+        }
+        true
     }
 
     /// Evaluates the tape at a point in `w.fout`; false outside `S_c \ Xr`.
@@ -195,7 +209,16 @@ impl Problem {
     }
 
     /// Interval facts about a box, `None` when it provably misses `S_c \ Xr`.
-    fn facts(&self, b: &[Interval], r: &Region, w: &mut Work) -> Option<BoxFacts> {
+    /// Each `(k, enough)` of `corners` asks for objective `k` (`u_i` at `k =
+    /// 2i`, `-u_i` at `2i + 1`) to be bounded about its best centre as well
+    /// ([`crate::tape::Tape::corner`]) when its bound is above `enough`.
+    fn facts(
+        &self,
+        b: &[Interval],
+        r: &Region,
+        w: &mut Work,
+        corners: &[(usize, f64)],
+    ) -> Option<BoxFacts> {
         if !self.enclose(b, r, w) {
             return None;
         }
@@ -205,6 +228,27 @@ impl Problem {
             let mut vals = w.out[at..=at + m].to_vec();
             if !self.narrow_on_level(b, r, w, at, &mut vals) {
                 return None;
+            }
+            // About the best centre for each objective that needs it. Its
+            // bound holds over the whole box, so one disjoint from the bound
+            // on the box's part of S_c proves that part empty.
+            for &(k, enough) in corners.iter().filter(|c| c.0 < 2 * m) {
+                let (i, upper) = (k / 2, k % 2 == 0);
+                let v = &mut vals[i];
+                if (if upper { v.hi } else { -v.lo }) <= enough {
+                    continue;
+                }
+                let tape = self.tape_for(r);
+                let c = tape.corner(&self.tape, b, &mut w.centred, at + i, upper);
+                let (lo, hi) = if upper {
+                    (v.lo, v.hi.min(c))
+                } else {
+                    (v.lo.max(c), v.hi)
+                };
+                if lo > hi {
+                    return None;
+                }
+                *v = Interval::new(lo, hi);
             }
             let det = vals[m];
             let u = (!det.contains_zero()).then(|| vals[..m].to_vec());
@@ -273,11 +317,17 @@ impl Problem {
 
     /// One box of a search: narrowed, with its objective upper bounds and
     /// the values at its midpoint; `None` when it misses `S_c \ Xr`.
-    fn evaluate(&self, mut b: Vec<Interval>, r: &Region, w: &mut Work) -> Option<Child> {
+    fn evaluate(
+        &self,
+        mut b: Vec<Interval>,
+        r: &Region,
+        w: &mut Work,
+        corners: &[(usize, f64)],
+    ) -> Option<Child> {
         if !self.contract(&mut b, r, &mut w.contraction) {
             return None;
         }
-        let f = self.facts(&b, r, w)?;
+        let f = self.facts(&b, r, w, corners)?;
         let m = self.nu;
         let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
         let point = self.at_point(&mid, r, w);
@@ -430,7 +480,7 @@ impl Problem {
             });
         };
         if start.is_empty()
-            && let Some(c) = self.evaluate(r.z.clone(), r, &mut Work::default())
+            && let Some(c) = self.evaluate(r.z.clone(), r, &mut Work::default(), &[])
         {
             merge(c, best, &mut heap);
         }
@@ -467,9 +517,14 @@ impl Problem {
                     batch.push(c);
                 }
             }
+            // Objectives of this search still open at the best values so far.
+            let corners: Vec<(usize, f64)> = group
+                .iter()
+                .map(|&k| (k, enough(best[k], opt.rtol)))
+                .collect();
             let children: Vec<Option<Child>> = batch
                 .par_drain(..)
-                .map_init(Work::default, |w, b| self.evaluate(b, r, w))
+                .map_init(Work::default, |w, b| self.evaluate(b, r, w, &corners))
                 .collect();
             for c in children.into_iter().flatten() {
                 merge(c, best, &mut heap);
@@ -490,13 +545,14 @@ impl Problem {
         (mut b, parent): (Vec<Interval>, Option<Witness>),
         r: &Region,
         limits: &[Option<Interval>],
+        corners: &[(usize, f64)],
         widths: &[f64],
         w: &mut Work,
     ) -> Step {
         if !self.contract(&mut b, r, &mut w.contraction) {
             return Step::Done;
         }
-        let Some(f) = self.facts(&b, r, w) else {
+        let Some(f) = self.facts(&b, r, w, corners) else {
             return Step::Done;
         };
         let ok = f.u.as_ref().is_some_and(|u| {
@@ -572,6 +628,7 @@ impl Problem {
     /// a proven `Holds` certifies, so evidence suffices to refuse.
     pub fn decide(&self, r: &Region, limits: &[Option<Interval>], budget: usize) -> Verdict {
         let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
+        let corners = corners_of(limits);
         let mut stack: Vec<(Vec<Interval>, Option<Witness>)> = vec![(r.z.clone(), None)];
         let mut spent = 0;
         while !stack.is_empty() {
@@ -588,7 +645,7 @@ impl Problem {
             let steps: Vec<Step> = batch
                 .into_par_iter()
                 .map_init(Work::default, |w, b| {
-                    self.decide_box(b, r, limits, &widths, w)
+                    self.decide_box(b, r, limits, &corners, &widths, w)
                 })
                 .collect();
             let mut halves = Vec::new();
@@ -682,8 +739,25 @@ fn seen_range(max_u: f64, max_neg_u: f64) -> Interval {
     }
 }
 
+/// Whether an objective's upper bound counts as settled at `best`.
 fn done(upper: f64, best: f64, rtol: f64) -> bool {
-    upper <= best + rtol * best.abs() + 1e-12
+    upper <= enough(best, rtol)
+}
+
+/// The largest upper bound of an objective that counts as settled at `best`.
+fn enough(best: f64, rtol: f64) -> f64 {
+    best + rtol * best.abs() + 1e-12
+}
+
+/// The objectives a decision bounds about their best centres: both signs
+/// of each input with a limit, each enough within it.
+fn corners_of(limits: &[Option<Interval>]) -> Vec<(usize, f64)> {
+    limits
+        .iter()
+        .enumerate()
+        .filter_map(|(i, l)| l.map(|l| [(2 * i, l.hi), (2 * i + 1, -l.lo)]))
+        .flatten()
+        .collect()
 }
 
 /// Largest relative gap of the objectives `group` (the search order).

@@ -388,11 +388,63 @@ impl Tape {
         }
     }
 
+    /// A bound of output `o` over the box `x` (the upper one when `upper`,
+    /// else the lower) by the mean-value form about Baumann's optimal
+    /// centre, from the derivative enclosures of the last
+    /// [`Tape::eval_centred`] over `x` in `w`: `f(X) ⊆ f(c) + f'(X) (X -
+    /// c)` holds for every `c` in `X`, and the centre at the end of `X_j`
+    /// where `f` can only be larger (for the upper bound), or at the point
+    /// that balances the two ends when `f'_j` changes sign, gives the
+    /// least bound. A function monotone in every side is bounded exactly.
+    ///
+    /// The value at the centre comes from `at_point`, a tape with the same
+    /// outputs (at a point the plain expansion is as tight and cheaper),
+    /// evaluated only as far as output `o`.
+    pub(crate) fn corner(
+        &self,
+        at_point: &Tape,
+        x: &[Interval],
+        w: &mut CentredWork,
+        o: usize,
+        upper: bool,
+    ) -> f64 {
+        let s = self.n_inputs + 1;
+        let k = self.outputs[o] as usize;
+        let grad = &w.dual[k * s + 1..k * s + s];
+        w.centre.clear();
+        for (g, xj) in grad.iter().zip(x) {
+            // The derivative of the function bounded above.
+            let (a, b) = if upper { (g.lo, g.hi) } else { (-g.hi, -g.lo) };
+            let c = if a >= 0.0 {
+                xj.hi
+            } else if b <= 0.0 {
+                xj.lo
+            } else {
+                ((b * xj.hi - a * xj.lo) / (b - a)).clamp(xj.lo, xj.hi)
+            };
+            w.centre
+                .push(Interval::point(if c.is_finite() { c } else { xj.mid() }));
+        }
+        let mut acc = at_point.eval_to(&w.centre, &mut w.regs, at_point.outputs[o]);
+        for ((g, xj), cj) in grad.iter().zip(x).zip(&w.centre) {
+            acc = acc.add(g.mul(xj.sub(*cj)));
+        }
+        if upper { acc.hi } else { acc.lo }
+    }
+
     /// Interval enclosures of the outputs over the box `x`.
     pub fn eval(&self, x: &[Interval], regs: &mut Vec<Interval>, out: &mut Vec<Interval>) {
+        self.eval_to(x, regs, self.ops.len() as u32 - 1);
+        out.clear();
+        out.extend(self.outputs.iter().map(|&k| regs[k as usize]));
+    }
+
+    /// Evaluates the instructions up to `last` over the box `x` in `regs`;
+    /// returns the enclosure of instruction `last`.
+    fn eval_to(&self, x: &[Interval], regs: &mut Vec<Interval>, last: u32) -> Interval {
         debug_assert_eq!(x.len(), self.n_inputs);
         regs.clear();
-        for op in &self.ops {
+        for op in &self.ops[..=last as usize] {
             let r = |k: u32| regs[k as usize];
             let v = match *op {
                 Op::Input(k) => x[k],
@@ -415,8 +467,7 @@ impl Tape {
             };
             regs.push(v);
         }
-        out.clear();
-        out.extend(self.outputs.iter().map(|&k| regs[k as usize]));
+        regs[last as usize]
     }
 
     /// The outputs in doubles at the point `x` (no rigour: for sampling).
@@ -456,6 +507,7 @@ pub struct CentredWork {
     regs: Vec<Interval>,
     at_mid: Vec<Interval>,
     dual: Vec<Interval>,
+    centre: Vec<Interval>,
 }
 
 /// Interval value of a polynomial at a box (for the small searches in the
@@ -506,6 +558,42 @@ mod tests {
         assert!(out[1].width() <= out[0].width(), "{out:?}");
         let (lo, hi) = (4.8f64.powi(4), 4.9f64.powi(4));
         assert!(out[1].lo <= lo && hi <= out[1].hi, "{out:?}");
+    }
+
+    #[test]
+    fn the_corner_form_is_exact_for_monotone_functions_and_never_looser_than_the_centred() {
+        // f = x^2 + y - x y and g = x^2 (one output each) over boxes in x, y.
+        let x = Poly::var(2, 0);
+        let y = Poly::var(2, 1);
+        let mut t = Tape::new(2);
+        let v = [t.input(0), t.input(1)];
+        let f = t.poly(&(&(&x.pow(2) + &y) - &(&x * &y)), &v);
+        let g = t.poly(&x.pow(2), &v);
+        t.set_outputs(&[f, g]);
+        let (mut w, mut out) = (CentredWork::default(), Vec::new());
+        // Monotone in both sides of [1, 2] x [0, 1]: exactly [1, 4].
+        let b = [Interval::new(1.0, 2.0), Interval::new(0.0, 1.0)];
+        t.eval_centred(&b, &mut w, &mut out);
+        let (hi, lo) = (
+            t.corner(&t, &b, &mut w, 0, true),
+            t.corner(&t, &b, &mut w, 0, false),
+        );
+        assert!(lo <= 1.0 && lo > 1.0 - 1e-12 && hi >= 4.0 && hi < 4.0 + 1e-12);
+        assert!(out[0].hi > 4.4 && out[0].lo < 0.6, "{out:?}");
+        // x^2 on [-1, 2], whose derivative changes sign: range [0, 4].
+        let b = [Interval::new(-1.0, 2.0), Interval::point(0.0)];
+        t.eval_centred(&b, &mut w, &mut out);
+        let mv = t.mean_value(&w, 1);
+        let centred = mv.value.add(mv.grad[0].mul(b[0].sub(Interval::point(0.5))));
+        let (hi, lo) = (
+            t.corner(&t, &b, &mut w, 1, true),
+            t.corner(&t, &b, &mut w, 1, false),
+        );
+        assert!(lo <= 0.0 && 4.0 <= hi, "[{lo}, {hi}]");
+        assert!(
+            centred.lo < lo && hi < centred.hi,
+            "[{lo}, {hi}] {centred:?}"
+        );
     }
 
     #[test]
