@@ -24,6 +24,11 @@ pub struct SearchOptions {
     pub budget: usize,
     /// Relative gap at which an objective counts as settled.
     pub rtol: f64,
+    /// Most boxes evaluated while some `|u_i|` is still bounded above
+    /// `1 + goal` times its largest value seen (at least `budget`).
+    pub extended: usize,
+    /// See `extended`.
+    pub goal: f64,
 }
 
 impl Default for SearchOptions {
@@ -31,6 +36,8 @@ impl Default for SearchOptions {
         SearchOptions {
             budget: 200_000,
             rtol: 0.02,
+            extended: 200_000,
+            goal: 0.4,
         }
     }
 }
@@ -388,10 +395,14 @@ impl Problem {
         };
         let mut closed = vec![f64::NEG_INFINITY; nobj];
         let (mut start, mut boxes, mut settled) = (Vec::new(), 0, true);
+        // Boxes spent within the shares; a search's extension is its own.
+        let mut within = 0;
         for (g, group) in groups.iter().enumerate() {
-            let share = (opt.budget - boxes.min(opt.budget)) / (groups.len() - g);
+            let share = (opt.budget - within.min(opt.budget)) / (groups.len() - g);
+            let extra = opt.extended.saturating_sub(opt.budget) / groups.len();
             let o = SearchOptions {
                 budget: share,
+                extended: share + extra,
                 ..opt
             };
             // Each search starts from the boxes the one before closed, with
@@ -403,6 +414,7 @@ impl Problem {
             }
             start = found.leaves;
             boxes += found.boxes;
+            within += found.boxes.min(share);
             settled &= found.settled;
         }
         let leaves = start.into_iter().map(|e| e.b).collect();
@@ -462,6 +474,13 @@ impl Problem {
                 gap(upper, best, group)
             }
         };
+        // Whether the box bounds some |u_i| of the group above the goal.
+        let short = |e: &Evaluated, best: &[f64]| {
+            group.iter().filter(|&&k| k < 2 * m).any(|&k| {
+                let seen = best[k & !1].max(best[k | 1]);
+                seen > 0.0 && e.upper[k] > (1.0 + opt.goal) * seen
+            })
+        };
         let merge = |c: Child, best: &mut [f64], heap: &mut BinaryHeap<Evaluated>| {
             if let Some((u, det)) = c.point {
                 if let Some(u) = u {
@@ -498,7 +517,8 @@ impl Problem {
             while batch.len() < 2 * BATCH {
                 let Some(e) = heap.pop() else { break };
                 let open = group.iter().any(|&k| !done(e.upper[k], best[k], opt.rtol));
-                if !open || boxes >= opt.budget {
+                let spent = boxes >= opt.budget && !(boxes < opt.extended && short(&e, best));
+                if !open || spent {
                     settled &= !open;
                     for (c, u) in closed.iter_mut().zip(&e.upper) {
                         *c = c.max(*u);

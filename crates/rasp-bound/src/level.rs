@@ -25,6 +25,10 @@ pub const DECISION_BUDGET: usize = 30_000;
 /// 77/5 instead of 268/5).
 pub const LIMITS_DECISION_BUDGET: usize = 200_000;
 
+/// Most boxes of the final bounds without limits, while an input's bound
+/// is above 1.4 times its sampled maximum.
+pub const EXTENDED_BUDGET: usize = 1_600_000;
+
 /// Bisection steps on the level.
 const BISECTIONS: usize = 10;
 
@@ -110,7 +114,14 @@ impl Problem {
             return self.missed(TOP * top, first, &lim, has_limits);
         }
         let (lo, hi) = bisect((0.0, TOP), BISECTIONS, |t| Ok(holds(t)? == Verdict::Holds))?;
-        let mut l = match self.level_at(&round_up(hi * top)) {
+        // The bounds are worth more boxes where they are loose (the arm:
+        // 2.65 times the sampled maximum at 200,000 boxes, 1.39 at 1.19
+        // million; dubins-deploy: 2.8 times, 1.40 at 280,000).
+        let opt = SearchOptions {
+            extended: EXTENDED_BUDGET,
+            ..SearchOptions::default()
+        };
+        let mut l = match self.level_with(&round_up(hi * top), opt) {
             Ok(l) => l,
             // Only empty levels hold: every nonempty one tried fails.
             Err(BoundError::EmptyLevel) => {
@@ -150,8 +161,13 @@ impl Problem {
 
     /// What is proven on `S_c` for a given level `c`.
     pub fn level_at(&self, c: &Q) -> Result<Level, BoundError> {
+        self.level_with(c, SearchOptions::default())
+    }
+
+    /// [`Problem::level_at`] with the final search's options.
+    fn level_with(&self, c: &Q, opt: SearchOptions) -> Result<Level, BoundError> {
         let region = self.region(c)?;
-        let bounds = self.bounds(&region, SearchOptions::default());
+        let bounds = self.bounds(&region, opt);
         let lambda = Interval::from_q(&self.lambda);
         let t = Interval::point(region.psi_max)
             .div(region.level)
