@@ -24,10 +24,12 @@ pub struct SearchOptions {
     pub budget: usize,
     /// Relative gap at which an objective counts as settled.
     pub rtol: f64,
-    /// Most boxes evaluated while some `|u_i|` is still bounded above
-    /// `1 + goal` times its largest value seen (at least `budget`).
+    /// Most boxes evaluated in all, past `budget`, while a box still bounds
+    /// some `|u_i|` above `1 + goal` times its largest value seen (no
+    /// extension when at most `budget`).
     pub extended: usize,
-    /// See `extended`.
+    /// The relative excess of a bound over the values seen that `extended`
+    /// works against.
     pub goal: f64,
 }
 

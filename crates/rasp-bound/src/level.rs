@@ -25,8 +25,9 @@ pub const DECISION_BUDGET: usize = 30_000;
 /// 77/5 instead of 268/5).
 pub const LIMITS_DECISION_BUDGET: usize = 200_000;
 
-/// Most boxes of the final bounds without limits, while an input's bound
-/// is above 1.4 times its sampled maximum.
+/// Most boxes of the chosen level's final bounds, spent while an input's
+/// bound is above 1.4 times its largest value seen (see
+/// [`SearchOptions::extended`]).
 pub const EXTENDED_BUDGET: usize = 1_600_000;
 
 /// Bisection steps on the level.

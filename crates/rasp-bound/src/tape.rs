@@ -434,7 +434,9 @@ impl Tape {
 
     /// Interval enclosures of the outputs over the box `x`.
     pub fn eval(&self, x: &[Interval], regs: &mut Vec<Interval>, out: &mut Vec<Interval>) {
-        self.eval_to(x, regs, self.ops.len() as u32 - 1);
+        if let Some(last) = self.ops.len().checked_sub(1) {
+            self.eval_to(x, regs, last as u32);
+        }
         out.clear();
         out.extend(self.outputs.iter().map(|&k| regs[k as usize]));
     }
