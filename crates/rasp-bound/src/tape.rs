@@ -580,7 +580,8 @@ mod tests {
             t.corner(&t, &b, &mut w, 0, true),
             t.corner(&t, &b, &mut w, 0, false),
         );
-        assert!(lo <= 1.0 && lo > 1.0 - 1e-12 && hi >= 4.0 && hi < 4.0 + 1e-12);
+        assert!(lo <= 1.0 && lo > 1.0 - 1e-12, "{lo}");
+        assert!((4.0..4.0 + 1e-12).contains(&hi), "{hi}");
         assert!(out[0].hi > 4.4 && out[0].lo < 0.6, "{out:?}");
         // x^2 on [-1, 2], whose derivative changes sign: range [0, 4].
         let b = [Interval::new(-1.0, 2.0), Interval::point(0.0)];
