@@ -116,9 +116,9 @@ fn simulate_deploy_starts_in_the_level_set_without_limits() {
 
 /// Synthesises `examples/NAME.rasp` with a deployment checked at a million
 /// states of `S_c` and asserts, from the report, that the generated law
-/// (the same arithmetic as the C) never exceeds a proven bound there; the
-/// ratios are printed (the issue asks for at most 1.5, which the arm and
-/// pointmass3 miss).
+/// (the same arithmetic as the C) never exceeds a proven bound there, and
+/// that each bound is at most 1.5 times the largest value found (the
+/// ratios are printed: 1.02 to 1.40 on 2026-12-22).
 fn a_million_states_stay_within_the_proven_bounds(name: &str) {
     let out = tempfile::tempdir().unwrap();
     let dir = out.path().join(name);
@@ -144,6 +144,7 @@ fn a_million_states_stay_within_the_proven_bounds(name: &str) {
             b["sampled_max"].as_f64().unwrap(),
         );
         assert!(sampled > 0.0 && sampled <= bound, "{name}: {b}");
+        assert!(bound <= 1.5 * sampled, "{name}: a loose bound {b}");
         eprintln!(
             "{name}: |{}| proven {bound:.4e}, largest of 10^6 states {sampled:.4e}, ratio {:.3}",
             b["input"].as_str().unwrap(),
