@@ -172,3 +172,8 @@ fn the_guided_racetrack_keeps_its_bounds_at_a_million_states() {
 fn the_guided_arm_keeps_its_bounds_at_a_million_states() {
     a_million_states_stay_within_the_proven_bounds("arm2-guided");
 }
+
+#[test]
+fn the_arm_kept_inside_its_reach_keeps_its_bounds_at_a_million_states() {
+    a_million_states_stay_within_the_proven_bounds("arm2-reach");
+}

@@ -24,6 +24,7 @@ pub struct Interval {
     pub hi: f64,
 }
 
+#[inline]
 fn down(x: f64) -> f64 {
     if x.is_nan() {
         f64::NEG_INFINITY
@@ -32,6 +33,7 @@ fn down(x: f64) -> f64 {
     }
 }
 
+#[inline]
 fn up(x: f64) -> f64 {
     if x.is_nan() {
         f64::INFINITY
@@ -42,6 +44,7 @@ fn up(x: f64) -> f64 {
 
 /// The sum rounded down and up: exact sums (TwoSum finds a zero rounding
 /// error) are not widened, so a derivative that is exactly zero stays zero.
+#[inline]
 fn sum_bounds(a: f64, b: f64) -> (f64, f64) {
     let s = a + b;
     let bb = s - a;
@@ -59,6 +62,7 @@ fn sum_bounds(a: f64, b: f64) -> (f64, f64) {
 
 /// The product rounded down; an exact zero when a factor is zero (also
 /// for an infinite other factor, as in set-based interval arithmetic).
+#[inline]
 fn pd(a: f64, b: f64) -> f64 {
     if a == 0.0 || b == 0.0 {
         0.0
@@ -68,6 +72,7 @@ fn pd(a: f64, b: f64) -> f64 {
 }
 
 /// The product rounded up; see [`pd`].
+#[inline]
 fn pu(a: f64, b: f64) -> f64 {
     if a == 0.0 || b == 0.0 { 0.0 } else { up(a * b) }
 }
@@ -255,6 +260,7 @@ impl Interval {
 /// `self + o`.
 impl Add for Interval {
     type Output = Interval;
+    #[inline]
     fn add(self, o: Interval) -> Interval {
         if o.lo == 0.0 && o.hi == 0.0 {
             return self;
@@ -269,6 +275,7 @@ impl Add for Interval {
 /// `self - o`.
 impl Sub for Interval {
     type Output = Interval;
+    #[inline]
     fn sub(self, o: Interval) -> Interval {
         Interval::new(sum_bounds(self.lo, -o.hi).0, sum_bounds(self.hi, -o.lo).1)
     }
@@ -277,6 +284,7 @@ impl Sub for Interval {
 /// `-self` (exact).
 impl Neg for Interval {
     type Output = Interval;
+    #[inline]
     fn neg(self) -> Interval {
         Interval::new(-self.hi, -self.lo)
     }
@@ -285,6 +293,7 @@ impl Neg for Interval {
 /// `self * o`, by the signs of the operands (two products in most cases).
 impl Mul for Interval {
     type Output = Interval;
+    #[inline]
     fn mul(self, o: Interval) -> Interval {
         let (a, b) = (self, o);
         if (a.lo == 0.0 && a.hi == 0.0) || (b.lo == 0.0 && b.hi == 0.0) {

@@ -15,10 +15,11 @@ use crate::load::EXIT_OK;
 
 /// The shipped examples with a certified level (poly4 and arm2-searched
 /// have none: their analysis ends in a second or two with that answer).
-pub const DEPLOYED_EXAMPLES: [&str; 5] = [
+pub const DEPLOYED_EXAMPLES: [&str; 6] = [
     "examples/mixed13.rasp",
     "examples/pointmass3.rasp",
     "examples/arm2-guided.rasp",
+    "examples/arm2-reach.rasp",
     "examples/dubins-guided.rasp",
     "examples/dubins-deploy.rasp",
 ];
