@@ -218,8 +218,8 @@ impl Problem {
     }
 
     /// Interval facts about a box, `None` when it provably misses `S_c \ Xr`.
-    /// Each `(k, enough)` of `corners` asks for objective `k` (`u_i` at `k =
-    /// 2i`, `-u_i` at `2i + 1`) to be bounded about its best centre as well
+    /// Each `(k, enough)` of `corners` asks for input objective `k` (`u_i` at
+    /// `k = 2i`, `-u_i` at `2i + 1`) to be bounded about its best centre as well
     /// ([`crate::tape::Tape::corner`]) when its bound is above `enough`.
     fn facts(
         &self,
@@ -241,7 +241,7 @@ impl Problem {
             // About the best centre for each objective that needs it. Its
             // bound holds over the whole box, so one disjoint from the bound
             // on the box's part of S_c proves that part empty.
-            for &(k, enough) in corners.iter().filter(|c| c.0 < 2 * m) {
+            for &(k, enough) in corners {
                 let (i, upper) = (k / 2, k % 2 == 0);
                 let v = &mut vals[i];
                 if (if upper { v.hi } else { -v.lo }) <= enough {
@@ -249,15 +249,12 @@ impl Problem {
                 }
                 let tape = self.tape_for(r);
                 let c = tape.corner(&self.tape, b, &mut w.centred, at + i, upper);
-                let (lo, hi) = if upper {
-                    (v.lo, v.hi.min(c))
+                let side = if upper {
+                    Interval::new(f64::NEG_INFINITY, c)
                 } else {
-                    (v.lo.max(c), v.hi)
+                    Interval::new(c, f64::INFINITY)
                 };
-                if lo > hi {
-                    return None;
-                }
-                *v = Interval::new(lo, hi);
+                *v = v.meet(side)?;
             }
             let det = vals[m];
             let u = (!det.contains_zero()).then(|| vals[..m].to_vec());
@@ -399,9 +396,9 @@ impl Problem {
         let (mut start, mut boxes, mut settled) = (Vec::new(), 0, true);
         // Boxes spent within the shares; a search's extension is its own.
         let mut within = 0;
+        let extra = opt.extended.saturating_sub(opt.budget) / groups.len();
         for (g, group) in groups.iter().enumerate() {
             let share = (opt.budget - within.min(opt.budget)) / (groups.len() - g);
-            let extra = opt.extended.saturating_sub(opt.budget) / groups.len();
             let o = SearchOptions {
                 budget: share,
                 extended: share + extra,
@@ -539,9 +536,11 @@ impl Problem {
                     batch.push(c);
                 }
             }
-            // Objectives of this search still open at the best values so far.
+            // The inputs' objectives of this search still open at the best
+            // values so far.
             let corners: Vec<(usize, f64)> = group
                 .iter()
+                .filter(|&&k| k < 2 * m)
                 .map(|&k| (k, enough(best[k], opt.rtol)))
                 .collect();
             let children: Vec<Option<Child>> = batch
