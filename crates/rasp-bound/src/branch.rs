@@ -169,6 +169,11 @@ enum Step {
 /// `det A` there (`true`: positive).
 type Witness = (bool, Vec<f64>);
 
+/// The boxes a decision left open when its budget ran out, in search
+/// order (`None`: the whole region's box, for a first decision).
+#[derive(Clone, Debug, Default)]
+pub struct Open(Option<Vec<Vec<Interval>>>);
+
 /// Points at which a segment between two witnesses is checked to lie in
 /// `S_c \ Xr`.
 const SEGMENT_POINTS: usize = 16;
@@ -648,9 +653,39 @@ impl Problem {
     /// and a backward piece, `v > 0` and `v < 0`, and is nonsingular. Only
     /// a proven `Holds` certifies, so evidence suffices to refuse.
     pub fn decide(&self, r: &Region, limits: &[Option<Interval>], budget: usize) -> Verdict {
+        self.decide_from(r, limits, budget, Open::default()).0
+    }
+
+    /// [`Problem::decide`] from the boxes a decision at a lower level left
+    /// open, and the boxes this one leaves open when its budget runs out.
+    ///
+    /// A box closed at a level `c'` is closed at every `c > c'`, since
+    /// `S_c ⊂ S_c'`: it misses `S_c'`, or the limits hold on all of it
+    /// within `S_c'`. So the open boxes of `c'`, cut to this region's box,
+    /// cover `S_c \ Xr`, and a bisection that climbs from an open
+    /// decision spends its budget only where the lower one had not proven
+    /// anything yet.
+    pub fn decide_from(
+        &self,
+        r: &Region,
+        limits: &[Option<Interval>],
+        budget: usize,
+        open: Open,
+    ) -> (Verdict, Open) {
         let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
         let corners = corners_of(limits);
-        let mut stack: Vec<(Vec<Interval>, Option<Witness>)> = vec![(r.z.clone(), None)];
+        let mut stack: Vec<(Vec<Interval>, Option<Witness>)> = match open.0 {
+            None => vec![(r.z.clone(), None)],
+            // Witnesses of the lower level need not lie in this one.
+            Some(boxes) => boxes
+                .into_iter()
+                .filter_map(|b| {
+                    let cut: Option<Vec<Interval>> =
+                        b.iter().zip(&r.z).map(|(b, z)| b.meet(*z)).collect();
+                    cut.map(|b| (b, None))
+                })
+                .collect(),
+        };
         let mut spent = 0;
         while !stack.is_empty() {
             // The top of the depth-first stack, decided in parallel; the
@@ -658,7 +693,8 @@ impl Problem {
             // depend on the number of threads.
             let take = BATCH.min(stack.len());
             if spent + take > budget {
-                return Verdict::Unknown;
+                let boxes = stack.into_iter().map(|(b, _)| b).collect();
+                return (Verdict::Unknown, Open(Some(boxes)));
             }
             spent += take;
             let batch: Vec<(Vec<Interval>, Option<Witness>)> =
@@ -673,7 +709,7 @@ impl Problem {
             for s in steps {
                 match s {
                     Step::Done => {}
-                    Step::Fails(v) => return v,
+                    Step::Fails(v) => return (v, Open::default()),
                     Step::Split(lo, hi, sign) => halves.push((lo, hi, sign)),
                 }
             }
@@ -683,7 +719,7 @@ impl Problem {
                 stack.push((lo, sign));
             }
         }
-        Verdict::Holds
+        (Verdict::Holds, Open::default())
     }
 
     /// `n` states drawn uniformly from `S_c \ Xr` (rejection within the

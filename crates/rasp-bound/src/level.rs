@@ -7,7 +7,7 @@ use num_traits::{One, ToPrimitive};
 use rasp_poly::Q;
 use std::ops::Div;
 
-use crate::branch::{Bounds, SearchOptions, Verdict};
+use crate::branch::{Bounds, Open, SearchOptions, Verdict};
 use crate::error::BoundError;
 use crate::interval::Interval;
 use crate::problem::Problem;
@@ -36,19 +36,44 @@ const BISECTIONS: usize = 10;
 /// Highest level tried, as a share of the largest value of `psi`.
 pub(crate) const TOP: f64 = 0.99;
 
-/// Narrows `[lo, hi]`, where `holds(hi)` and not `holds(lo)`, by `steps`
-/// bisections of a monotone predicate; the narrowed interval.
+/// Relative width of the bracket at which the bisection stops: the level
+/// is rounded up to three digits anyway, and each step near the threshold
+/// is the dearest (the guided racetrack's last three took 3.8 of its 9.7 s
+/// for a level 0.1% lower).
+const LEVEL_RTOL: f64 = 0.01;
+
+/// What one step of [`bisect`] learns of a level.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Found {
+    /// It fails (or is not decided).
+    Fails,
+    /// It holds on a nonempty level set.
+    Holds,
+    /// It holds vacuously: the level set is empty.
+    Empty,
+}
+
+/// Narrows `[lo, hi]`, where `hi` holds and `lo` does not, by at most
+/// `steps` bisections of a monotone predicate, until it is narrower than
+/// [`LEVEL_RTOL`] of an `hi` whose level set is nonempty; the narrowed
+/// interval.
 pub(crate) fn bisect(
     (mut lo, mut hi): (f64, f64),
     steps: usize,
-    mut holds: impl FnMut(f64) -> Result<bool, BoundError>,
+    mut holds: impl FnMut(f64) -> Result<Found, BoundError>,
 ) -> Result<(f64, f64), BoundError> {
+    let mut nonempty = false;
     for _ in 0..steps {
+        if nonempty && hi - lo <= LEVEL_RTOL * hi {
+            break;
+        }
         let mid = 0.5 * (lo + hi);
-        if holds(mid)? {
-            hi = mid;
-        } else {
-            lo = mid;
+        match holds(mid)? {
+            Found::Fails => lo = mid,
+            found => {
+                hi = mid;
+                nonempty = found == Found::Holds;
+            }
         }
     }
     Ok((lo, hi))
@@ -101,20 +126,40 @@ impl Problem {
         };
         // An empty level set holds every limit, vacuously; one that cannot
         // be confined (it reaches the singular set of the chain map) fails.
-        let holds = |t: f64| -> Result<Verdict, BoundError> {
+        let decide = |t: f64, open: Open| -> Result<(Found, Verdict, Open), BoundError> {
             let c = round_up(t * top);
             match self.region(&c) {
-                Ok(r) => Ok(self.decide(&r, &lim, budget)),
-                Err(BoundError::EmptyLevel) => Ok(Verdict::Holds),
-                Err(BoundError::NotSolvable { .. }) => Ok(Verdict::Unknown),
+                Ok(r) => {
+                    let (v, open) = self.decide_from(&r, &lim, budget, open);
+                    let found = if v == Verdict::Holds {
+                        Found::Holds
+                    } else {
+                        Found::Fails
+                    };
+                    Ok((found, v, open))
+                }
+                Err(BoundError::EmptyLevel) => Ok((Found::Empty, Verdict::Holds, open)),
+                // The open boxes stay those of the level below.
+                Err(BoundError::NotSolvable { .. }) => Ok((Found::Fails, Verdict::Unknown, open)),
                 Err(e) => Err(e),
             }
         };
+        let holds = |t: f64| Ok::<_, BoundError>(decide(t, Open::default())?.1);
         let first = holds(TOP)?;
         if first != Verdict::Holds {
             return self.missed(TOP * top, first, &lim, has_limits);
         }
-        let (lo, hi) = bisect((0.0, TOP), BISECTIONS, |t| Ok(holds(t)? == Verdict::Holds))?;
+        // Every level tried lies above the last one left open, whose open
+        // boxes it resumes (limits only: without them a lower level proven
+        // with more boxes gets far looser bounds, as above).
+        let mut open = Open::default();
+        let (lo, hi) = bisect((0.0, TOP), BISECTIONS, |t| {
+            let (found, v, left) = decide(t, open.clone())?;
+            if v == Verdict::Unknown && has_limits {
+                open = left;
+            }
+            Ok(found)
+        })?;
         // The bounds are worth more boxes where they are loose (the arm:
         // 2.65 times the sampled maximum at 200,000 boxes, 1.39 at 1.19
         // million; dubins-deploy: 2.8 times, 1.40 at 280,000).
@@ -208,6 +253,38 @@ pub fn round_up(x: f64) -> Q {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Levels above 0.6 are empty, those in `[0.3, 0.6]` hold: the bracket
+    /// narrows to one percent, and only about a level that holds on a
+    /// nonempty set (an empty one has no bounds to report).
+    #[test]
+    fn the_bisection_stops_at_one_percent_of_a_nonempty_level() {
+        let found = |t: f64| {
+            Ok(if t > 0.6 {
+                Found::Empty
+            } else if t >= 0.3 {
+                Found::Holds
+            } else {
+                Found::Fails
+            })
+        };
+        let (lo, hi) = bisect((0.0, 0.99), 30, found).unwrap();
+        assert!(lo < 0.3 && (0.3..=0.6).contains(&hi), "{lo} {hi}");
+        assert!(hi - lo <= LEVEL_RTOL * hi, "{lo} {hi}");
+        // Empty down to just above the threshold: the bracket is narrow
+        // long before a nonempty level is found, and the search goes on.
+        let thin = |t: f64| {
+            Ok(if t > 0.301 {
+                Found::Empty
+            } else if t >= 0.3 {
+                Found::Holds
+            } else {
+                Found::Fails
+            })
+        };
+        let (_, hi) = bisect((0.0, 0.99), 30, thin).unwrap();
+        assert_eq!(thin(hi).unwrap(), Found::Holds, "{hi}");
+    }
 
     #[test]
     fn levels_round_up_to_three_digits() {

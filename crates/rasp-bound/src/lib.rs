@@ -21,7 +21,7 @@ mod solve;
 mod tape;
 mod tolerance;
 
-pub use branch::{Bounds, SearchOptions, Verdict};
+pub use branch::{Bounds, Open, SearchOptions, Verdict};
 pub use error::BoundError;
 pub use interval::Interval;
 pub use level::{DECISION_BUDGET, LIMITS_DECISION_BUDGET, Level, round_up};

@@ -17,7 +17,7 @@ use rasp_poly::Q;
 use crate::branch::{SearchOptions, Work, split_dim};
 use crate::error::BoundError;
 use crate::interval::Interval;
-use crate::level::{Level, TOP, bisect, round_up};
+use crate::level::{Found, Level, TOP, bisect, round_up};
 use crate::problem::Problem;
 use crate::region::Region;
 
@@ -211,11 +211,13 @@ impl Problem {
     /// level above it found by bisection at which it does (with what is
     /// proven there); `Ok(None)` when no level up to the top holds it.
     pub fn raise_for(&self, level: Level, d: &[f64]) -> Result<Option<Level>, BoundError> {
-        let holds_at = |c: &Q| -> Result<bool, BoundError> {
+        let found_at = |c: &Q| -> Result<Found, BoundError> {
             match self.region(c) {
-                Ok(r) => Ok(self.tolerance_on(&r, d, SearchOptions::default()).proven >= 1.0),
-                Err(BoundError::EmptyLevel) => Ok(true),
-                Err(BoundError::NotSolvable { .. }) => Ok(false),
+                Ok(r) if self.tolerance_on(&r, d, SearchOptions::default()).proven >= 1.0 => {
+                    Ok(Found::Holds)
+                }
+                Ok(_) | Err(BoundError::NotSolvable { .. }) => Ok(Found::Fails),
+                Err(BoundError::EmptyLevel) => Ok(Found::Empty),
                 Err(e) => Err(e),
             }
         };
@@ -224,10 +226,10 @@ impl Problem {
         }
         let top = self.psi_top()?;
         let from = num_traits::ToPrimitive::to_f64(&level.level).unwrap_or(0.0) / top;
-        if from >= TOP || !holds_at(&round_up(TOP * top))? {
+        if from >= TOP || found_at(&round_up(TOP * top))? == Found::Fails {
             return Ok(None);
         }
-        let (_, hi) = bisect((from, TOP), BISECTIONS, |t| holds_at(&round_up(t * top)))?;
+        let (_, hi) = bisect((from, TOP), BISECTIONS, |t| found_at(&round_up(t * top)))?;
         match self.level_at(&round_up(hi * top)) {
             Ok(mut l) => {
                 // S_c shrinks as c grows: bounds proven on the lower level

@@ -77,6 +77,53 @@ fn the_double_integrator_input_bound_is_within_ten_percent_of_the_exact_supremum
     }
 }
 
+/// A decision resumed from the boxes a lower level left open is sound and
+/// complete where a fresh one is: on the double integrator with the limit
+/// `|u| <= sup |u|` over `S_{1/2}` (by hand, as above; the supremum falls
+/// as `c` grows), a decision at `c = 1/10` stopped after three boxes hands
+/// its open boxes to `c = 3/10`, where the limit fails and must not be
+/// proven, and to `c = 7/10`, where it holds and is proven.
+#[test]
+fn a_decision_resumed_from_a_lower_level_proves_only_what_holds() {
+    use rasp_bound::{Interval, Open, Verdict};
+    let model = rasp_dsl::parse_model(DOUBLE_INTEGRATOR, "di.rasp").unwrap();
+    let mut s = synthesize(&model, &SynthConfig::default()).unwrap();
+    let k1 = &s.k1.as_ref().unwrap().k1[0];
+    let k0 = k1.coeff(&[0]).to_f64().unwrap();
+    let k = -k1.coeff(&[1]).to_f64().unwrap();
+    let d = s.design.clone().unwrap();
+    let (mu, kappa) = (
+        d.mu[0][0].to_f64().unwrap(),
+        d.kappa[0][0].to_f64().unwrap(),
+    );
+    let (a, b) = (k * k - 2.0 * mu, kappa - k);
+    let sup = |c: f64| (k * k0).abs() + (1.0 - c).sqrt() * (a * a + 2.0 * mu * b * b).sqrt();
+    let l = sup(0.5);
+    let limits = vec![Some(Interval::new(-l, l))];
+    let p = bound_problem(&mut s).unwrap().unwrap();
+    let (v, open) = p.decide_from(&p.region(&q(1, 10)).unwrap(), &limits, 3, Open::default());
+    assert_eq!(v, Verdict::Unknown, "a few boxes decide nothing at 1/10");
+    let (v, _) = p.decide_from(
+        &p.region(&q(3, 10)).unwrap(),
+        &limits,
+        200_000,
+        open.clone(),
+    );
+    assert_ne!(
+        v,
+        Verdict::Holds,
+        "the limit fails at 3/10: {} > {l}",
+        sup(0.3)
+    );
+    let (v, _) = p.decide_from(&p.region(&q(7, 10)).unwrap(), &limits, 200_000, open);
+    assert_eq!(
+        v,
+        Verdict::Holds,
+        "the limit holds at 7/10: {} < {l}",
+        sup(0.7)
+    );
+}
+
 /// The synthesis of the model file at `rel` (from the repository root),
 /// with `edit` applied to its text first.
 fn synthesised(rel: &str, edit: impl Fn(String) -> String) -> rasp_synth::Synthesis {
