@@ -3,9 +3,7 @@
 //! simulations from that level within the limits; limits no level meets
 //! end with exit 3 and the factor by which they are missed; the shipped
 //! examples with a certified level keep their proven bounds at a million
-//! sampled states of it (all but dubins-deploy, whose thin level set takes
-//! rejection sampling over eight minutes to fill; its synthesis checks
-//! 100,000 states).
+//! sampled states of it.
 
 mod common;
 
@@ -166,6 +164,13 @@ fn pointmass3_keeps_its_bounds_at_a_million_states() {
 #[test]
 fn the_guided_racetrack_keeps_its_bounds_at_a_million_states() {
     a_million_states_stay_within_the_proven_bounds("dubins-guided");
+}
+
+/// Its level set is a thin tube about `v = |k1(y)|`: the sampling refines
+/// its cover first (0.15% of draws landed inside, now 6%).
+#[test]
+fn the_deployable_racetrack_keeps_its_bounds_at_a_million_states() {
+    a_million_states_stay_within_the_proven_bounds("dubins-deploy");
 }
 
 #[test]

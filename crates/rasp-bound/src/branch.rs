@@ -6,8 +6,6 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::ops::{Add, Mul, Sub};
 
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::interval::Interval;
@@ -134,9 +132,6 @@ pub(crate) struct Work {
 
 /// Boxes evaluated together in parallel by the searches.
 const BATCH: usize = 32;
-
-/// Random streams that sample a level set in parallel.
-const SAMPLE_STREAMS: usize = 64;
 
 /// What one search of [`Problem::bounds`] proved.
 struct Search {
@@ -312,7 +307,12 @@ impl Problem {
     }
 
     /// `u` and `det A` at a state of `S_c \ Xr`; `None` elsewhere (doubles).
-    fn at_point(&self, x: &[f64], r: &Region, w: &mut Work) -> Option<(Option<Vec<f64>>, f64)> {
+    pub(crate) fn at_point(
+        &self,
+        x: &[f64],
+        r: &Region,
+        w: &mut Work,
+    ) -> Option<(Option<Vec<f64>>, f64)> {
         if !self.inside_at(x, r, w) {
             return None;
         }
@@ -720,55 +720,6 @@ impl Problem {
             }
         }
         (Verdict::Holds, Open::default())
-    }
-
-    /// `n` states drawn uniformly from `S_c \ Xr` (rejection within the
-    /// boxes the search kept, whose coordinates map to the states with
-    /// Jacobian one), seeded.
-    pub fn sample(&self, r: &Region, bounds: &Bounds, n: usize, seed: u64) -> Vec<Vec<f64>> {
-        let vols: Vec<f64> = bounds
-            .leaves
-            .iter()
-            .map(|b| b.iter().map(|i| i.width().max(0.0)).product())
-            .collect();
-        let total: f64 = vols.iter().sum();
-        if !(total > 0.0 && total.is_finite()) {
-            return Vec::new();
-        }
-        let mut cum = Vec::with_capacity(vols.len());
-        let mut acc = 0.0;
-        for v in &vols {
-            acc += v;
-            cum.push(acc);
-        }
-        // Independent streams of one seed, each drawing its share, so the
-        // states do not depend on the number of threads.
-        let per = n.div_ceil(SAMPLE_STREAMS);
-        let streams: Vec<Vec<Vec<f64>>> = (0..SAMPLE_STREAMS as u64)
-            .into_par_iter()
-            .map_init(Work::default, |w, stream| {
-                let mut rng = ChaCha8Rng::seed_from_u64(seed);
-                rng.set_stream(stream);
-                let mut out = Vec::with_capacity(per);
-                let mut tries = 0usize;
-                while out.len() < per && tries < 200 * per.max(1) {
-                    tries += 1;
-                    let t = rng.r#gen::<f64>() * total;
-                    let k = cum.partition_point(|&c| c < t).min(cum.len() - 1);
-                    let x: Vec<f64> = bounds.leaves[k]
-                        .iter()
-                        .map(|i| i.lo + rng.r#gen::<f64>() * i.width())
-                        .collect();
-                    if self.at_point(&x, r, w).is_some() {
-                        out.push(w.fout[self.x_at()..self.x_at() + self.nx].to_vec());
-                    }
-                }
-                out
-            })
-            .collect();
-        let mut out: Vec<Vec<f64>> = streams.into_iter().flatten().collect();
-        out.truncate(n);
-        out
     }
 }
 

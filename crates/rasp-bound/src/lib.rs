@@ -17,6 +17,7 @@ mod level;
 mod penalty;
 mod problem;
 mod region;
+mod sample;
 mod solve;
 mod tape;
 mod tolerance;

@@ -219,3 +219,48 @@ fn a_level_set_across_the_singular_set_fails_fast() {
         }
     }
 }
+
+/// Largest gap between the empirical distribution functions of `a` and
+/// `b` (the two-sample Kolmogorov-Smirnov statistic).
+fn ks_statistic(mut a: Vec<f64>, mut b: Vec<f64>) -> f64 {
+    a.sort_by(f64::total_cmp);
+    b.sort_by(f64::total_cmp);
+    let (mut i, mut j, mut gap) = (0, 0, 0.0f64);
+    while i < a.len() && j < b.len() {
+        let x = a[i].min(b[j]);
+        while i < a.len() && a[i] <= x {
+            i += 1;
+        }
+        while j < b.len() && b[j] <= x {
+            j += 1;
+        }
+        gap = gap.max((i as f64 / a.len() as f64 - j as f64 / b.len() as f64).abs());
+    }
+    gap
+}
+
+/// The deployable racetrack's `S_c` is a thin tube about `v = |k1(y)|`, in
+/// which the sampling refines its cover of boxes before drawing (at `c =
+/// 10`, 0.2% of the draws within the search's boxes land inside). Its states
+/// must be distributed as those of plain rejection within the search's
+/// boxes (which gives up on a state after 200 draws, so it finds fewer):
+/// per state coordinate, the two-sample Kolmogorov-Smirnov statistic stays
+/// below its critical value at the 0.1% level, `1.949 sqrt((n + m) / nm)`.
+#[test]
+fn refined_draws_are_distributed_as_plain_rejection() {
+    let mut s = example("dubins-deploy");
+    let p = bound_problem(&mut s).unwrap().unwrap();
+    let l = p.level_at(&q(10, 1)).unwrap();
+    let refined = p.sample(&l.region, &l.bounds, 10_000, 3);
+    let plain = p.sample_unrefined(&l.region, &l.bounds, 10_000, 4);
+    let (n, m) = (refined.len() as f64, plain.len() as f64);
+    assert!(n == 10_000.0 && m >= 2_000.0, "{n} {m}");
+    let critical = 1.949 * ((n + m) / (n * m)).sqrt();
+    for k in 0..p.nx() {
+        let coord = |v: &[Vec<f64>]| v.iter().map(|x| x[k]).collect::<Vec<f64>>();
+        let d = ks_statistic(coord(&refined), coord(&plain));
+        let name = &p.state_names()[k];
+        eprintln!("{name}: KS statistic {d:.4} of {n} and {m} states (critical {critical:.4})");
+        assert!(d < critical, "{name}: {d} against {critical}");
+    }
+}

@@ -1,0 +1,254 @@
+//! States drawn uniformly from a level set `S_c \ Xr`: rejection within the
+//! boxes a bound search kept, after refining the largest of those that may
+//! cross the boundary of `S_c` until a fair share of draws land inside.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::branch::{Bounds, Work, split_dim};
+use crate::interval::Interval;
+use crate::problem::Problem;
+use crate::region::Region;
+
+/// Random streams that sample a level set in parallel.
+const SAMPLE_STREAMS: usize = 64;
+
+/// Share of draws in `S_c \ Xr` below which the cover is refined: the
+/// deployable racetrack's thin tube about `v = |k1(y)|` takes 0.15% (23 s
+/// for 28,000 states of 100,000 asked), where refining pays many times
+/// over; the guided arm's 4.5% rose to 5.2% for 2.2 s more.
+const REFINE_BELOW: f64 = 0.01;
+
+/// Share of draws in `S_c \ Xr` at which a refinement stops.
+const ACCEPTANCE: f64 = 0.25;
+
+/// Draws that estimate the share of a cover.
+const PILOT_DRAWS: usize = 4096;
+
+/// Most boxes the refinement evaluates.
+const REFINE_BUDGET: usize = 2_000_000;
+
+/// What proving a box outside `S_c` costs, in draws of a state (measured
+/// on the racetrack: 33 us against 1.3 us): the refinement goes on while
+/// the draws it would save cost more than the boxes it has evaluated.
+const BOX_IN_DRAWS: usize = 25;
+
+/// Boxes that may cross the boundary, split per round, as a share of them.
+const ROUND_SHARE: usize = 8;
+
+/// A box of the cover, ordered by volume.
+struct Piece {
+    vol: f64,
+    b: Vec<Interval>,
+}
+
+impl PartialEq for Piece {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == Ordering::Equal
+    }
+}
+impl Eq for Piece {}
+impl PartialOrd for Piece {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Piece {
+    fn cmp(&self, o: &Self) -> Ordering {
+        self.vol.total_cmp(&o.vol)
+    }
+}
+
+fn volume(b: &[Interval]) -> f64 {
+    b.iter().map(|i| i.width().max(0.0)).product()
+}
+
+/// Boxes with their cumulative volumes, to draw from uniformly.
+struct Cover<'a> {
+    boxes: Vec<&'a [Interval]>,
+    cum: Vec<f64>,
+}
+
+impl<'a> Cover<'a> {
+    fn new(boxes: impl Iterator<Item = &'a [Interval]>) -> Cover<'a> {
+        let boxes: Vec<&[Interval]> = boxes.collect();
+        let mut acc = 0.0;
+        let cum = boxes
+            .iter()
+            .map(|b| {
+                acc += volume(b);
+                acc
+            })
+            .collect();
+        Cover { boxes, cum }
+    }
+
+    fn total(&self) -> f64 {
+        self.cum.last().copied().unwrap_or(0.0)
+    }
+
+    /// A point drawn uniformly from the union of the boxes.
+    fn draw(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
+        let t = rng.r#gen::<f64>() * self.total();
+        let k = self.cum.partition_point(|&c| c < t).min(self.cum.len() - 1);
+        self.boxes[k]
+            .iter()
+            .map(|i| i.lo + rng.r#gen::<f64>() * i.width())
+            .collect()
+    }
+}
+
+impl Problem {
+    /// `n` states drawn uniformly from `S_c \ Xr` (rejection within the
+    /// boxes the search kept, refined where few draws land inside; their
+    /// coordinates map to the states with Jacobian one), seeded.
+    pub fn sample(&self, r: &Region, bounds: &Bounds, n: usize, seed: u64) -> Vec<Vec<f64>> {
+        let boxes = self.refined_cover(r, &bounds.leaves, n, seed);
+        self.draw(r, &boxes, n, seed)
+    }
+
+    /// [`Problem::sample`] without refining: rejection within the boxes the
+    /// search kept as they are, the reference its draws are checked against.
+    pub fn sample_unrefined(
+        &self,
+        r: &Region,
+        bounds: &Bounds,
+        n: usize,
+        seed: u64,
+    ) -> Vec<Vec<f64>> {
+        self.draw(r, &bounds.leaves, n, seed)
+    }
+
+    /// `n` states of `S_c \ Xr` drawn uniformly by rejection within the
+    /// disjoint `boxes`, which cover it.
+    fn draw(&self, r: &Region, boxes: &[Vec<Interval>], n: usize, seed: u64) -> Vec<Vec<f64>> {
+        let cover = Cover::new(boxes.iter().map(|b| b.as_slice()));
+        let total = cover.total();
+        if !(total > 0.0 && total.is_finite()) {
+            return Vec::new();
+        }
+        // Independent streams of one seed, each drawing its share, so the
+        // states do not depend on the number of threads.
+        let per = n.div_ceil(SAMPLE_STREAMS);
+        let streams: Vec<Vec<Vec<f64>>> = (0..SAMPLE_STREAMS as u64)
+            .into_par_iter()
+            .map_init(Work::default, |w, stream| {
+                let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                rng.set_stream(stream);
+                let mut out = Vec::with_capacity(per);
+                let mut tries = 0usize;
+                while out.len() < per && tries < 200 * per.max(1) {
+                    tries += 1;
+                    let x = cover.draw(&mut rng);
+                    if self.at_point(&x, r, w).is_some() {
+                        out.push(w.fout[self.x_at()..self.x_at() + self.nx].to_vec());
+                    }
+                }
+                out
+            })
+            .collect();
+        let mut out: Vec<Vec<f64>> = streams.into_iter().flatten().collect();
+        out.truncate(n);
+        out
+    }
+
+    /// The leaves, with the largest of those that may cross the boundary of
+    /// `S_c \ Xr` split (and the halves proven to miss it dropped), when a
+    /// pilot draw lands inside less than [`REFINE_BELOW`] of the time, until
+    /// it does at least [`ACCEPTANCE`] of the time, or the
+    /// boxes evaluated cost as much as the draws `n` states would take at
+    /// the pilot's rate. The halves cover what their box held of `S_c \ Xr`
+    /// and are disjoint, so rejection within them still draws uniformly.
+    fn refined_cover(
+        &self,
+        r: &Region,
+        leaves: &[Vec<Interval>],
+        n: usize,
+        seed: u64,
+    ) -> Vec<Vec<Interval>> {
+        let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
+        let mut inside: Vec<Vec<Interval>> = Vec::new();
+        let mut open: BinaryHeap<Piece> = leaves
+            .iter()
+            .map(|b| Piece {
+                vol: volume(b),
+                b: b.clone(),
+            })
+            .collect();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_c0de);
+        let mut spent = 0;
+        let mut w = Work::default();
+        while spent < REFINE_BUDGET && !open.is_empty() {
+            let cover = Cover::new(
+                inside
+                    .iter()
+                    .map(|b| b.as_slice())
+                    .chain(open.iter().map(|p| p.b.as_slice())),
+            );
+            if !(cover.total() > 0.0 && cover.total().is_finite()) {
+                break;
+            }
+            let hits = (0..PILOT_DRAWS)
+                .filter(|_| {
+                    let x = cover.draw(&mut rng);
+                    self.inside_at(&x, r, &mut w)
+                })
+                .count();
+            let rate = hits.max(1) as f64 / PILOT_DRAWS as f64;
+            let enough = if spent == 0 { REFINE_BELOW } else { ACCEPTANCE };
+            if rate >= enough || (spent * BOX_IN_DRAWS) as f64 >= n as f64 / rate {
+                break;
+            }
+            let take = (open.len() / ROUND_SHARE).max(64).min(open.len());
+            let halves: Vec<Vec<Interval>> = (0..take)
+                .filter_map(|_| open.pop())
+                .flat_map(|p| {
+                    let k = split_dim(&p.b, &widths);
+                    let (lo, hi) = p.b[k].split();
+                    let mut other = p.b.clone();
+                    other[k] = hi;
+                    let mut b = p.b;
+                    b[k] = lo;
+                    [b, other]
+                })
+                .collect();
+            spent += halves.len();
+            let placed: Vec<Option<(bool, Vec<Interval>)>> = halves
+                .into_par_iter()
+                .map_init(Work::default, |w, mut b| {
+                    self.place(&mut b, r, w).map(|crossing| (crossing, b))
+                })
+                .collect();
+            for (crossing, b) in placed.into_iter().flatten() {
+                if crossing {
+                    open.push(Piece { vol: volume(&b), b });
+                } else {
+                    inside.push(b);
+                }
+            }
+        }
+        inside.extend(open.into_vec().into_iter().map(|p| p.b));
+        inside
+    }
+
+    /// Where the box lies against `S_c \ Xr`: `None` when it provably misses
+    /// it, else whether it may cross its boundary (the box contracted).
+    fn place(&self, b: &mut [Interval], r: &Region, w: &mut Work) -> Option<bool> {
+        if !self.contract(b, r, &mut w.contraction) {
+            return None;
+        }
+        if !self.enclose(b, r, w) {
+            return None;
+        }
+        let out = &w.out;
+        let psi = out[self.psi_at()];
+        let phi = out[self.phi_at()];
+        let domain = &out[self.domain_at()..self.x_at()];
+        let within = psi.lo >= r.level.hi && phi.lo >= 0.0 && domain.iter().all(|d| d.lo >= 0.0);
+        Some(!within)
+    }
+}
