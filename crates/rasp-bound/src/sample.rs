@@ -107,8 +107,10 @@ impl Problem {
     /// boxes the search kept, refined where few draws land inside; their
     /// coordinates map to the states with Jacobian one), seeded.
     pub fn sample(&self, r: &Region, bounds: &Bounds, n: usize, seed: u64) -> Vec<Vec<f64>> {
-        let boxes = self.refined_cover(r, &bounds.leaves, n, seed);
-        self.draw(r, &boxes, n, seed)
+        match self.refined_cover(r, &bounds.leaves, n, seed) {
+            Some(boxes) => self.draw(r, &boxes, n, seed),
+            None => self.draw(r, &bounds.leaves, n, seed),
+        }
     }
 
     /// [`Problem::sample`] without refining: rejection within the boxes the
@@ -158,18 +160,26 @@ impl Problem {
 
     /// The leaves, with the largest of those that may cross the boundary of
     /// `S_c \ Xr` split (and the halves proven to miss it dropped), when a
-    /// pilot draw lands inside less than [`REFINE_BELOW`] of the time, until
-    /// it does at least [`ACCEPTANCE`] of the time, or the
-    /// boxes evaluated cost as much as the draws `n` states would take at
-    /// the pilot's rate. The halves cover what their box held of `S_c \ Xr`
-    /// and are disjoint, so rejection within them still draws uniformly.
+    /// pilot draw lands inside less than [`REFINE_BELOW`] of the time
+    /// (`None` otherwise), until it does at least [`ACCEPTANCE`] of the
+    /// time, or the boxes evaluated cost as much as the draws `n` states
+    /// would take at the pilot's rate. The halves cover what their box held
+    /// of `S_c \ Xr` and are disjoint, so rejection within them still draws
+    /// uniformly.
     fn refined_cover(
         &self,
         r: &Region,
         leaves: &[Vec<Interval>],
         n: usize,
         seed: u64,
-    ) -> Vec<Vec<Interval>> {
+    ) -> Option<Vec<Vec<Interval>>> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_c0de);
+        let mut w = Work::default();
+        let leaves_cover = Cover::new(leaves.iter().map(|b| b.as_slice()));
+        let mut rate = self.pilot(&leaves_cover, r, &mut rng, &mut w)?;
+        if rate >= REFINE_BELOW {
+            return None;
+        }
         let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
         let mut inside: Vec<Vec<Interval>> = Vec::new();
         let mut open: BinaryHeap<Piece> = leaves
@@ -179,30 +189,12 @@ impl Problem {
                 b: b.clone(),
             })
             .collect();
-        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_c0de);
         let mut spent = 0;
-        let mut w = Work::default();
-        while spent < REFINE_BUDGET && !open.is_empty() {
-            let cover = Cover::new(
-                inside
-                    .iter()
-                    .map(|b| b.as_slice())
-                    .chain(open.iter().map(|p| p.b.as_slice())),
-            );
-            if !(cover.total() > 0.0 && cover.total().is_finite()) {
-                break;
-            }
-            let hits = (0..PILOT_DRAWS)
-                .filter(|_| {
-                    let x = cover.draw(&mut rng);
-                    self.inside_at(&x, r, &mut w)
-                })
-                .count();
-            let rate = hits.max(1) as f64 / PILOT_DRAWS as f64;
-            let enough = if spent == 0 { REFINE_BELOW } else { ACCEPTANCE };
-            if rate >= enough || (spent * BOX_IN_DRAWS) as f64 >= n as f64 / rate {
-                break;
-            }
+        while rate < ACCEPTANCE
+            && spent < REFINE_BUDGET
+            && ((spent * BOX_IN_DRAWS) as f64) < n as f64 / rate
+            && !open.is_empty()
+        {
             let take = (open.len() / ROUND_SHARE).max(64).min(open.len());
             let halves: Vec<Vec<Interval>> = (0..take)
                 .filter_map(|_| open.pop())
@@ -230,9 +222,34 @@ impl Problem {
                     inside.push(b);
                 }
             }
+            let cover = Cover::new(
+                inside
+                    .iter()
+                    .map(|b| b.as_slice())
+                    .chain(open.iter().map(|p| p.b.as_slice())),
+            );
+            match self.pilot(&cover, r, &mut rng, &mut w) {
+                Some(next) => rate = next,
+                None => break,
+            }
         }
         inside.extend(open.into_vec().into_iter().map(|p| p.b));
-        inside
+        Some(inside)
+    }
+
+    /// The share of [`PILOT_DRAWS`] draws from `cover` that land in `S_c \
+    /// Xr` (at least one, so that it can divide); `None` for an empty cover.
+    fn pilot(&self, cover: &Cover, r: &Region, rng: &mut ChaCha8Rng, w: &mut Work) -> Option<f64> {
+        if !(cover.total() > 0.0 && cover.total().is_finite()) {
+            return None;
+        }
+        let hits = (0..PILOT_DRAWS)
+            .filter(|_| {
+                let x = cover.draw(rng);
+                self.inside_at(&x, r, w)
+            })
+            .count();
+        Some(hits.max(1) as f64 / PILOT_DRAWS as f64)
     }
 
     /// Where the box lies against `S_c \ Xr`: `None` when it provably misses
