@@ -254,35 +254,31 @@ pub fn round_up(x: f64) -> Q {
 mod tests {
     use super::*;
 
+    /// Levels above `top` are empty, those in `[from, top]` hold.
+    fn band(from: f64, top: f64) -> impl Fn(f64) -> Result<Found, BoundError> {
+        move |t| {
+            Ok(if t > top {
+                Found::Empty
+            } else if t >= from {
+                Found::Holds
+            } else {
+                Found::Fails
+            })
+        }
+    }
+
     /// Levels above 0.6 are empty, those in `[0.3, 0.6]` hold: the bracket
     /// narrows to one percent, and only about a level that holds on a
     /// nonempty set (an empty one has no bounds to report).
     #[test]
     fn the_bisection_stops_at_one_percent_of_a_nonempty_level() {
-        let found = |t: f64| {
-            Ok(if t > 0.6 {
-                Found::Empty
-            } else if t >= 0.3 {
-                Found::Holds
-            } else {
-                Found::Fails
-            })
-        };
-        let (lo, hi) = bisect((0.0, 0.99), 30, found).unwrap();
+        let (lo, hi) = bisect((0.0, 0.99), 30, band(0.3, 0.6)).unwrap();
         assert!(lo < 0.3 && (0.3..=0.6).contains(&hi), "{lo} {hi}");
         assert!(hi - lo <= LEVEL_RTOL * hi, "{lo} {hi}");
         // Empty down to just above the threshold: the bracket is narrow
         // long before a nonempty level is found, and the search goes on.
-        let thin = |t: f64| {
-            Ok(if t > 0.301 {
-                Found::Empty
-            } else if t >= 0.3 {
-                Found::Holds
-            } else {
-                Found::Fails
-            })
-        };
-        let (_, hi) = bisect((0.0, 0.99), 30, thin).unwrap();
+        let thin = band(0.3, 0.301);
+        let (_, hi) = bisect((0.0, 0.99), 30, &thin).unwrap();
         assert_eq!(thin(hi).unwrap(), Found::Holds, "{hi}");
     }
 

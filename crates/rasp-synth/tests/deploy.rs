@@ -20,6 +20,24 @@ fn q(n: i64, d: i64) -> Q {
     Q::new(n.into(), d.into())
 }
 
+/// The double integrator's certified synthesis, with `[k0, k, mu, kappa]`
+/// of its linear `k1(y) = k0 - k y` and its backstepping.
+fn linear_double_integrator() -> (rasp_synth::Synthesis, [f64; 4]) {
+    let model = rasp_dsl::parse_model(DOUBLE_INTEGRATOR, "di.rasp").unwrap();
+    let s = synthesize(&model, &SynthConfig::default()).unwrap();
+    assert!(s.certified, "{:?}", s.reason);
+    let k1 = &s.k1.as_ref().unwrap().k1[0];
+    assert!(k1.degree().unwrap_or(0) <= 1);
+    let k0 = k1.coeff(&[0]).to_f64().unwrap();
+    let k = -k1.coeff(&[1]).to_f64().unwrap();
+    let d = s.design.as_ref().unwrap();
+    let (mu, kappa) = (
+        d.mu[0][0].to_f64().unwrap(),
+        d.kappa[0][0].to_f64().unwrap(),
+    );
+    (s, [k0, k, mu, kappa])
+}
+
 /// The double integrator with a linear `k1(y) = k0 - k y`: in `(y, e)` with
 /// `e = v - k1(y)`, the input is affine, `u = (kappa - k) e + (k^2 - 2 mu) y
 /// - k k0`, and `S_c` is the ellipse `y^2 + e^2 / (2 mu) <= 1 - c`. So
@@ -27,18 +45,8 @@ fn q(n: i64, d: i64) -> Q {
 /// `a = k^2 - 2 mu`, `b = kappa - k`, attained at `y* = rho a / sqrt(..)`.
 #[test]
 fn the_double_integrator_input_bound_is_within_ten_percent_of_the_exact_supremum() {
-    let model = rasp_dsl::parse_model(DOUBLE_INTEGRATOR, "di.rasp").unwrap();
-    let mut s = synthesize(&model, &SynthConfig::default()).unwrap();
-    assert!(s.certified, "{:?}", s.reason);
-    let k1 = &s.k1.as_ref().unwrap().k1[0];
-    assert!(k1.degree().unwrap_or(0) <= 1);
-    let k0 = k1.coeff(&[0]).to_f64().unwrap();
-    let k = -k1.coeff(&[1]).to_f64().unwrap();
+    let (mut s, [k0, k, mu, kappa]) = linear_double_integrator();
     let d = s.design.clone().unwrap();
-    let (mu, kappa) = (
-        d.mu[0][0].to_f64().unwrap(),
-        d.kappa[0][0].to_f64().unwrap(),
-    );
     let p = bound_problem(&mut s).unwrap().unwrap();
     for c in [q(1, 10), q(1, 2), q(9, 10)] {
         let rho = (1.0 - c.to_f64().unwrap()).sqrt();
@@ -86,16 +94,7 @@ fn the_double_integrator_input_bound_is_within_ten_percent_of_the_exact_supremum
 #[test]
 fn a_decision_resumed_from_a_lower_level_proves_only_what_holds() {
     use rasp_bound::{Interval, Open, Verdict};
-    let model = rasp_dsl::parse_model(DOUBLE_INTEGRATOR, "di.rasp").unwrap();
-    let mut s = synthesize(&model, &SynthConfig::default()).unwrap();
-    let k1 = &s.k1.as_ref().unwrap().k1[0];
-    let k0 = k1.coeff(&[0]).to_f64().unwrap();
-    let k = -k1.coeff(&[1]).to_f64().unwrap();
-    let d = s.design.clone().unwrap();
-    let (mu, kappa) = (
-        d.mu[0][0].to_f64().unwrap(),
-        d.kappa[0][0].to_f64().unwrap(),
-    );
+    let (mut s, [k0, k, mu, kappa]) = linear_double_integrator();
     let (a, b) = (k * k - 2.0 * mu, kappa - k);
     let sup = |c: f64| (k * k0).abs() + (1.0 - c).sqrt() * (a * a + 2.0 * mu * b * b).sqrt();
     let l = sup(0.5);
