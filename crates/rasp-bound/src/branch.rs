@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use crate::interval::Interval;
 use crate::penalty::{MeanValue, penalised_upper};
 use crate::problem::Problem;
-use crate::region::{Contraction, Region, widest};
+use crate::region::{Contraction, Region, halves, widest};
 use crate::solve::{solve, solve_f64};
 use crate::tape::CentredWork;
 
@@ -534,12 +534,7 @@ impl Problem {
                 // The function of the objective furthest from settled.
                 let f = group[argmax(group.iter().map(|&k| rel_gap(e.upper[k], best[k])))] / 2;
                 let k = smear_side(&e.b, smears_of(&e.smear, f, e.b.len()), &widths, min_side);
-                let (lo, hi) = e.b[k].split();
-                for half in [lo, hi] {
-                    let mut c = e.b.clone();
-                    c[k] = half;
-                    batch.push(c);
-                }
+                batch.extend(halves(e.b, k));
             }
             // The inputs' objectives of this search still open at the best
             // values so far.
@@ -621,12 +616,9 @@ impl Problem {
         // Widest first: smear splits here cost the racetrack's deployment
         // most of its level set (level 487/10 against 143/10).
         let k = split_dim(&b, widths);
-        let (lo, hi) = b[k].split();
-        let mut other = b.clone();
-        other[k] = hi;
-        b[k] = lo;
+        let [lo, hi] = halves(b, k);
         // A midpoint outside S_c hands down the nearest ancestor's.
-        Step::Split(b, other, sign.or(parent))
+        Step::Split(lo, hi, sign.or(parent))
     }
 
     /// Whether the segment from `a` to `b` (search coordinates) lies in

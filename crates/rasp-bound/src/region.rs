@@ -135,10 +135,7 @@ impl Problem {
             let mut next = Vec::with_capacity(leaves.len() * 2);
             for b in &leaves {
                 let (k, _) = widest(b);
-                let (l, r) = b[k].split();
-                for half in [l, r] {
-                    let mut c = b.clone();
-                    c[k] = half;
+                for c in halves(b.clone(), k) {
                     spent += 1;
                     if keep(&c) {
                         next.push(c);
@@ -293,10 +290,7 @@ impl Problem {
                         .copied()
                         .max_by(|&p, &q| b_rel(&b, p, &widths).total_cmp(&b_rel(&b, q, &widths)))
                         .ok_or_else(|| self.unsolved("no other state to subdivide"))?;
-                    let (l, r) = b[k].split();
-                    for half in [l, r] {
-                        let mut c = b.clone();
-                        c[k] = half;
+                    for c in halves(b, k) {
                         stack.push((c, depth + 1));
                     }
                 }
@@ -475,6 +469,15 @@ fn two_mu(mu: &Q) -> Interval {
     Interval::from_q(mu).mul(Interval::point(2.0))
 }
 
+/// The box's two halves across side `k`, the lower first.
+pub(crate) fn halves(mut b: Vec<Interval>, k: usize) -> [Vec<Interval>; 2] {
+    let (lo, hi) = b[k].split();
+    let mut other = b.clone();
+    other[k] = hi;
+    b[k] = lo;
+    [b, other]
+}
+
 /// Index and width of the widest side.
 pub(crate) fn widest(b: &[Interval]) -> (usize, f64) {
     b.iter()
@@ -546,10 +549,7 @@ fn face_min(p: &Poly, face: Vec<Interval>) -> Option<f64> {
         if w <= 0.0 {
             return None;
         }
-        let (l, r) = b[k].split();
-        for half in [l, r] {
-            let mut c = b.clone();
-            c[k] = half;
+        for c in halves(b, k) {
             stack.push((c, depth + 1));
         }
     }

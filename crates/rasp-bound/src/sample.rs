@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use crate::branch::{Bounds, Work, split_dim};
 use crate::interval::Interval;
 use crate::problem::Problem;
-use crate::region::Region;
+use crate::region::{Region, halves};
 
 /// Random streams that sample a level set in parallel.
 const SAMPLE_STREAMS: usize = 64;
@@ -200,12 +200,7 @@ impl Problem {
                 .filter_map(|_| open.pop())
                 .flat_map(|p| {
                     let k = split_dim(&p.b, &widths);
-                    let (lo, hi) = p.b[k].split();
-                    let mut other = p.b.clone();
-                    other[k] = hi;
-                    let mut b = p.b;
-                    b[k] = lo;
-                    [b, other]
+                    halves(p.b, k)
                 })
                 .collect();
             spent += halves.len();

@@ -19,7 +19,7 @@ use crate::error::BoundError;
 use crate::interval::Interval;
 use crate::level::{Found, Level, TOP, bisect, round_up};
 use crate::problem::Problem;
-use crate::region::Region;
+use crate::region::{Region, halves};
 
 /// Bisection steps on the level when raising it for declared disturbances.
 const BISECTIONS: usize = 8;
@@ -189,10 +189,7 @@ impl Problem {
                 };
             }
             let k = split_dim(&open.b, &widths);
-            let (lo, hi) = open.b[k].split();
-            for half in [lo, hi] {
-                let mut c = open.b.clone();
-                c[k] = half;
+            for c in halves(open.b, k) {
                 boxes += 1;
                 offer(self, c, &mut heap, &mut best);
             }
