@@ -91,6 +91,11 @@ impl<'a> Cover<'a> {
         self.cum.last().copied().unwrap_or(0.0)
     }
 
+    /// Whether there is no volume to draw from.
+    fn is_empty(&self) -> bool {
+        !(self.total() > 0.0 && self.total().is_finite())
+    }
+
     /// A point drawn uniformly from the union of the boxes.
     fn draw(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
         let t = rng.r#gen::<f64>() * self.total();
@@ -107,9 +112,10 @@ impl Problem {
     /// boxes the search kept, refined where few draws land inside; their
     /// coordinates map to the states with Jacobian one), seeded.
     pub fn sample(&self, r: &Region, bounds: &Bounds, n: usize, seed: u64) -> Vec<Vec<f64>> {
-        match self.refined_cover(r, &bounds.leaves, n, seed) {
-            Some(boxes) => self.draw(r, &boxes, n, seed),
-            None => self.draw(r, &bounds.leaves, n, seed),
+        let leaves = Cover::new(bounds.leaves.iter().map(|b| b.as_slice()));
+        match self.refined_cover(r, &bounds.leaves, &leaves, n, seed) {
+            Some(boxes) => self.draw(r, &Cover::new(boxes.iter().map(|b| b.as_slice())), n, seed),
+            None => self.draw(r, &leaves, n, seed),
         }
     }
 
@@ -122,15 +128,14 @@ impl Problem {
         n: usize,
         seed: u64,
     ) -> Vec<Vec<f64>> {
-        self.draw(r, &bounds.leaves, n, seed)
+        let leaves = Cover::new(bounds.leaves.iter().map(|b| b.as_slice()));
+        self.draw(r, &leaves, n, seed)
     }
 
     /// `n` states of `S_c \ Xr` drawn uniformly by rejection within the
-    /// disjoint `boxes`, which cover it.
-    fn draw(&self, r: &Region, boxes: &[Vec<Interval>], n: usize, seed: u64) -> Vec<Vec<f64>> {
-        let cover = Cover::new(boxes.iter().map(|b| b.as_slice()));
-        let total = cover.total();
-        if !(total > 0.0 && total.is_finite()) {
+    /// disjoint boxes of `cover`, which cover it.
+    fn draw(&self, r: &Region, cover: &Cover, n: usize, seed: u64) -> Vec<Vec<f64>> {
+        if cover.is_empty() {
             return Vec::new();
         }
         // Independent streams of one seed, each drawing its share, so the
@@ -158,25 +163,25 @@ impl Problem {
         out
     }
 
-    /// The leaves, with the largest of those that may cross the boundary of
-    /// `S_c \ Xr` split (and the halves proven to miss it dropped), when a
-    /// pilot draw lands inside less than [`REFINE_BELOW`] of the time
-    /// (`None` otherwise), until it does at least [`ACCEPTANCE`] of the
-    /// time, or the boxes evaluated cost as much as the draws `n` states
-    /// would take at the pilot's rate. The halves cover what their box held
-    /// of `S_c \ Xr` and are disjoint, so rejection within them still draws
-    /// uniformly.
+    /// The leaves (drawn from by `leaves_cover`), with the largest of those
+    /// that may cross the boundary of `S_c \ Xr` split (and the halves
+    /// proven to miss it dropped), when a pilot draw lands inside less than
+    /// [`REFINE_BELOW`] of the time (`None` otherwise), until it does at
+    /// least [`ACCEPTANCE`] of the time, or the boxes evaluated cost as much
+    /// as the draws `n` states would take at the pilot's rate. The halves
+    /// cover what their box held of `S_c \ Xr` and are disjoint, so
+    /// rejection within them still draws uniformly.
     fn refined_cover(
         &self,
         r: &Region,
         leaves: &[Vec<Interval>],
+        leaves_cover: &Cover,
         n: usize,
         seed: u64,
     ) -> Option<Vec<Vec<Interval>>> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_c0de);
         let mut w = Work::default();
-        let leaves_cover = Cover::new(leaves.iter().map(|b| b.as_slice()));
-        let mut rate = self.pilot(&leaves_cover, r, &mut rng, &mut w)?;
+        let mut rate = self.pilot(leaves_cover, r, &mut rng, &mut w)?;
         if rate >= REFINE_BELOW {
             return None;
         }
@@ -235,7 +240,7 @@ impl Problem {
     /// The share of [`PILOT_DRAWS`] draws from `cover` that land in `S_c \
     /// Xr` (at least one, so that it can divide); `None` for an empty cover.
     fn pilot(&self, cover: &Cover, r: &Region, rng: &mut ChaCha8Rng, w: &mut Work) -> Option<f64> {
-        if !(cover.total() > 0.0 && cover.total().is_finite()) {
+        if cover.is_empty() {
             return None;
         }
         let hits = (0..PILOT_DRAWS)
