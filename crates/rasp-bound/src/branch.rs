@@ -165,9 +165,9 @@ enum Step {
 type Witness = (bool, Vec<f64>);
 
 /// The boxes a decision left open when its budget ran out, in search
-/// order (`None`: the whole region's box, for a first decision).
-#[derive(Clone, Debug, Default)]
-pub struct Open(Option<Vec<Vec<Interval>>>);
+/// order.
+#[derive(Clone, Debug)]
+pub struct Open(Vec<Vec<Interval>>);
 
 /// Points at which a segment between two witnesses is checked to lie in
 /// `S_c \ Xr`.
@@ -645,11 +645,12 @@ impl Problem {
     /// and a backward piece, `v > 0` and `v < 0`, and is nonsingular. Only
     /// a proven `Holds` certifies, so evidence suffices to refuse.
     pub fn decide(&self, r: &Region, limits: &[Option<Interval>], budget: usize) -> Verdict {
-        self.decide_from(r, limits, budget, Open::default()).0
+        self.decide_from(r, limits, budget, None).0
     }
 
     /// [`Problem::decide`] from the boxes a decision at a lower level left
-    /// open, and the boxes this one leaves open when its budget runs out.
+    /// open (`None`: from the region's box), and the boxes this one leaves
+    /// open when its budget runs out (`None` when it decides).
     ///
     /// A box closed at a level `c'` is closed at every `c > c'`, since
     /// `S_c ⊂ S_c'`: it misses `S_c'`, or the limits hold on all of it
@@ -662,15 +663,16 @@ impl Problem {
         r: &Region,
         limits: &[Option<Interval>],
         budget: usize,
-        open: Open,
-    ) -> (Verdict, Open) {
+        from: Option<&Open>,
+    ) -> (Verdict, Option<Open>) {
         let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
         let corners = corners_of(limits);
-        let mut stack: Vec<(Vec<Interval>, Option<Witness>)> = match open.0 {
+        let mut stack: Vec<(Vec<Interval>, Option<Witness>)> = match from {
             None => vec![(r.z.clone(), None)],
             // Witnesses of the lower level need not lie in this one.
-            Some(boxes) => boxes
-                .into_iter()
+            Some(open) => open
+                .0
+                .iter()
                 .filter_map(|b| {
                     let cut: Option<Vec<Interval>> =
                         b.iter().zip(&r.z).map(|(b, z)| b.meet(*z)).collect();
@@ -686,7 +688,7 @@ impl Problem {
             let take = BATCH.min(stack.len());
             if spent + take > budget {
                 let boxes = stack.into_iter().map(|(b, _)| b).collect();
-                return (Verdict::Unknown, Open(Some(boxes)));
+                return (Verdict::Unknown, Some(Open(boxes)));
             }
             spent += take;
             let batch: Vec<(Vec<Interval>, Option<Witness>)> =
@@ -701,7 +703,7 @@ impl Problem {
             for s in steps {
                 match s {
                     Step::Done => {}
-                    Step::Fails(v) => return (v, Open::default()),
+                    Step::Fails(v) => return (v, None),
                     Step::Split(lo, hi, sign) => halves.push((lo, hi, sign)),
                 }
             }
@@ -711,7 +713,7 @@ impl Problem {
                 stack.push((lo, sign));
             }
         }
-        (Verdict::Holds, Open::default())
+        (Verdict::Holds, None)
     }
 }
 

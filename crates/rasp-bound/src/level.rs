@@ -126,25 +126,25 @@ impl Problem {
         };
         // An empty level set holds every limit, vacuously; one that cannot
         // be confined (it reaches the singular set of the chain map) fails.
-        let decide = |t: f64, open: Open| -> Result<(Found, Verdict, Open), BoundError> {
+        type Decided = (Found, Verdict, Option<Open>);
+        let decide = |t: f64, from: Option<&Open>| -> Result<Decided, BoundError> {
             let c = round_up(t * top);
             match self.region(&c) {
                 Ok(r) => {
-                    let (v, open) = self.decide_from(&r, &lim, budget, open);
+                    let (v, left) = self.decide_from(&r, &lim, budget, from);
                     let found = if v == Verdict::Holds {
                         Found::Holds
                     } else {
                         Found::Fails
                     };
-                    Ok((found, v, open))
+                    Ok((found, v, left))
                 }
-                Err(BoundError::EmptyLevel) => Ok((Found::Empty, Verdict::Holds, open)),
-                // The open boxes stay those of the level below.
-                Err(BoundError::NotSolvable { .. }) => Ok((Found::Fails, Verdict::Unknown, open)),
+                Err(BoundError::EmptyLevel) => Ok((Found::Empty, Verdict::Holds, None)),
+                Err(BoundError::NotSolvable { .. }) => Ok((Found::Fails, Verdict::Unknown, None)),
                 Err(e) => Err(e),
             }
         };
-        let holds = |t: f64| Ok::<_, BoundError>(decide(t, Open::default())?.1);
+        let holds = |t: f64| Ok::<_, BoundError>(decide(t, None)?.1);
         let first = holds(TOP)?;
         if first != Verdict::Holds {
             return self.missed(TOP * top, first, &lim, has_limits);
@@ -152,10 +152,11 @@ impl Problem {
         // Every level tried lies above the last one left open, whose open
         // boxes it resumes (limits only: without them a lower level proven
         // with more boxes gets far looser bounds, as above).
-        let mut open = Open::default();
+        let mut open: Option<Open> = None;
         let (lo, hi) = bisect((0.0, TOP), BISECTIONS, |t| {
-            let (found, v, left) = decide(t, open.clone())?;
-            if v == Verdict::Unknown && has_limits {
+            let (found, _, left) = decide(t, open.as_ref())?;
+            // Where nothing new is left open, the boxes of the level below stay.
+            if has_limits && left.is_some() {
                 open = left;
             }
             Ok(found)

@@ -100,21 +100,17 @@ fn a_decision_resumed_from_a_lower_level_proves_only_what_holds() {
     let l = sup(0.5);
     let limits = vec![Some(Interval::new(-l, l))];
     let p = bound_problem(&mut s).unwrap().unwrap();
-    let (v, open) = p.decide_from(&p.region(&q(1, 10)).unwrap(), &limits, 3, Open::default());
+    let (v, open) = p.decide_from(&p.region(&q(1, 10)).unwrap(), &limits, 3, None);
     assert_eq!(v, Verdict::Unknown, "a few boxes decide nothing at 1/10");
-    let (v, _) = p.decide_from(
-        &p.region(&q(3, 10)).unwrap(),
-        &limits,
-        200_000,
-        open.clone(),
-    );
+    let open: Open = open.expect("an open decision leaves its boxes");
+    let (v, _) = p.decide_from(&p.region(&q(3, 10)).unwrap(), &limits, 200_000, Some(&open));
     assert_ne!(
         v,
         Verdict::Holds,
         "the limit fails at 3/10: {} > {l}",
         sup(0.3)
     );
-    let (v, _) = p.decide_from(&p.region(&q(7, 10)).unwrap(), &limits, 200_000, open);
+    let (v, _) = p.decide_from(&p.region(&q(7, 10)).unwrap(), &limits, 200_000, Some(&open));
     assert_eq!(
         v,
         Verdict::Holds,
