@@ -46,6 +46,19 @@ fn declared_limits_give_a_proven_level_in_the_report_and_the_code() {
     );
     let share = d["coverage_of_c_psi"]["share"].as_f64().unwrap();
     assert!(share > 0.0 && share < 1.0);
+    // The best level of this law is where sup |a| over S_c reaches 2 (the
+    // proven bound is within 0.1% of it, the bisection within 1%): the
+    // local search finds a state breaking the limit just below the
+    // certified level, never at or above it, and the ceiling keeps at
+    // least the certified share.
+    assert_eq!(d["decision_boxes"], 200_000, "the default with limits");
+    let ceiling = &d["coverage_of_c_psi"]["ceiling"];
+    let refuted = ceiling["refuted_level"].as_f64().unwrap();
+    assert!(
+        refuted < level && refuted > 0.97 * level,
+        "{ceiling} {level}"
+    );
+    assert!(ceiling["share"].as_f64().unwrap() >= share, "{ceiling}");
     // Simulated from S_c: every trajectory within the limit and at the target.
     let sim = &report["simulation"];
     assert_eq!(sim["limit_violations"], 0, "{sim}");

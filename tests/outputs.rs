@@ -347,4 +347,13 @@ fn sample_counts_obey_the_language_bounds() {
     }
     let r = a.rasp(&["bench", &poly4, "--runs", "0"]);
     assert_eq!(code(&r), 2, "{}", text(&r));
+    for n in ["999", "0", "lots"] {
+        for cmd in ["synth", "simulate"] {
+            let r = a.rasp(&[cmd, &poly4, &format!("--decision-boxes={n}")]);
+            assert_eq!(code(&r), 2, "{cmd} {n}: {}", text(&r));
+            let want =
+                format!("--decision-boxes must be an integer from 1000 to 1000000000, found {n}");
+            assert!(text(&r).contains(&want), "{}", text(&r));
+        }
+    }
 }

@@ -87,6 +87,9 @@ pub enum Verdict {
         state: Vec<f64>,
         /// `max_i |u_i| / |limit_i|` at that state (infinite when singular).
         ratio: f64,
+        /// `Psi` at that state (doubles): every level set up to it holds
+        /// the state, so the evidence refutes those levels too.
+        psi: f64,
     },
     /// Neither proven nor refuted within the budget.
     Unknown,
@@ -592,10 +595,11 @@ impl Problem {
                 None => f64::INFINITY,
                 Some(u) => ratio(&u, limits),
             };
+            let psi = w.fout[self.psi_at()];
             let state = |w: &Work| w.fout[self.x_at()..self.x_at() + self.nx].to_vec();
             if ratio > 1.0 {
                 let state = state(w);
-                return Step::Fails(Verdict::Fails { state, ratio });
+                return Step::Fails(Verdict::Fails { state, ratio, psi });
             }
             let det = self.u_at().map_or(f64::NAN, |at| w.fout[at + self.nu]);
             if det != 0.0 && det.is_finite() {
@@ -607,7 +611,7 @@ impl Problem {
                     let state = state(w);
                     if self.segment_inside(from, &mid, r, w) {
                         let ratio = f64::INFINITY;
-                        return Step::Fails(Verdict::Fails { state, ratio });
+                        return Step::Fails(Verdict::Fails { state, ratio, psi });
                     }
                 }
                 sign = Some((positive, mid));

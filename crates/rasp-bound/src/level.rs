@@ -30,6 +30,16 @@ pub const LIMITS_DECISION_BUDGET: usize = 200_000;
 /// [`SearchOptions::extended`]).
 pub const EXTENDED_BUDGET: usize = 1_600_000;
 
+/// Boxes per decision of the level search: `boxes` when given, else the
+/// default with or without limits.
+pub fn decision_boxes(has_limits: bool, boxes: Option<usize>) -> usize {
+    boxes.unwrap_or(if has_limits {
+        LIMITS_DECISION_BUDGET
+    } else {
+        DECISION_BUDGET
+    })
+}
+
 /// Bisection steps on the level.
 const BISECTIONS: usize = 10;
 
@@ -43,10 +53,13 @@ pub(crate) const TOP: f64 = 0.99;
 const LEVEL_RTOL: f64 = 0.01;
 
 /// What one step of [`bisect`] learns of a level.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Found {
     /// It fails (or is not decided).
     Fails,
+    /// It fails, and so does every level up to this one (a state breaking
+    /// a limit lies in all their level sets).
+    FailsUpTo(f64),
     /// It holds on a nonempty level set.
     Holds,
     /// It holds vacuously: the level set is empty.
@@ -70,6 +83,7 @@ pub(crate) fn bisect(
         let mid = 0.5 * (lo + hi);
         match holds(mid)? {
             Found::Fails => lo = mid,
+            Found::FailsUpTo(t) => lo = t.max(mid).min(hi),
             found => {
                 hi = mid;
                 nonempty = found == Found::Holds;
@@ -93,6 +107,28 @@ pub struct Level {
     /// `None` when the limits hold; else the factor by which the best level
     /// tried misses them (`max |u_i| / limit_i` at a state of that level).
     pub miss: Option<f64>,
+    /// The highest level below this one at which the search found a state
+    /// where the law breaks a limit or meets the singular set; `None` when
+    /// every level below that it tried was only left open.
+    pub refuted: Option<Refuted>,
+}
+
+/// Evidence (doubles, not a proof) that no level up to `psi` can be
+/// certified for this law: a state of `S_level`, found by the decision at
+/// `level`, where an input breaks its limit or `A(x)` is singular; it lies
+/// in every level set up to its own `Psi`.
+/// Beside the certified level it brackets the best one this law allows.
+#[derive(Clone, Debug)]
+pub struct Refuted {
+    /// The level (exact).
+    pub level: Q,
+    /// The state.
+    pub state: Vec<f64>,
+    /// `max_i |u_i| / |limit_i|` there; infinite where `A` is singular.
+    pub ratio: f64,
+    /// `Psi` at the state (doubles): the evidence refutes every level up
+    /// to it, which may lie above `level`.
+    pub psi: f64,
 }
 
 impl Problem {
@@ -107,6 +143,17 @@ impl Problem {
     /// limits hold (without limits: at which the inputs are bounded), and
     /// `A(x)` is proven nonsingular.
     pub fn choose_level(&self, limits: &[Option<(Q, Q)>]) -> Result<Level, BoundError> {
+        self.choose_level_with(limits, None)
+    }
+
+    /// [`Problem::choose_level`] with `boxes` per decision instead of
+    /// [`LIMITS_DECISION_BUDGET`] (with limits) or [`DECISION_BUDGET`]
+    /// (without): more boxes can prove a lower level, at their cost in time.
+    pub fn choose_level_with(
+        &self,
+        limits: &[Option<(Q, Q)>],
+        boxes: Option<usize>,
+    ) -> Result<Level, BoundError> {
         let lim: Vec<Option<Interval>> = limits
             .iter()
             .map(|l| {
@@ -119,11 +166,7 @@ impl Problem {
             .collect();
         let top = self.psi_top()?;
         let has_limits = lim.iter().any(|l| l.is_some());
-        let budget = if has_limits {
-            LIMITS_DECISION_BUDGET
-        } else {
-            DECISION_BUDGET
-        };
+        let budget = decision_boxes(has_limits, boxes);
         // An empty level set holds every limit, vacuously; one that cannot
         // be confined (it reaches the singular set of the chain map) fails.
         type Decided = (Found, Verdict, Option<Open>);
@@ -132,10 +175,10 @@ impl Problem {
             match self.region(&c) {
                 Ok(r) => {
                     let (v, left) = self.decide_from(&r, &lim, budget, from);
-                    let found = if v == Verdict::Holds {
-                        Found::Holds
-                    } else {
-                        Found::Fails
+                    let found = match v {
+                        Verdict::Holds => Found::Holds,
+                        Verdict::Fails { psi, .. } => Found::FailsUpTo(psi / top),
+                        Verdict::Unknown => Found::Fails,
                     };
                     Ok((found, v, left))
                 }
@@ -153,8 +196,20 @@ impl Problem {
         // boxes it resumes (limits only: without them a lower level proven
         // with more boxes gets far looser bounds, as above).
         let mut open: Option<Open> = None;
+        let mut refuted: Option<Refuted> = None;
         let (lo, hi) = bisect((0.0, TOP), BISECTIONS, |t| {
-            let (found, _, left) = decide(t, open.as_ref())?;
+            let (found, v, left) = decide(t, open.as_ref())?;
+            // The bisection only climbs above a refuted level, so the last
+            // witness found is the highest.
+            if let Verdict::Fails { state, ratio, psi } = v {
+                let level = round_up(t * top);
+                refuted = Some(Refuted {
+                    level,
+                    state,
+                    ratio,
+                    psi,
+                });
+            }
             // Where nothing new is left open, the boxes of the level below stay.
             if has_limits && left.is_some() {
                 open = left;
@@ -176,6 +231,7 @@ impl Problem {
             }
             Err(e) => return Err(e),
         };
+        l.refuted = refuted;
         // The decision at this level proved every input within its limit,
         // so the limit is itself a proven bound where the search's is looser.
         for (r, lim) in l.bounds.input_range.iter_mut().zip(&lim) {
@@ -226,6 +282,7 @@ impl Problem {
             region,
             bounds,
             miss: None,
+            refuted: None,
         })
     }
 }
@@ -281,6 +338,50 @@ mod tests {
         let thin = band(0.3, 0.301);
         let (_, hi) = bisect((0.0, 0.99), 30, &thin).unwrap();
         assert_eq!(thin(hi).unwrap(), Found::Holds, "{hi}");
+    }
+
+    /// Levels in `[0.3, 0.6]` hold, and every failure below carries a
+    /// witness whose `Psi` is just below the threshold: the bracket's lower end
+    /// is the witness's level, tighter than bisection alone finds in as
+    /// many steps, with the same threshold; and a witness never lifts it
+    /// above a level that holds.
+    #[test]
+    fn a_witness_lifts_the_bracket_to_its_own_level() {
+        let calls = std::cell::Cell::new(0);
+        let witnessed = |t: f64| {
+            calls.set(calls.get() + 1);
+            Ok(match band(0.3, 0.6)(t)? {
+                Found::Fails => Found::FailsUpTo(0.29999),
+                found => found,
+            })
+        };
+        let (lo, hi) = bisect((0.0, 0.99), 30, witnessed).unwrap();
+        assert!(
+            (0.29999..0.3).contains(&lo) && (0.3..=0.6).contains(&hi),
+            "{lo} {hi}"
+        );
+        let with_witness = calls.get();
+        calls.set(0);
+        let plain = |t| {
+            calls.set(calls.get() + 1);
+            band(0.3, 0.6)(t)
+        };
+        let (plain_lo, _) = bisect((0.0, 0.99), 30, plain).unwrap();
+        assert!(
+            plain_lo < lo && with_witness <= calls.get(),
+            "{plain_lo} {lo}"
+        );
+        // Contradictory evidence, a witness above a level that holds, stops
+        // at that level instead of passing it.
+        let (lo, hi) = bisect((0.0, 0.99), 30, |t| {
+            Ok(if t >= 0.5 {
+                Found::Holds
+            } else {
+                Found::FailsUpTo(0.9)
+            })
+        })
+        .unwrap();
+        assert!(lo <= hi && hi >= 0.5, "{lo} {hi}");
     }
 
     #[test]

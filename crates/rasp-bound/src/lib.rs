@@ -25,7 +25,9 @@ mod tolerance;
 pub use branch::{Bounds, Open, SearchOptions, Verdict};
 pub use error::BoundError;
 pub use interval::Interval;
-pub use level::{DECISION_BUDGET, LIMITS_DECISION_BUDGET, Level, round_up};
+pub use level::{
+    DECISION_BUDGET, LIMITS_DECISION_BUDGET, Level, Refuted, decision_boxes, round_up,
+};
 pub use problem::{LawData, Problem, StateKind};
 pub use region::{Region, coercive_radius};
 pub use tolerance::Tolerance;

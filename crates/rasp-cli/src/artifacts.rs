@@ -382,7 +382,7 @@ pub fn write_artifacts(run: &mut Run, outputs: &Outputs, args: &SynthArgs) -> st
             let n = args
                 .deploy_samples
                 .unwrap_or(crate::deployment::SAMPLED_STATES);
-            crate::deployment::analyse(run, &closed, cfg.as_ref(), n)
+            crate::deployment::analyse(run, &closed, cfg.as_ref(), n, args.decision_boxes)
         })
         .flatten();
     let cfg_all = cfg.clone();

@@ -24,6 +24,10 @@ fn samples(text: &str) -> Result<usize, String> {
     int_in(text, limits::SAMPLES, "--samples")
 }
 
+fn decision_boxes(text: &str) -> Result<usize, String> {
+    int_in(text, limits::DECISION_BOXES, "--decision-boxes")
+}
+
 /// A positive, finite time.
 fn positive_time(text: &str) -> Result<f64, String> {
     match text.parse::<f64>() {
@@ -102,6 +106,11 @@ pub struct SynthArgs {
     /// checked against the proven input bounds (default 100,000).
     #[arg(long, value_parser = samples)]
     pub deploy_samples: Option<usize>,
+    /// Boxes each decision of the level search may evaluate (default
+    /// 200,000 with input limits, 30,000 without); more can prove a lower
+    /// level, keeping more of C_Psi, at their cost in time.
+    #[arg(long, value_parser = decision_boxes)]
+    pub decision_boxes: Option<usize>,
     /// Floating-point type of the generated C and Rust.
     #[arg(long, value_enum, default_value_t = PrecisionArg::Double)]
     pub precision: PrecisionArg,
@@ -196,6 +205,10 @@ pub struct SimulateArgs {
     /// or disturbances).
     #[arg(long)]
     pub deploy: bool,
+    /// Boxes each decision of the level search may evaluate, as for
+    /// `synth --decision-boxes`.
+    #[arg(long, value_parser = decision_boxes)]
+    pub decision_boxes: Option<usize>,
 }
 
 /// How `rasp simulate --disturbance` drives the disturbances.

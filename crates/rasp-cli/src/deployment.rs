@@ -5,11 +5,13 @@
 
 use num_traits::ToPrimitive;
 use rasp_bound::{Level, Problem};
+use rasp_codegen::Status;
 use rasp_sim::{ClosedLoop, SimConfig, admissible, candidate};
 use serde_json::{Value, json};
 
 use crate::artifacts::revoke;
 use crate::closed_loop::Loop;
+use crate::refute::{self, Witness};
 use crate::synth::Run;
 
 /// States of `S_c` sampled for the largest input beside each bound, by
@@ -26,6 +28,10 @@ const COVERAGE_STATES: u64 = 15_000;
 /// Most box states drawn for them: a thin `C_Psi` (small `mu`) is a small
 /// part of the simulation box.
 const COVERAGE_MAX_DRAWS: u64 = 4_000_000;
+
+/// First step of the climbs that look for the highest state breaking a
+/// limit, as a share of each side of the simulation box.
+const CLIMB_STEP: f64 = 0.05;
 
 /// One input on the certified level set.
 #[derive(Clone, Debug)]
@@ -96,6 +102,7 @@ pub fn analyse(
     closed: &Loop,
     cfg: Option<&SimConfig>,
     samples: usize,
+    decision_boxes: Option<usize>,
 ) -> Option<Deployed> {
     if !run.synthesis.certified {
         return None;
@@ -107,7 +114,7 @@ pub fn analyse(
         Ok(p) => p,
         Err(e) => return fail(run, has_limits, e.to_string()),
     };
-    let level = match problem.choose_level(&limits) {
+    let level = match problem.choose_level_with(&limits, decision_boxes) {
         Ok(l) => l,
         Err(e) => return fail(run, has_limits, e.to_string()),
     };
@@ -142,8 +149,14 @@ pub fn analyse(
             sampled: sampled[i].max(level.bounds.abs_sampled(i)),
         })
         .collect();
-    let coverage = cfg.map(|c| coverage(closed, c, level.level.to_f64().unwrap_or(f64::NAN)));
+    let coverage = cfg.map(|cfg| coverage(closed, cfg, &level, &lim_f, &states));
+    let refuted_above = coverage
+        .as_ref()
+        .and_then(|v| v["ceiling"]["refuted_level"].as_f64())
+        .filter(|&p| p >= level.level.to_f64().unwrap_or(f64::INFINITY));
     run.report["deployment"] = report(&problem, &level, &inputs, coverage, states.len(), seconds);
+    run.report["deployment"]["decision_boxes"] =
+        json!(rasp_bound::decision_boxes(has_limits, decision_boxes));
     // The proof is rigorous without samples, but "certified" also means the
     // generated law was seen to agree with it in floating point on S_c.
     if states.is_empty() {
@@ -177,6 +190,15 @@ pub fn analyse(
         );
         return None;
     }
+    // A state of S_c where the law breaks a limit contradicts the proof,
+    // like a sampled input above its bound.
+    if let Some(psi) = refuted_above {
+        let why = format!(
+            "a local search found a state with Psi = {psi:.6e}, in S_c, where the generated law breaks an input limit or meets the singular set"
+        );
+        revoke(run, why);
+        return None;
+    }
     Some(Deployed {
         level,
         inputs,
@@ -203,8 +225,13 @@ pub fn summary_line(d: &Value) -> String {
         })
         .collect();
     let share = d["coverage_of_c_psi"]["share"].as_f64();
+    let most = d["coverage_of_c_psi"]["ceiling"]["share"]
+        .as_f64()
+        .map_or(String::new(), |s| {
+            format!(" (no level of this law keeps more than {:.1}%)", 100.0 * s)
+        });
     format!(
-        "deployment: level c = {}, proven on S_c: {}, |det A| >= {:.4e}, target within {:.4e}; S_c holds {} of the sampled C_Psi\n",
+        "deployment: level c = {}, proven on S_c: {}, |det A| >= {:.4e}, target within {:.4e}; S_c holds {} of the sampled C_Psi{most}\n",
         d["level"].as_str().unwrap_or("?"),
         bounds.join(", "),
         d["singularity_clearance"]["proven_lower_bound"]
@@ -237,7 +264,7 @@ fn sampled_max(closed: &Loop, states: &[Vec<f64>], nu: usize) -> Vec<f64> {
     let mut best = vec![0.0f64; nu];
     let mut u = vec![0.0; nu];
     for x in states {
-        if closed.law().control(x, &mut u) == rasp_codegen::Status::Ok {
+        if closed.law().control(x, &mut u) == Status::Ok {
             for (b, v) in best.iter_mut().zip(&u) {
                 *b = b.max(v.abs());
             }
@@ -247,24 +274,99 @@ fn sampled_max(closed: &Loop, states: &[Vec<f64>], nu: usize) -> Vec<f64> {
 }
 
 /// Share of the sampled `C_Psi` states (of the simulation box, outside
-/// the target) that lie in `S_c`.
-fn coverage(closed: &Loop, cfg: &SimConfig, c: f64) -> Value {
-    let (mut in_c_psi, mut in_s_c, mut draws) = (0u64, 0u64, 0u64);
-    while in_c_psi < COVERAGE_STATES && draws < COVERAGE_MAX_DRAWS {
+/// the target) that lie in `S_c`; beside it what the same states say of
+/// every level of this law: the 90th percentile of each input over
+/// `C_Psi`, and the ceiling, the share of `C_Psi` above the highest level
+/// refuted by a state where the law breaks a limit or meets the singular
+/// set: found by local searches from these states and from the states
+/// `on_level` of `S_c` ([`refute::highest`]), or the level search's
+/// witness. No level of this law keeps more, so the ceiling shows whether
+/// the level is set by the law or by the proof.
+fn coverage(
+    closed: &Loop,
+    cfg: &SimConfig,
+    level: &Level,
+    limits: &[Option<(f64, f64)>],
+    on_level: &[Vec<f64>],
+) -> Value {
+    let nu = limits.len();
+    let (mut draws, mut u) = (0u64, vec![0.0; nu]);
+    let mut sampled: Vec<Witness> = Vec::new();
+    let mut abs_u: Vec<Vec<f64>> = vec![Vec::new(); nu];
+    while (sampled.len() as u64) < COVERAGE_STATES && draws < COVERAGE_MAX_DRAWS {
         let x = candidate(&cfg.bounds, SAMPLE_SEED, draws);
         draws += 1;
-        if admissible(closed, &x) {
-            in_c_psi += 1;
-            if closed.certificate(&x) >= c {
-                in_s_c += 1;
+        if !admissible(closed, &x) {
+            continue;
+        }
+        if refute::ratio(closed, &x, limits, &mut u).is_finite() {
+            for (s, v) in abs_u.iter_mut().zip(&u) {
+                s.push(v.abs());
             }
         }
+        let psi = closed.certificate(&x);
+        sampled.push(Witness { psi, state: x });
     }
+    let n = sampled.len();
+    let scale: Vec<f64> = level
+        .region
+        .x
+        .iter()
+        .map(|i| match i.width() {
+            w if w > 0.0 && w.is_finite() => CLIMB_STEP * w,
+            _ => CLIMB_STEP,
+        })
+        .collect();
+    let mut starts: Vec<Witness> = on_level
+        .iter()
+        .map(|x| Witness {
+            psi: closed.certificate(x),
+            state: x.clone(),
+        })
+        .collect();
+    starts.extend_from_slice(&sampled);
+    let climbed = refute::highest(closed, &starts, limits, &scale)
+        .map(|w| (w, "a local search from sampled states"));
+    let searched = level.refuted.as_ref().map(|r| {
+        let w = Witness {
+            psi: r.psi,
+            state: r.state.clone(),
+        };
+        (w, "the level search's witness")
+    });
+    let floor = climbed
+        .into_iter()
+        .chain(searched)
+        .max_by(|a, b| a.0.psi.total_cmp(&b.0.psi));
+    let share = |keep: &dyn Fn(f64) -> bool| {
+        (n > 0).then(|| sampled.iter().filter(|w| keep(w.psi)).count() as f64 / n as f64)
+    };
+    let c = level.level.to_f64().unwrap_or(f64::NAN);
     json!({
-        "share": if in_c_psi > 0 { Some(in_s_c as f64 / in_c_psi as f64) } else { None },
-        "c_psi_states": in_c_psi,
+        "share": share(&|p| p >= c),
+        "c_psi_states": n,
         "box_draws": draws,
+        "abs_u_p90": abs_u.iter_mut().map(|v| percentile(v, 0.9)).collect::<Vec<_>>(),
+        "ceiling": match floor {
+            Some((w, by)) => json!({
+                "share": share(&|p| p > w.psi),
+                "refuted_level": w.psi,
+                "refuted_by": by,
+                "state": w.state,
+            }),
+            None => json!({ "share": share(&|_| true), "refuted_level": null }),
+        },
     })
+}
+
+/// The `q`-quantile of `v` (nearest rank); `None` when it is empty.
+fn percentile(v: &mut [f64], q: f64) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let rank = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
+    Some(v[rank - 1])
 }
 
 fn report(
@@ -294,6 +396,12 @@ fn report(
             "sampled_min": b.det_sampled,
         },
         "coverage_of_c_psi": coverage,
+        "refuted_below": l.refuted.as_ref().map(|r| json!({
+            "level": rasp_poly::q_to_string(&r.level),
+            "psi_at_state": r.psi,
+            "state": r.state,
+            "ratio": r.ratio.is_finite().then_some(r.ratio),
+        })),
         "state_box": p.state_names().iter().zip(&l.region.x).map(|(n, i)| json!({
             "state": n, "range": [i.lo, i.hi],
         })).collect::<Vec<_>>(),

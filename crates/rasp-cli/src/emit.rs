@@ -28,6 +28,7 @@ fn synth_args(file: &Path, allow_uncertified: bool) -> SynthArgs {
         search_guide: false,
         deploy: false,
         deploy_samples: None,
+        decision_boxes: None,
         precision: PrecisionArg::Double,
     }
 }
@@ -143,7 +144,7 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
     let initial = crate::deployment::wanted(&run, args.deploy)
         .then(|| {
             let n = crate::deployment::SAMPLED_STATES;
-            crate::deployment::analyse(&mut run, &closed, Some(&cfg), n)
+            crate::deployment::analyse(&mut run, &closed, Some(&cfg), n, args.decision_boxes)
         })
         .flatten()
         .map(|d| d.initial_states(cfg.samples));

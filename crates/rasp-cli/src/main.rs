@@ -13,6 +13,7 @@ mod float_check;
 mod load;
 mod output;
 mod period;
+mod refute;
 mod spinner;
 mod synth;
 mod verify;

@@ -30,6 +30,11 @@ pub const SAMPLES: IntRange = IntRange {
     lo: 1,
     hi: 10_000_000,
 };
+/// Boxes per decision of the level search (`--decision-boxes`).
+pub const DECISION_BOXES: IntRange = IntRange {
+    lo: 1_000,
+    hi: 1_000_000_000,
+};
 /// Degree of `k1` (`k1_degree`).
 pub const K1_DEGREE: IntRange = IntRange { lo: 1, hi: 20 };
 /// Degree of the S-procedure multipliers (`multiplier_degree`).

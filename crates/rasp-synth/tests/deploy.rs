@@ -206,7 +206,7 @@ fn a_level_set_across_the_singular_set_fails_fast() {
     for c in [q(1, 10), q(1, 2)] {
         let r = p.region(&c).unwrap();
         match p.decide(&r, &none, 3_000) {
-            rasp_bound::Verdict::Fails { ratio, state } => {
+            rasp_bound::Verdict::Fails { ratio, state, .. } => {
                 assert!(ratio.is_infinite(), "c = {c}: {ratio}");
                 assert!(state[3].abs() > 1e-3, "c = {c}: {state:?}");
             }
@@ -258,4 +258,40 @@ fn refined_draws_are_distributed_as_plain_rejection() {
         eprintln!("{name}: KS statistic {d:.4} of {n} and {m} states (critical {critical:.4})");
         assert!(d < critical, "{name}: {d} against {critical}");
     }
+}
+
+/// The level search on a known answer: the double integrator with the
+/// limit `|u| <= L`, where `sup |u|` over `S_c` (by hand, as above) falls
+/// to `L` at `c* = 1 - ((L - |k k0|) / norm)^2`. The chosen level lies
+/// within the bisection's 1% and the three-digit rounding above `c*`; the
+/// witness that refutes the levels below it is a state of `S_c` for the
+/// level it was found at, with `Psi` below `c*` (where the limit breaks)
+/// and above that level; and fewer boxes per decision never certify a
+/// lower level than the default.
+#[test]
+fn the_level_search_finds_the_known_best_level_with_a_witness_below_it() {
+    let (mut s, [k0, k, mu, kappa]) = linear_double_integrator();
+    let (a, b) = (k * k - 2.0 * mu, kappa - k);
+    let norm = (a * a + 2.0 * mu * b * b).sqrt();
+    let lim = rasp_bound::round_up((k * k0).abs() + 0.5f64.sqrt() * norm);
+    let l = lim.to_f64().unwrap();
+    let best = 1.0 - ((l - (k * k0).abs()) / norm).powi(2);
+    let p = bound_problem(&mut s).unwrap().unwrap();
+    let limits = vec![Some((-lim.clone(), lim.clone()))];
+    let chosen = p.choose_level(&limits).unwrap();
+    let c = chosen.level.to_f64().unwrap();
+    assert!(chosen.miss.is_none());
+    assert!(c >= best && c <= best * 1.012, "level {c} against {best}");
+    let r = chosen.refuted.expect("a level below was refuted");
+    let (at, psi) = (r.level.to_f64().unwrap(), r.psi);
+    assert!(
+        r.ratio > 1.0 && at <= psi && psi < best,
+        "{r:?} against {best}"
+    );
+    let few = p.choose_level_with(&limits, Some(1_000)).unwrap();
+    eprintln!(
+        "best {best:.5}: level {c:.5}, witness {psi:.5} (found at {at:.5}); with 1,000 boxes {:.5}",
+        few.level.to_f64().unwrap()
+    );
+    assert!(few.level >= chosen.level, "{} < {c}", few.level);
 }

@@ -1,0 +1,163 @@
+//! Evidence of the best level a law allows under its input limits: states
+//! where the generated law breaks a limit or meets the singular set, pushed
+//! up in `Psi` by a local search. Doubles, not proofs: a level set `S_c`
+//! with `c` at most such a state's `Psi` holds the state, so no proof can
+//! certify it; the highest such state brackets, from below, the lowest
+//! level that could be certified.
+
+use rasp_codegen::Status;
+use rasp_sim::{ClosedLoop, admissible};
+
+use crate::closed_loop::Loop;
+
+/// Starting states of each kind climbed.
+const STARTS: usize = 8;
+
+/// Sweeps of one climb at most.
+const SWEEPS: usize = 100;
+
+/// Weights, in units of the largest sampled `Psi`, of the inputs' shortfall
+/// from their limits, raised in turn until a limit is broken.
+const PENALTIES: [f64; 5] = [1.0, 4.0, 16.0, 64.0, 256.0];
+
+/// A climb stops when its step is below this share of the first.
+const MIN_STEP: f64 = 1e-9;
+
+/// A state where the law breaks a limit, with its `Psi`.
+#[derive(Clone, Debug)]
+pub struct Witness {
+    /// `Psi` at the state.
+    pub psi: f64,
+    /// The state.
+    pub state: Vec<f64>,
+}
+
+/// How far the law's inputs at `x` go towards their limits: the largest
+/// `u_i / b_i` or `u_i / a_i` over limited inputs on the side `u_i` lies
+/// (above 1: a limit is broken), 0 without limits; infinite where the law
+/// is singular or not finite.
+pub fn ratio(closed: &Loop, x: &[f64], limits: &[Option<(f64, f64)>], u: &mut [f64]) -> f64 {
+    if !matches!(closed.law().control(x, u), Status::Ok | Status::Outside) {
+        return f64::INFINITY;
+    }
+    u.iter()
+        .zip(limits)
+        .filter_map(|(v, l)| l.map(|(a, b)| if *v >= 0.0 { v / b } else { v / a }))
+        .fold(0.0, f64::max)
+}
+
+/// The highest-`Psi` state breaking a limit found by local searches from
+/// the sampled `states` (of `C_Psi` in the simulation box and of the
+/// certified `S_c`): from those of highest `Psi`, those nearest their
+/// limits and those breaking them already, each search trades `Psi` for
+/// the inputs' excess under a rising penalty until a limit is broken,
+/// then climbs `Psi` while it stays broken. `scale` sets the first step
+/// per state.
+pub fn highest(
+    closed: &Loop,
+    states: &[Witness],
+    limits: &[Option<(f64, f64)>],
+    scale: &[f64],
+) -> Option<Witness> {
+    let mut u = vec![0.0; closed.nu()];
+    let rated: Vec<(f64, &Witness)> = states
+        .iter()
+        .map(|w| (ratio(closed, &w.state, limits, &mut u), w))
+        .collect();
+    let top = |key: &dyn Fn(&(f64, &Witness)) -> f64| {
+        let mut v: Vec<&(f64, &Witness)> = rated.iter().filter(|r| key(r) > f64::MIN).collect();
+        v.sort_by(|a, b| key(b).total_cmp(&key(a)));
+        v.into_iter().take(STARTS).map(|r| r.1).collect::<Vec<_>>()
+    };
+    let psi_scale = states.iter().map(|w| w.psi).fold(0.0, f64::max);
+    let broken = top(&|r| {
+        if r.0 > 1.0 {
+            r.1.psi
+        } else {
+            f64::NEG_INFINITY
+        }
+    });
+    // Without limits only the singular set breaks the law, which no
+    // penalty on the inputs leads to.
+    let starts = if limits.iter().any(Option::is_some) {
+        vec![
+            top(&|r| r.1.psi),
+            top(&|r| if r.0 <= 1.0 { r.0 } else { f64::NEG_INFINITY }),
+            broken,
+        ]
+    } else {
+        vec![broken]
+    };
+    let mut best: Option<Witness> = None;
+    for w in starts.into_iter().flatten() {
+        let mut x = w.state.clone();
+        for k in PENALTIES {
+            if ratio(closed, &x, limits, &mut u) > 1.0 {
+                break;
+            }
+            climb(&mut x, scale, |x: &[f64]| {
+                let r = ratio(closed, x, limits, &mut u.clone());
+                let excess = (1.0 - r).max(0.0);
+                admissible(closed, x).then(|| closed.certificate(x) - k * psi_scale * excess)
+            });
+        }
+        if ratio(closed, &x, limits, &mut u) <= 1.0 {
+            continue;
+        }
+        climb(&mut x, scale, |x: &[f64]| {
+            let broken = admissible(closed, x) && ratio(closed, x, limits, &mut u.clone()) > 1.0;
+            broken.then(|| closed.certificate(x))
+        });
+        let psi = closed.certificate(&x);
+        if best.as_ref().is_none_or(|b| psi > b.psi) {
+            best = Some(Witness { psi, state: x });
+        }
+    }
+    best
+}
+
+/// Raises `objective` (`None`: not allowed) from `x`: a pattern search
+/// along the axes and the diagonals of pairs of axes (a boundary that no
+/// axis follows still has a diagonal that climbs along it), halving the
+/// step when no move improves.
+fn climb(x: &mut Vec<f64>, scale: &[f64], mut objective: impl FnMut(&[f64]) -> Option<f64>) {
+    let n = x.len();
+    let mut dirs: Vec<Vec<f64>> = Vec::new();
+    for i in 0..n {
+        for s in [1.0, -1.0] {
+            let mut d = vec![0.0; n];
+            d[i] = s * scale[i];
+            dirs.push(d);
+        }
+        for j in i + 1..n {
+            for (si, sj) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                let mut d = vec![0.0; n];
+                d[i] = si * scale[i] * std::f64::consts::FRAC_1_SQRT_2;
+                d[j] = sj * scale[j] * std::f64::consts::FRAC_1_SQRT_2;
+                dirs.push(d);
+            }
+        }
+    }
+    let Some(mut value) = objective(x) else {
+        return;
+    };
+    let mut step = 1.0;
+    for _ in 0..SWEEPS {
+        if step < MIN_STEP {
+            break;
+        }
+        let mut moved = false;
+        for d in &dirs {
+            let y: Vec<f64> = x.iter().zip(d).map(|(x, d)| x + step * d).collect();
+            if let Some(v) = objective(&y)
+                && v > value
+            {
+                (*x, value) = (y, v);
+                moved = true;
+            }
+        }
+        if !moved {
+            step *= 0.5;
+        }
+    }
+}
