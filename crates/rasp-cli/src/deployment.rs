@@ -225,11 +225,12 @@ pub fn summary_line(d: &Value) -> String {
         })
         .collect();
     let share = d["coverage_of_c_psi"]["share"].as_f64();
-    let most = d["coverage_of_c_psi"]["ceiling"]["share"]
-        .as_f64()
-        .map_or(String::new(), |s| {
-            format!(" (no level of this law keeps more than {:.1}%)", 100.0 * s)
-        });
+    let ceiling = &d["coverage_of_c_psi"]["ceiling"];
+    let most = match (ceiling["refuted_level"].as_f64(), ceiling["share"].as_f64()) {
+        (Some(_), Some(s)) => format!(" (no level of this law keeps more than {:.1}%)", 100.0 * s),
+        (None, Some(_)) => " (no state found refutes a lower level)".to_string(),
+        _ => String::new(),
+    };
     format!(
         "deployment: level c = {}, proven on S_c: {}, |det A| >= {:.4e}, target within {:.4e}; S_c holds {} of the sampled C_Psi{most}\n",
         d["level"].as_str().unwrap_or("?"),

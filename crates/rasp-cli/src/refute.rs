@@ -32,17 +32,19 @@ pub struct Witness {
     pub state: Vec<f64>,
 }
 
-/// How far the law's inputs at `x` go towards their limits: the largest
-/// `u_i / b_i` or `u_i / a_i` over limited inputs on the side `u_i` lies
-/// (above 1: a limit is broken), 0 without limits; infinite where the law
-/// is singular or not finite.
+/// How far the law's inputs at `x` go towards their limits: over limited
+/// inputs, the largest distance of `u_i` from the middle of its limits
+/// `[a_i, b_i]` in units of their half-width (`|u_i| / b_i` for symmetric
+/// limits; above 1: a limit is broken), 0 without limits; infinite where
+/// the law is singular or not finite.
 pub fn ratio(closed: &Loop, x: &[f64], limits: &[Option<(f64, f64)>], u: &mut [f64]) -> f64 {
     if !matches!(closed.law().control(x, u), Status::Ok | Status::Outside) {
         return f64::INFINITY;
     }
     u.iter()
         .zip(limits)
-        .filter_map(|(v, l)| l.map(|(a, b)| if *v >= 0.0 { v / b } else { v / a }))
+        .filter_map(|(v, l)| l.map(|(a, b)| (v - 0.5 * (a + b)).abs() / (0.5 * (b - a))))
+        .map(|r| if r.is_nan() { f64::INFINITY } else { r })
         .fold(0.0, f64::max)
 }
 
