@@ -11,7 +11,7 @@ use serde_json::{Value, json};
 
 use crate::artifacts::revoke;
 use crate::closed_loop::Loop;
-use crate::refute::{self, Witness};
+use crate::refute::{self, Point};
 use crate::synth::Run;
 
 /// States of `S_c` sampled for the largest input beside each bound, by
@@ -30,7 +30,7 @@ const COVERAGE_STATES: u64 = 15_000;
 const COVERAGE_MAX_DRAWS: u64 = 4_000_000;
 
 /// First step of the climbs that look for the highest state breaking a
-/// limit, as a share of each side of the simulation box.
+/// limit, as a share of each side of the box that holds `S_c`.
 const CLIMB_STEP: f64 = 0.05;
 
 /// One input on the certified level set.
@@ -153,7 +153,7 @@ pub fn analyse(
     let refuted_above = coverage
         .as_ref()
         .and_then(|v| v["ceiling"]["refuted_level"].as_f64())
-        .filter(|&p| p >= level.level.to_f64().unwrap_or(f64::INFINITY));
+        .filter(|&p| p >= level.level.to_f64().unwrap_or(f64::INFINITY) * (1.0 + 1e-9));
     run.report["deployment"] = report(&problem, &level, &inputs, coverage, states.len(), seconds);
     run.report["deployment"]["decision_boxes"] =
         json!(rasp_bound::decision_boxes(has_limits, decision_boxes));
@@ -292,7 +292,7 @@ fn coverage(
 ) -> Value {
     let nu = limits.len();
     let (mut draws, mut u) = (0u64, vec![0.0; nu]);
-    let mut sampled: Vec<Witness> = Vec::new();
+    let mut sampled: Vec<Point> = Vec::new();
     let mut abs_u: Vec<Vec<f64>> = vec![Vec::new(); nu];
     while (sampled.len() as u64) < COVERAGE_STATES && draws < COVERAGE_MAX_DRAWS {
         let x = candidate(&cfg.bounds, SAMPLE_SEED, draws);
@@ -306,7 +306,7 @@ fn coverage(
             }
         }
         let psi = closed.certificate(&x);
-        sampled.push(Witness { psi, state: x });
+        sampled.push(Point { psi, state: x });
     }
     let n = sampled.len();
     let scale: Vec<f64> = level
@@ -318,9 +318,9 @@ fn coverage(
             _ => CLIMB_STEP,
         })
         .collect();
-    let mut starts: Vec<Witness> = on_level
+    let mut starts: Vec<Point> = on_level
         .iter()
-        .map(|x| Witness {
+        .map(|x| Point {
             psi: closed.certificate(x),
             state: x.clone(),
         })
@@ -329,7 +329,7 @@ fn coverage(
     let climbed = refute::highest(closed, &starts, limits, &scale)
         .map(|w| (w, "a local search from sampled states"));
     let searched = level.refuted.as_ref().map(|r| {
-        let w = Witness {
+        let w = Point {
             psi: r.psi,
             state: r.state.clone(),
         };

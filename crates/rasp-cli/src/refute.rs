@@ -23,9 +23,9 @@ const PENALTIES: [f64; 5] = [1.0, 4.0, 16.0, 64.0, 256.0];
 /// A climb stops when its step is below this share of the first.
 const MIN_STEP: f64 = 1e-9;
 
-/// A state where the law breaks a limit, with its `Psi`.
+/// A state with its `Psi`.
 #[derive(Clone, Debug)]
-pub struct Witness {
+pub struct Point {
     /// `Psi` at the state.
     pub psi: f64,
     /// The state.
@@ -57,17 +57,17 @@ pub fn ratio(closed: &Loop, x: &[f64], limits: &[Option<(f64, f64)>], u: &mut [f
 /// per state.
 pub fn highest(
     closed: &Loop,
-    states: &[Witness],
+    states: &[Point],
     limits: &[Option<(f64, f64)>],
     scale: &[f64],
-) -> Option<Witness> {
+) -> Option<Point> {
     let mut u = vec![0.0; closed.nu()];
-    let rated: Vec<(f64, &Witness)> = states
+    let rated: Vec<(f64, &Point)> = states
         .iter()
         .map(|w| (ratio(closed, &w.state, limits, &mut u), w))
         .collect();
-    let top = |key: &dyn Fn(&(f64, &Witness)) -> f64| {
-        let mut v: Vec<&(f64, &Witness)> = rated.iter().filter(|r| key(r) > f64::MIN).collect();
+    let top = |key: &dyn Fn(&(f64, &Point)) -> f64| {
+        let mut v: Vec<&(f64, &Point)> = rated.iter().filter(|r| key(r) > f64::MIN).collect();
         v.sort_by(|a, b| key(b).total_cmp(&key(a)));
         v.into_iter().take(STARTS).map(|r| r.1).collect::<Vec<_>>()
     };
@@ -90,7 +90,7 @@ pub fn highest(
     } else {
         vec![broken]
     };
-    let mut best: Option<Witness> = None;
+    let mut best: Option<Point> = None;
     for w in starts.into_iter().flatten() {
         let mut x = w.state.clone();
         for k in PENALTIES {
@@ -112,7 +112,7 @@ pub fn highest(
         });
         let psi = closed.certificate(&x);
         if best.as_ref().is_none_or(|b| psi > b.psi) {
-            best = Some(Witness { psi, state: x });
+            best = Some(Point { psi, state: x });
         }
     }
     best
