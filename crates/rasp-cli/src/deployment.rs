@@ -326,8 +326,10 @@ fn coverage(
         })
         .collect();
     starts.extend_from_slice(&sampled);
+    let t0 = std::time::Instant::now();
     let climbed = refute::highest(closed, &starts, limits, &scale)
         .map(|w| (w, "a local search from sampled states"));
+    let search_seconds = t0.elapsed().as_secs_f64();
     let searched = level.refuted.as_ref().map(|r| {
         let w = Point {
             psi: r.psi,
@@ -354,8 +356,13 @@ fn coverage(
                 "refuted_level": w.psi,
                 "refuted_by": by,
                 "state": w.state,
+                "search_seconds": search_seconds,
             }),
-            None => json!({ "share": share(&|_| true), "refuted_level": null }),
+            None => json!({
+                "share": share(&|_| true),
+                "refuted_level": null,
+                "search_seconds": search_seconds,
+            }),
         },
     })
 }

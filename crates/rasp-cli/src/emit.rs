@@ -15,7 +15,7 @@ use serde::Serialize;
 use std::path::Path;
 use std::process::ExitCode;
 
-fn synth_args(file: &Path, allow_uncertified: bool) -> SynthArgs {
+pub(crate) fn synth_args(file: &Path, allow_uncertified: bool) -> SynthArgs {
     SynthArgs {
         file: file.to_path_buf(),
         out: None,

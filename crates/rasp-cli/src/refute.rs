@@ -163,3 +163,61 @@ fn climb(x: &mut Vec<f64>, scale: &[f64], mut objective: impl FnMut(&[f64]) -> O
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use num_traits::ToPrimitive;
+
+    /// The double integrator with `|a| <= 2` and a linear `k1(y) = k0 - k y`:
+    /// in `(y, e)`, `u = (k^2 - 2 mu) y + (kappa - k) e - k k0` and `S_c` is
+    /// the ellipse `y^2 + e^2 / (2 mu) <= 1 - c`, so the limit breaks on
+    /// `S_c` exactly below `c* = 1 - ((2 - |k k0|) / norm)^2`, with `norm =
+    /// sqrt(a^2 + 2 mu b^2)` (by hand). Climbing from states of the model's
+    /// box, the search finds a state breaking the limit with `Psi` within
+    /// half a percent below `c*`, and none above it.
+    #[test]
+    fn the_search_finds_the_highest_state_breaking_a_limit_by_hand() {
+        let file = format!(
+            "{}/../../tests/systems/double_integrator_limits.rasp",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let args = crate::emit::synth_args(std::path::Path::new(&file), false);
+        let mut run = crate::synth::run_pipeline(&args).unwrap();
+        let closed = crate::artifacts::prepare(&mut run, None).unwrap();
+        let s = &run.synthesis;
+        let k1 = &s.k1.as_ref().unwrap().k1[0];
+        let (k0, k) = (
+            k1.coeff(&[0]).to_f64().unwrap(),
+            -k1.coeff(&[1]).to_f64().unwrap(),
+        );
+        let d = s.design.as_ref().unwrap();
+        let (mu, kappa) = (
+            d.mu[0][0].to_f64().unwrap(),
+            d.kappa[0][0].to_f64().unwrap(),
+        );
+        let (a, b) = (k * k - 2.0 * mu, kappa - k);
+        let norm = (a * a + 2.0 * mu * b * b).sqrt();
+        let best = 1.0 - ((2.0 - (k * k0).abs()) / norm).powi(2);
+        // A grid of the box [-1, 1]^2, kept where Psi > 0 outside the target.
+        let points: Vec<Point> = (0..41 * 41)
+            .map(|i| vec![(i % 41) as f64 / 20.0 - 1.0, (i / 41) as f64 / 20.0 - 1.0])
+            .filter(|x| admissible(&closed, x))
+            .map(|x| Point {
+                psi: closed.certificate(&x),
+                state: x,
+            })
+            .collect();
+        let limits = [Some((-2.0, 2.0))];
+        let w = highest(&closed, &points, &limits, &[0.1, 0.1]).expect("a state breaks the limit");
+        let mut u = [0.0];
+        let r = ratio(&closed, &w.state, &limits, &mut u);
+        eprintln!("best {best:.6}: found Psi {:.6}, ratio {r:.6}", w.psi);
+        assert!(r > 1.0, "{w:?}");
+        assert!(
+            w.psi <= best * (1.0 + 1e-9) && w.psi >= 0.995 * best,
+            "{} against {best}",
+            w.psi
+        );
+    }
+}
