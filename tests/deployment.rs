@@ -70,6 +70,35 @@ fn declared_limits_give_a_proven_level_in_the_report_and_the_code() {
     assert!(c.contains("return 3"), "{c}");
 }
 
+/// The boxes per decision set how low the level search can prove: the
+/// guided racetrack's default 30,000 certify 282/5 (its million-state test
+/// below), but 1,000 leave every level near the top of `Psi` open, so no
+/// level is proven clear of the singular set `v = 0`. Without limits the
+/// certificate stands and the report says why, with the boxes it was given.
+#[test]
+fn fewer_boxes_per_decision_prove_no_level_of_the_guided_racetrack() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = out.path().join("few");
+    let o = rasp(&[
+        "synth",
+        "examples/dubins-guided.rasp",
+        "--deploy",
+        "--no-simulate",
+        "--decision-boxes",
+        "1000",
+        "-o",
+        dir.to_str().unwrap(),
+    ]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{t}");
+    assert!(t.contains("deployment: no level proven"), "{t}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    let d = &report["deployment"];
+    assert_eq!(d["decision_boxes"], 1000, "{d}");
+    assert!(d["error"].as_str().unwrap().contains("singular set"), "{d}");
+}
+
 #[test]
 fn limits_no_level_meets_end_with_exit_3_and_the_miss() {
     let out = tempfile::tempdir().unwrap();

@@ -109,14 +109,15 @@ pub fn analyse(
     }
     let limits = run.loaded.model.input_limits.clone();
     let has_limits = limits.iter().any(Option::is_some);
+    let boxes = rasp_bound::decision_boxes(has_limits, decision_boxes);
     let t0 = std::time::Instant::now();
     let problem = match rasp_synth::deploy::bound_problem(&mut run.synthesis)? {
         Ok(p) => p,
-        Err(e) => return fail(run, has_limits, e.to_string()),
+        Err(e) => return fail(run, has_limits, e.to_string(), boxes),
     };
-    let level = match problem.choose_level_with(&limits, decision_boxes) {
+    let level = match problem.choose_level_with(&limits, Some(boxes)) {
         Ok(l) => l,
-        Err(e) => return fail(run, has_limits, e.to_string()),
+        Err(e) => return fail(run, has_limits, e.to_string(), boxes),
     };
     let model = &run.loaded.model;
     let (level, refused) = if problem.nd() > 0 {
@@ -155,8 +156,7 @@ pub fn analyse(
         .and_then(|v| v["ceiling"]["refuted_level"].as_f64())
         .filter(|&p| p >= level.level.to_f64().unwrap_or(f64::INFINITY) * (1.0 + 1e-9));
     run.report["deployment"] = report(&problem, &level, &inputs, coverage, states.len(), seconds);
-    run.report["deployment"]["decision_boxes"] =
-        json!(rasp_bound::decision_boxes(has_limits, decision_boxes));
+    run.report["deployment"]["decision_boxes"] = json!(boxes);
     // The proof is rigorous without samples, but "certified" also means the
     // generated law was seen to agree with it in floating point on S_c.
     if states.is_empty() {
@@ -246,8 +246,8 @@ pub fn summary_line(d: &Value) -> String {
     )
 }
 
-fn fail(run: &mut Run, has_limits: bool, why: String) -> Option<Deployed> {
-    run.report["deployment"] = json!({ "error": why });
+fn fail(run: &mut Run, has_limits: bool, why: String, boxes: usize) -> Option<Deployed> {
+    run.report["deployment"] = json!({ "error": why, "decision_boxes": boxes });
     let declared = run
         .loaded
         .model
