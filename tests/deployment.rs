@@ -99,6 +99,59 @@ fn fewer_boxes_per_decision_prove_no_level_of_the_guided_racetrack() {
     assert!(d["error"].as_str().unwrap().contains("singular set"), "{d}");
 }
 
+/// At the 90th percentiles of its inputs over `C_Psi` (0.92 and 0.78,
+/// reported as `abs_u_p90`), the deployable racetrack's law itself breaks
+/// a limit at a state just below the certified level, so its ceiling is
+/// the share it keeps, under 1% of `C_Psi`: no proof could keep half, as
+/// issue 13 hoped. The refuting state lies below the level, never in
+/// `S_c` (which would withdraw the certificate).
+#[test]
+fn the_racetrack_at_its_90th_percentiles_is_capped_by_its_law() {
+    let out = tempfile::tempdir().unwrap();
+    let src = std::fs::read_to_string(common::root().join("examples/dubins-deploy.rasp")).unwrap();
+    let line = "input omega in [-5/2, 5/2], a in [-3, 3]";
+    assert!(src.contains(line));
+    let model = out.path().join("dubins_p90.rasp");
+    let p90 = "input omega in [-23/25, 23/25], a in [-79/100, 79/100]";
+    std::fs::write(&model, src.replace(line, p90)).unwrap();
+    let dir = out.path().join("p90");
+    let o = rasp(&[
+        "synth",
+        model.to_str().unwrap(),
+        "--no-simulate",
+        "-o",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    let d = &report["deployment"];
+    let cov = &d["coverage_of_c_psi"];
+    let p90: Vec<f64> = cov["abs_u_p90"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert!(
+        (p90[0] - 0.92).abs() < 0.01 && (p90[1] - 0.79).abs() < 0.015,
+        "{cov}"
+    );
+    let (share, ceiling) = (
+        cov["share"].as_f64().unwrap(),
+        cov["ceiling"]["share"].as_f64().unwrap(),
+    );
+    assert!(share <= ceiling && ceiling < 0.01, "{cov}");
+    let (level, refuted) = (
+        d["level_f64"].as_f64().unwrap(),
+        cov["ceiling"]["refuted_level"].as_f64().unwrap(),
+    );
+    assert!(
+        refuted < level && refuted > 0.98 * level,
+        "{refuted} {level}"
+    );
+}
+
 #[test]
 fn limits_no_level_meets_end_with_exit_3_and_the_miss() {
     let out = tempfile::tempdir().unwrap();
