@@ -9,20 +9,43 @@ mod common;
 
 use common::{rasp, text};
 
+/// A `rasp synth` run into a fresh directory, which lives as long as it.
+struct Synth {
+    out: std::process::Output,
+    dir: std::path::PathBuf,
+    _tmp: tempfile::TempDir,
+}
+
+impl Synth {
+    /// Runs `rasp synth ARGS -o DIR`, `DIR` named `name` in a fresh
+    /// temporary directory.
+    fn run(name: &str, args: &[&str]) -> Synth {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join(name);
+        let mut all = vec!["synth"];
+        all.extend_from_slice(args);
+        all.extend(["-o", dir.to_str().unwrap()]);
+        Synth {
+            out: rasp(&all),
+            dir,
+            _tmp: tmp,
+        }
+    }
+
+    /// The run's `report.json`.
+    fn report(&self) -> serde_json::Value {
+        let text = std::fs::read_to_string(self.dir.join("report.json")).unwrap();
+        serde_json::from_str(&text).unwrap()
+    }
+}
+
 #[test]
 fn declared_limits_give_a_proven_level_in_the_report_and_the_code() {
-    let out = tempfile::tempdir().unwrap();
-    let dir = out.path().join("di");
-    let o = rasp(&[
-        "synth",
-        "tests/systems/double_integrator_limits.rasp",
-        "-o",
-        dir.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    assert!(text(&o).contains("deployment: level c = "), "{}", text(&o));
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    let run = Synth::run("di", &["tests/systems/double_integrator_limits.rasp"]);
+    let (o, dir) = (&run.out, &run.dir);
+    assert_eq!(o.status.code(), Some(0), "{}", text(o));
+    assert!(text(o).contains("deployment: level c = "), "{}", text(o));
+    let report = run.report();
     assert_eq!(report["certified"], true);
     let d = &report["deployment"];
     assert_eq!(d["limits_met"], true);
@@ -77,23 +100,20 @@ fn declared_limits_give_a_proven_level_in_the_report_and_the_code() {
 /// certificate stands and the report says why, with the boxes it was given.
 #[test]
 fn fewer_boxes_per_decision_prove_no_level_of_the_guided_racetrack() {
-    let out = tempfile::tempdir().unwrap();
-    let dir = out.path().join("few");
-    let o = rasp(&[
-        "synth",
-        "examples/dubins-guided.rasp",
-        "--deploy",
-        "--no-simulate",
-        "--decision-boxes",
-        "1000",
-        "-o",
-        dir.to_str().unwrap(),
-    ]);
-    let t = text(&o);
-    assert_eq!(o.status.code(), Some(0), "{t}");
+    let run = Synth::run(
+        "few",
+        &[
+            "examples/dubins-guided.rasp",
+            "--deploy",
+            "--no-simulate",
+            "--decision-boxes",
+            "1000",
+        ],
+    );
+    let t = text(&run.out);
+    assert_eq!(run.out.status.code(), Some(0), "{t}");
     assert!(t.contains("deployment: no level proven"), "{t}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    let report = run.report();
     let d = &report["deployment"];
     assert_eq!(d["decision_boxes"], 1000, "{d}");
     assert!(d["error"].as_str().unwrap().contains("singular set"), "{d}");
@@ -114,17 +134,9 @@ fn the_racetrack_at_its_90th_percentiles_is_capped_by_its_law() {
     let model = out.path().join("dubins_p90.rasp");
     let p90 = "input omega in [-23/25, 23/25], a in [-79/100, 79/100]";
     std::fs::write(&model, src.replace(line, p90)).unwrap();
-    let dir = out.path().join("p90");
-    let o = rasp(&[
-        "synth",
-        model.to_str().unwrap(),
-        "--no-simulate",
-        "-o",
-        dir.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    let run = Synth::run("p90", &[model.to_str().unwrap(), "--no-simulate"]);
+    assert_eq!(run.out.status.code(), Some(0), "{}", text(&run.out));
+    let report = run.report();
     let d = &report["deployment"];
     let cov = &d["coverage_of_c_psi"];
     let p90: Vec<f64> = cov["abs_u_p90"]
@@ -154,22 +166,15 @@ fn the_racetrack_at_its_90th_percentiles_is_capped_by_its_law() {
 
 #[test]
 fn limits_no_level_meets_end_with_exit_3_and_the_miss() {
-    let out = tempfile::tempdir().unwrap();
-    let dir = out.path().join("tight");
-    let o = rasp(&[
-        "synth",
-        "tests/systems/double_integrator_tight.rasp",
-        "-o",
-        dir.to_str().unwrap(),
-    ]);
-    let t = text(&o);
-    assert_eq!(o.status.code(), Some(3), "{t}");
+    let run = Synth::run("tight", &["tests/systems/double_integrator_tight.rasp"]);
+    let t = text(&run.out);
+    assert_eq!(run.out.status.code(), Some(3), "{t}");
     assert!(
         t.contains("the input limits hold on no level of Psi"),
         "{t}"
     );
     assert!(t.contains("by a factor of"), "{t}");
-    assert!(!dir.exists(), "a failed run writes nothing");
+    assert!(!run.dir.exists(), "a failed run writes nothing");
 }
 
 /// `simulate --deploy` on a model without limits starts every trajectory in
@@ -213,22 +218,18 @@ fn simulate_deploy_starts_in_the_level_set_without_limits() {
 /// that each bound is at most 1.5 times the largest value found (the
 /// ratios are printed: 1.02 to 1.40 on 2026-12-22).
 fn a_million_states_stay_within_the_proven_bounds(name: &str) {
-    let out = tempfile::tempdir().unwrap();
-    let dir = out.path().join(name);
-    let o = rasp(&[
-        "synth",
-        &format!("examples/{name}.rasp"),
+    let file = format!("examples/{name}.rasp");
+    let args = [
+        &file,
         "--deploy",
         "--no-simulate",
         "--deploy-samples",
         "1000000",
-        "-o",
-        dir.to_str().unwrap(),
-    ]);
+    ];
+    let run = Synth::run(name, &args);
     // A sampled input above its bound would have withdrawn the certificate.
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    assert_eq!(run.out.status.code(), Some(0), "{}", text(&run.out));
+    let report = run.report();
     let d = &report["deployment"];
     assert_eq!(d["sampled_states"], 1_000_000, "{d}");
     for b in d["input_bounds"].as_array().unwrap() {
