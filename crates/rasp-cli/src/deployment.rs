@@ -150,11 +150,15 @@ pub fn analyse(
             sampled: sampled[i].max(level.bounds.abs_sampled(i)),
         })
         .collect();
-    let coverage = cfg.map(|cfg| coverage(closed, cfg, &level, &lim_f, &states));
-    let refuted_above = coverage
-        .as_ref()
-        .and_then(|v| v["ceiling"]["refuted_level"].as_f64())
-        .filter(|&p| p >= level.level.to_f64().unwrap_or(f64::INFINITY) * (1.0 + 1e-9));
+    let (coverage, refuted) = match cfg {
+        Some(cfg) => {
+            let (v, refuted) = coverage(closed, cfg, &level, &lim_f, &states);
+            (Some(v), refuted)
+        }
+        None => (None, None),
+    };
+    let refuted_above =
+        refuted.filter(|&p| p >= level.level.to_f64().unwrap_or(f64::INFINITY) * (1.0 + 1e-9));
     run.report["deployment"] = report(&problem, &level, &inputs, coverage, states.len(), seconds);
     run.report["deployment"]["decision_boxes"] = json!(boxes);
     // The proof is rigorous without samples, but "certified" also means the
@@ -282,14 +286,15 @@ fn sampled_max(closed: &Loop, states: &[Vec<f64>], nu: usize) -> Vec<f64> {
 /// set: found by local searches from these states and from the states
 /// `on_level` of `S_c` ([`refute::highest`]), or the level search's
 /// witness. No level of this law keeps more, so the ceiling shows whether
-/// the level is set by the law or by the proof.
+/// the level is set by the law or by the proof. Also the `Psi` of that
+/// refuting state, when one was found.
 fn coverage(
     closed: &Loop,
     cfg: &SimConfig,
     level: &Level,
     limits: &[Option<(f64, f64)>],
     on_level: &[Vec<f64>],
-) -> Value {
+) -> (Value, Option<f64>) {
     let nu = limits.len();
     let (mut draws, mut u) = (0u64, vec![0.0; nu]);
     let mut sampled: Vec<Point> = Vec::new();
@@ -345,7 +350,8 @@ fn coverage(
         (n > 0).then(|| sampled.iter().filter(|w| keep(w.psi)).count() as f64 / n as f64)
     };
     let c = level.level.to_f64().unwrap_or(f64::NAN);
-    json!({
+    let refuted = floor.as_ref().map(|(w, _)| w.psi);
+    let report = json!({
         "share": share(&|p| p >= c),
         "c_psi_states": n,
         "box_draws": draws,
@@ -364,7 +370,8 @@ fn coverage(
                 "search_seconds": search_seconds,
             }),
         },
-    })
+    });
+    (report, refuted)
 }
 
 /// The `q`-quantile of `v` (nearest rank); `None` when it is empty.

@@ -98,7 +98,7 @@ pub fn highest(
                 break;
             }
             climb(&mut x, scale, |x: &[f64]| {
-                let r = ratio(closed, x, limits, &mut u.clone());
+                let r = ratio(closed, x, limits, &mut u);
                 let excess = (1.0 - r).max(0.0);
                 admissible(closed, x).then(|| closed.certificate(x) - k * psi_scale * excess)
             });
@@ -107,7 +107,7 @@ pub fn highest(
             continue;
         }
         climb(&mut x, scale, |x: &[f64]| {
-            let broken = admissible(closed, x) && ratio(closed, x, limits, &mut u.clone()) > 1.0;
+            let broken = admissible(closed, x) && ratio(closed, x, limits, &mut u) > 1.0;
             broken.then(|| closed.certificate(x))
         });
         let psi = closed.certificate(&x);
