@@ -93,17 +93,17 @@ fn declared_limits_give_a_proven_level_in_the_report_and_the_code() {
     assert!(c.contains("return 3"), "{c}");
 }
 
-/// The boxes per decision set how low the level search can prove: the
-/// guided racetrack's default 30,000 certify 282/5 (its million-state test
-/// below), but 1,000 leave every level near the top of `Psi` open, so no
-/// level is proven clear of the singular set `v = 0`. Without limits the
-/// certificate stands and the report says why, with the boxes it was given.
+/// A model no level of which is proven clear of the singular set (the
+/// searched arm: every level set of its `Psi` meets `sin q2 = 0`), run
+/// with the fewest boxes per decision allowed: the certificate stands,
+/// the terminal says no level is proven, and the report says why, with
+/// the boxes each decision was given.
 #[test]
-fn fewer_boxes_per_decision_prove_no_level_of_the_guided_racetrack() {
+fn a_model_with_no_clear_level_says_why_with_the_boxes_it_was_given() {
     let run = Synth::run(
         "few",
         &[
-            "examples/dubins-guided.rasp",
+            "examples/arm2-searched.rasp",
             "--deploy",
             "--no-simulate",
             "--decision-boxes",

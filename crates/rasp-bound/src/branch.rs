@@ -4,7 +4,7 @@
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
-use std::ops::{Add, Mul, Sub};
+use std::ops::{Add, Mul, Neg, Sub};
 
 use rayon::prelude::*;
 
@@ -83,7 +83,8 @@ pub enum Verdict {
     /// A state of the level set where a limit fails (or `A` is singular),
     /// with the largest ratio `|u_i| / limit` found.
     Fails {
-        /// The state.
+        /// The state (over a velocity, limits that are not symmetric may
+        /// break at its mirror instead: `crate::polar`).
         state: Vec<f64>,
         /// `max_i |u_i| / |limit_i|` at that state (infinite when singular).
         ratio: f64,
@@ -126,7 +127,7 @@ impl Ord for Evaluated {
 #[derive(Default)]
 pub(crate) struct Work {
     pub(crate) contraction: Contraction,
-    regs: Vec<Interval>,
+    pub(crate) regs: Vec<Interval>,
     centred: CentredWork,
     pub(crate) out: Vec<Interval>,
     fregs: Vec<f64>,
@@ -402,11 +403,16 @@ impl Problem {
         };
         let mut closed = vec![f64::NEG_INFINITY; nobj];
         let (mut start, mut boxes, mut settled) = (Vec::new(), 0, true);
-        // Boxes spent within the shares; a search's extension is its own.
-        let mut within = 0;
-        let extra = opt.extended.saturating_sub(opt.budget) / groups.len();
+        // Boxes spent within the shares, and past them: what a search leaves
+        // of either goes to the searches after it (the deployable racetrack
+        // at 277/500: its clearance settles early, and its turn rate comes
+        // within 1.4 times its largest value seen in 707,000 boxes in all,
+        // where an equal share of the extension stopped it at 1.58).
+        let (mut within, mut past) = (0, 0);
+        let extension = opt.extended.saturating_sub(opt.budget);
         for (g, group) in groups.iter().enumerate() {
             let share = (opt.budget - within.min(opt.budget)) / (groups.len() - g);
+            let extra = (extension - past.min(extension)) / (groups.len() - g);
             let o = SearchOptions {
                 budget: share,
                 extended: share + extra,
@@ -422,14 +428,15 @@ impl Problem {
             start = found.leaves;
             boxes += found.boxes;
             within += found.boxes.min(share);
+            past += found.boxes.saturating_sub(share);
             settled &= found.settled;
         }
         let leaves = start.into_iter().map(|e| e.b).collect();
         let input_range = (0..m)
-            .map(|i| Interval::new(-closed[2 * i + 1], closed[2 * i]))
+            .map(|i| self.both_branches(i, Interval::new(-closed[2 * i + 1], closed[2 * i])))
             .collect();
         let input_sampled = (0..m)
-            .map(|i| seen_range(best[2 * i], best[2 * i + 1]))
+            .map(|i| self.both_branches(i, seen_range(best[2 * i], best[2 * i + 1])))
             .collect();
         Bounds {
             input_range,
@@ -440,6 +447,51 @@ impl Problem {
             settled,
             leaves,
         }
+    }
+
+    /// The widths the searches measure sides against: the region's, so
+    /// that each side is split alike; over a velocity, where the errors'
+    /// sides start some twenty times narrower than the outputs' and the
+    /// law moves little across them, plain widths (the deployable
+    /// racetrack at c = 7.93: proven in 4.6 s, against a budget of 200,000
+    /// boxes spent in 8.9 s splitting by relative width).
+    pub(crate) fn split_widths(&self, r: &Region) -> Vec<f64> {
+        if self.polar.is_some() {
+            vec![1.0; r.z.len()]
+        } else {
+            r.z.iter().map(|i| i.width()).collect()
+        }
+    }
+
+    /// The range of input `i` over both branches of a velocity, from its
+    /// range on the searched one (`crate::polar`): negated on the mirror
+    /// where `A`'s column is.
+    fn both_branches(&self, i: usize, range: Interval) -> Interval {
+        match &self.polar {
+            Some(p) if p.flips[i] => range.hull(range.neg()),
+            _ => range,
+        }
+    }
+
+    /// What limits must hold on the searched branch of a velocity for
+    /// `limits` to hold on both: an input that changes sign on the mirror
+    /// keeps within the limit and its reflection (an interval that nothing
+    /// lies in when they do not meet).
+    fn on_both_branches(&self, limits: &[Option<Interval>]) -> Vec<Option<Interval>> {
+        limits
+            .iter()
+            .enumerate()
+            .map(|(i, l)| match (&self.polar, l) {
+                (Some(p), Some(l)) if p.flips[i] => {
+                    let core = l.meet(l.neg()).unwrap_or(Interval {
+                        lo: f64::INFINITY,
+                        hi: f64::NEG_INFINITY,
+                    });
+                    Some(core)
+                }
+                _ => *l,
+            })
+            .collect()
     }
 
     /// One best-first search for the objectives `group` (of `u_i`, `-u_i`
@@ -459,7 +511,7 @@ impl Problem {
         let nobj = 2 * m + 1;
         let mut closed = vec![f64::NEG_INFINITY; nobj];
         let mut leaves = Vec::new();
-        let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
+        let widths = self.split_widths(r);
         let min_side = if self.errors_coords {
             SMEAR_MIN_SIDE_ERRORS
         } else {
@@ -589,6 +641,12 @@ impl Problem {
             return Step::Done;
         }
         let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
+        if let Some(p) = &self.polar
+            && f.det.contains_zero()
+            && let Some(v) = self.stopped(&mid, p, r, w)
+        {
+            return Step::Fails(v);
+        }
         let mut sign = None;
         if let Some((u, _)) = self.at_point(&mid, r, w) {
             let ratio = match u {
@@ -623,6 +681,33 @@ impl Problem {
         let [lo, hi] = halves(b, k);
         // A midpoint outside S_c hands down the nearest ancestor's.
         Step::Split(lo, hi, sign.or(parent))
+    }
+
+    /// Over a velocity, the state at `z`'s outputs and lower levels with
+    /// the velocity `w = 0` (its errors moved by `-w`), when it lies in
+    /// `S_c \ Xr`: a failure, `A` singular there. On the branch `s >= 0`
+    /// `det A` keeps one sign, so the sign test above never sees the
+    /// singular set; this finds it directly (doubles: evidence, not proof).
+    fn stopped(
+        &self,
+        z: &[f64],
+        p: &crate::polar::Polar,
+        r: &Region,
+        w: &mut Work,
+    ) -> Option<Verdict> {
+        self.tape.eval_f64(z, &mut w.fregs, &mut w.fout);
+        let mut at = z.to_vec();
+        for j in [p.cos_row, p.sin_row] {
+            at[self.z_of[j]] -= w.fout[j];
+        }
+        if !self.inside_at(&at, r, w) {
+            return None;
+        }
+        Some(Verdict::Fails {
+            state: w.fout[self.x_at()..self.x_at() + self.nx].to_vec(),
+            ratio: f64::INFINITY,
+            psi: w.fout[self.psi_at()],
+        })
     }
 
     /// Whether the segment from `a` to `b` (search coordinates) lies in
@@ -669,7 +754,8 @@ impl Problem {
         budget: usize,
         from: Option<&Open>,
     ) -> (Verdict, Option<Open>) {
-        let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
+        let limits = &self.on_both_branches(limits);
+        let widths = self.split_widths(r);
         let corners = corners_of(limits);
         let mut stack: Vec<(Vec<Interval>, Option<Witness>)> = match from {
             None => vec![(r.z.clone(), None)],

@@ -77,6 +77,10 @@ fn pu(a: f64, b: f64) -> f64 {
     if a == 0.0 || b == 0.0 { 0.0 } else { up(a * b) }
 }
 
+/// Absolute slack on the angles of [`Interval::atan2`] (far above the
+/// few ulps of `2 pi` that libm and the shift can be off by).
+const ANGLE_SLACK: f64 = 64.0 * f64::EPSILON;
+
 /// Absolute slack on the values of libm's sine and cosine (four ulps of 1).
 const TRIG_SLACK: f64 = 4.0 * f64::EPSILON;
 
@@ -204,6 +208,33 @@ impl Interval {
             return Interval::ENTIRE;
         }
         Interval::new(down(self.lo.sqrt()).max(0.0), up(self.hi.sqrt()))
+    }
+
+    /// An angle of every point `(x, y)` of the box `x × self` as one
+    /// interval, in `[-pi, pi]` where the box lies off the negative `x`
+    /// axis, else shifted by `2 pi` into `[0, 2 pi]` (a value modulo `2 pi`,
+    /// for periodic functions of it); `[-pi, pi]` when the box holds the
+    /// origin. A convex set off the origin sees its angles at its corners.
+    pub fn atan2(self, x: Interval) -> Interval {
+        let y = self;
+        let pi = Interval::pi().hi;
+        if !(y.is_bounded() && x.is_bounded()) || (x.contains_zero() && y.contains_zero()) {
+            return Interval::new(-pi, pi);
+        }
+        // Across the cut at angle pi: angles from [0, 2 pi) instead.
+        let wrap = x.hi < 0.0 && y.contains_zero();
+        let corners = [(y.lo, x.lo), (y.lo, x.hi), (y.hi, x.lo), (y.hi, x.hi)];
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (b, a) in corners {
+            let mut t = b.atan2(a);
+            if wrap && t < 0.0 {
+                t += 2.0 * std::f64::consts::PI;
+            }
+            lo = lo.min(t);
+            hi = hi.max(t);
+        }
+        // libm's atan2 is within a few ulps; the shift adds one rounding.
+        Interval::new(lo - ANGLE_SLACK, hi + ANGLE_SLACK)
     }
 
     /// `exp(self)`.
@@ -384,6 +415,44 @@ mod tests {
             prop_assert!(holds(x.sin(), px.sin()));
             prop_assert!(holds(x.cos(), px.cos()));
         }
+
+        /// The angle of every point of a box, modulo `2 pi`, and so the
+        /// direction: `cos` and `sin` of the angle interval hold it, also
+        /// for boxes across the negative `x` axis or holding the origin.
+        #[test]
+        fn angles_hold_every_point_of_the_box(a in -3f64..3.0, b in -3f64..3.0,
+                                              c in -3f64..3.0, d in -3f64..3.0,
+                                              s in 0.0f64..1.0, t in 0.0f64..1.0) {
+            let (x, y) = (iv(a, b), iv(c, d));
+            let (px, py) = (x.lo + s * (x.hi - x.lo), y.lo + t * (y.hi - y.lo));
+            let th = y.atan2(x);
+            let p = py.atan2(px);
+            let two_pi = 2.0 * std::f64::consts::PI;
+            prop_assert!(holds(th, p) || holds(th, p + two_pi), "{th:?} {p}");
+            // The direction itself, within the rounding of px / r.
+            let r = px.hypot(py);
+            let near = |i: Interval, v: f64| i.lo - 1e-12 <= v && v <= i.hi + 1e-12;
+            if r > 1e-9 {
+                prop_assert!(near(th.cos(), px / r), "{th:?} {px} {py}");
+                prop_assert!(near(th.sin(), py / r), "{th:?} {px} {py}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_angles_of_a_box_off_the_origin_are_tight_and_wrap_across_pi() {
+        let right = iv(1.0, 2.0).atan2(iv(1.0, 2.0));
+        let (lo, hi) = (0.5f64.atan(), 2.0f64.atan());
+        assert!(right.lo <= lo && lo - right.lo < 1e-13, "{right:?}");
+        assert!(right.hi >= hi && right.hi - hi < 1e-13, "{right:?}");
+        // Across the cut at pi: near pi, not the whole circle.
+        let left = iv(-0.1, 0.1).atan2(iv(-2.0, -1.0));
+        let pi = std::f64::consts::PI;
+        assert!(left.lo > pi - 0.11 && left.hi < pi + 0.11, "{left:?}");
+        assert!(left.width() < 0.21);
+        // Holding the origin: every angle.
+        let all = iv(-1.0, 1.0).atan2(iv(-1.0, 1.0));
+        assert!(all.lo <= -pi && all.hi >= pi);
     }
 
     #[test]

@@ -15,6 +15,7 @@ mod error;
 pub mod interval;
 mod level;
 mod penalty;
+mod polar;
 mod problem;
 mod region;
 mod sample;

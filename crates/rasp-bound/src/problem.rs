@@ -96,6 +96,11 @@ pub struct Problem {
     pub(crate) lambda: Q,
     /// Whether the search coordinates are the outputs and the errors.
     pub(crate) errors_coords: bool,
+    /// Over the outputs and the errors: the search coordinate of each chain
+    /// coordinate.
+    pub(crate) z_of: Vec<usize>,
+    /// The heading and speed searched as a velocity, and the mirror branch.
+    pub(crate) polar: Option<crate::polar::Polar>,
     /// Over the outputs: psi, phi, then the domain facts.
     pub(crate) sets: Tape,
 }
@@ -222,17 +227,33 @@ impl Problem {
         // Where every state is a chain coordinate, the search runs over the
         // outputs and the errors e^i_l instead of the states: the level set
         // is round there, and the map (x = e + k(lower levels)) has a unit
-        // triangular Jacobian, so uniform samples stay uniform.
-        let errors_coords = kinds.iter().all(|k| matches!(k, StateKind::Chain(_)));
+        // triangular Jacobian, so uniform samples stay uniform. So it does
+        // where the others are one heading and one speed (crate::polar).
+        let polar = if kinds.iter().all(|k| matches!(k, StateKind::Chain(_))) {
+            None
+        } else {
+            crate::polar::detect(d.cas, sys, &eta, &kinds)
+        };
+        let errors_coords =
+            polar.is_some() || kinds.iter().all(|k| matches!(k, StateKind::Chain(_)));
+        // The search coordinate of each chain coordinate (errors only).
+        let z_of: Vec<usize> = (0..neta)
+            .map(|j| match &polar {
+                Some(p) if j == p.cos_row => p.angle,
+                Some(p) if j == p.sin_row => p.speed,
+                _ => chain_state(&kinds, j).unwrap_or(j),
+            })
+            .collect();
         let (psi_p, phi_p, dom_p, lambda_p) = (d.psi, d.phi, d.domain, d.lambda);
         let nd = sys.p.len();
         let build = |cas: &mut Cas, centre_eta: &[Q], centre_y: &[Q]| -> Tape {
             let mut tape = Tape::new(nx);
+            // The errors themselves, where they are search coordinates.
+            let mut errs: Vec<Option<Slot>> = vec![None; neta];
             let (eta_s, x_s): (Vec<Slot>, Vec<Slot>) = if errors_coords {
-                let state_of = |j: usize| chain_state(&kinds, j).unwrap();
                 let mut es: Vec<Option<Slot>> = vec![None; neta];
                 for &j in &output_vars {
-                    es[j] = Some(tape.input(state_of(j)));
+                    es[j] = Some(tape.input(z_of[j]));
                 }
                 // Levels not built yet; the virtual controls never read them.
                 let unknown = tape.entire();
@@ -240,19 +261,34 @@ impl Problem {
                     let j = output_vars[*i] + l;
                     let lower: Vec<Slot> = es.iter().map(|e| e.unwrap_or(unknown)).collect();
                     let kv = tape.poly_about(k, &lower, centre_eta);
-                    let e = tape.input(state_of(j));
+                    let e = tape.input(z_of[j]);
+                    if polar.is_some() {
+                        errs[j] = Some(e);
+                    }
                     es[j] = Some(tape.add(e, kv));
                 }
                 let es: Vec<Slot> = es
                     .into_iter()
                     .map(|e| e.expect("every level is built"))
                     .collect();
-                let xs: Vec<Slot> = kinds
+                let mut xs: Vec<Option<Slot>> = kinds
                     .iter()
                     .map(|k| match k {
-                        StateKind::Chain(j) => es[*j],
-                        _ => unreachable!(),
+                        StateKind::Chain(j) => Some(es[*j]),
+                        _ => None,
                     })
+                    .collect();
+                if let Some(p) = &polar {
+                    // The branch s >= 0: s = |w|, theta its angle.
+                    let (wc, ws) = (es[p.cos_row], es[p.sin_row]);
+                    let (c2, s2) = (tape.pow(wc, 2), tape.pow(ws, 2));
+                    let r2 = tape.add(c2, s2);
+                    xs[p.speed] = Some(tape.sqrt(r2));
+                    xs[p.angle] = Some(tape.angle(ws, wc));
+                }
+                let xs: Vec<Slot> = xs
+                    .into_iter()
+                    .map(|x| x.expect("every state is built"))
                     .collect();
                 tape.set_state_slots(xs.clone());
                 (es, xs)
@@ -281,7 +317,13 @@ impl Problem {
                     .collect();
             let mut cert = tape.poly_about(&psi_eta, &eta_s, centre_eta);
             for &(i, l, _, ref mu) in &virtuals {
-                let e = tape.poly_about(&b.errors[i][l - 1], &eta_s, centre_eta);
+                // An error that is a search coordinate is read as it is: from
+                // eta it is `(e + k) - k`, whose enclosure over a box does
+                // not cancel, and `e^2 / (2 mu)` magnifies that.
+                let e = match errs[output_vars[i] + l] {
+                    Some(e) => e,
+                    None => tape.poly_about(&b.errors[i][l - 1], &eta_s, centre_eta),
+                };
                 let e2 = tape.pow(e, 2);
                 let w = tape.constant(&(Q::from_integer(2.into()) * mu));
                 let t = tape.div(e2, w);
@@ -357,8 +399,16 @@ impl Problem {
             domain: d.domain.to_vec(),
             lambda: d.lambda.clone(),
             errors_coords,
+            z_of,
+            polar,
             sets: sets_tape(d.psi, d.phi, d.domain, b.chains.len()),
         })
+    }
+
+    /// Whether the searches run over the outputs and the errors of a
+    /// velocity, with a heading and a speed (`crate::polar`).
+    pub fn over_velocity(&self) -> bool {
+        self.polar.is_some()
     }
 
     /// Instructions of the law's tape (a measure of the work per box).

@@ -13,7 +13,7 @@ use std::ops::{Add, Div, Mul, Neg, Sub};
 
 use crate::error::BoundError;
 use crate::interval::Interval;
-use crate::problem::{Problem, StateKind, chain_state};
+use crate::problem::{Problem, StateKind};
 use crate::solve::solve;
 use crate::tape::{CentredWork, poly_interval};
 
@@ -193,13 +193,11 @@ impl Problem {
             let r = Interval::point(r.hi.max(0.0)).sqrt().hi;
             z[self.output_vars[*i] + l] = Interval::new(-r, r);
         }
-        self.kinds
-            .iter()
-            .map(|k| match k {
-                StateKind::Chain(j) => z[*j],
-                _ => Interval::ENTIRE,
-            })
-            .collect()
+        let mut out = vec![Interval::ENTIRE; self.nx];
+        for (j, &k) in self.z_of.iter().enumerate() {
+            out[k] = z[j];
+        }
+        out
     }
 
     /// Ranges of the states over the level set.
@@ -215,6 +213,13 @@ impl Problem {
             })
             .collect();
         if self.solved.is_empty() {
+            return Ok(x);
+        }
+        if let Some(p) = &self.polar {
+            // s = +-|w| on the two branches.
+            let (c, s) = (eta[p.cos_row], eta[p.sin_row]);
+            let r = c.sqr().add(s.sqr()).sqrt().hi;
+            x[p.speed] = Interval::new(-r, r);
             return Ok(x);
         }
         let ranges = self.solve_states(&x, eta, level)?;
@@ -394,9 +399,7 @@ impl Problem {
     /// 127 / 129 / 246 without it; mixed13 settles in 37,000). False when
     /// the box provably misses `S_c`.
     fn contract_errors(&self, b: &mut [Interval], r: &Region) -> bool {
-        let z_of = |j: usize| {
-            chain_state(&self.kinds, j).expect("every chain coordinate is a search coordinate")
-        };
+        let z_of = |j: usize| self.z_of[j];
         let y: Vec<Interval> = (0..self.output_vars.len())
             .map(|i| b[z_of(self.output_vars[i])])
             .collect();

@@ -76,11 +76,18 @@ struct Cover<'a> {
 impl<'a> Cover<'a> {
     fn new(boxes: impl Iterator<Item = &'a [Interval]>) -> Cover<'a> {
         let boxes: Vec<&[Interval]> = boxes.collect();
+        let ones = vec![1.0; boxes.len()];
+        Cover::weighted(boxes, &ones)
+    }
+
+    /// The boxes drawn from in proportion to their volume times `weight`.
+    fn weighted(boxes: Vec<&'a [Interval]>, weight: &[f64]) -> Cover<'a> {
         let mut acc = 0.0;
         let cum = boxes
             .iter()
-            .map(|b| {
-                acc += volume(b);
+            .zip(weight)
+            .map(|(b, w)| {
+                acc += volume(b) * w;
                 acc
             })
             .collect();
@@ -98,19 +105,29 @@ impl<'a> Cover<'a> {
 
     /// A point drawn uniformly from the union of the boxes.
     fn draw(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
+        self.draw_in(rng).1
+    }
+
+    /// A box drawn by its share of the total and a point drawn uniformly
+    /// from it.
+    fn draw_in(&self, rng: &mut ChaCha8Rng) -> (usize, Vec<f64>) {
         let t = rng.r#gen::<f64>() * self.total();
         let k = self.cum.partition_point(|&c| c < t).min(self.cum.len() - 1);
-        self.boxes[k]
+        let x = self.boxes[k]
             .iter()
             .map(|i| i.lo + rng.r#gen::<f64>() * i.width())
-            .collect()
+            .collect();
+        (k, x)
     }
 }
 
 impl Problem {
     /// `n` states drawn uniformly from `S_c \ Xr` (rejection within the
     /// boxes the search kept, refined where few draws land inside; their
-    /// coordinates map to the states with Jacobian one), seeded.
+    /// coordinates map to the states with Jacobian one), seeded. Over a
+    /// velocity (`crate::polar`) a draw is kept with probability inverse to
+    /// its speed, the Jacobian of the velocity in the heading and the
+    /// speed, and lies on either branch with probability one half.
     pub fn sample(&self, r: &Region, bounds: &Bounds, n: usize, seed: u64) -> Vec<Vec<f64>> {
         let leaves = Cover::new(bounds.leaves.iter().map(|b| b.as_slice()));
         match self.refined_cover(r, &bounds.leaves, &leaves, n, seed) {
@@ -138,6 +155,25 @@ impl Problem {
         if cover.is_empty() {
             return Vec::new();
         }
+        // Over a velocity the states' density is the search coordinates'
+        // over |s|: a box is drawn by its volume over a floor of |s| on it,
+        // and a point kept with probability floor / |s|.
+        let floors: Option<Vec<f64>> = self.polar.as_ref().map(|p| {
+            cover
+                .boxes
+                .par_iter()
+                .map_init(Work::default, |w, b| self.speed_floor(b, p, w))
+                .collect()
+        });
+        let reweighted;
+        let cover = match &floors {
+            Some(f) => {
+                let inverse: Vec<f64> = f.iter().map(|s| 1.0 / s).collect();
+                reweighted = Cover::weighted(cover.boxes.clone(), &inverse);
+                &reweighted
+            }
+            None => cover,
+        };
         // Independent streams of one seed, each drawing its share, so the
         // states do not depend on the number of threads.
         let per = n.div_ceil(SAMPLE_STREAMS);
@@ -150,9 +186,20 @@ impl Problem {
                 let mut tries = 0usize;
                 while out.len() < per && tries < 200 * per.max(1) {
                     tries += 1;
-                    let x = cover.draw(&mut rng);
+                    let (k, x) = cover.draw_in(&mut rng);
                     if self.at_point(&x, r, w).is_some() {
-                        out.push(w.fout[self.x_at()..self.x_at() + self.nx].to_vec());
+                        let mut state = w.fout[self.x_at()..self.x_at() + self.nx].to_vec();
+                        if let (Some(p), Some(f)) = (&self.polar, &floors)
+                            && rng.r#gen::<f64>() * state[p.speed].abs() > f[k]
+                        {
+                            continue;
+                        }
+                        if let Some(p) = &self.polar
+                            && rng.r#gen::<bool>()
+                        {
+                            p.mirror(&mut state);
+                        }
+                        out.push(state);
                     }
                 }
                 out
@@ -161,6 +208,15 @@ impl Problem {
         let mut out: Vec<Vec<f64>> = streams.into_iter().flatten().collect();
         out.truncate(n);
         out
+    }
+
+    /// A lower bound of the speed `|s| = |w|` over a box of the search
+    /// coordinates, at least a millionth of its upper bound (a box whose
+    /// speed reaches zero is drawn as if it stayed that far off it).
+    fn speed_floor(&self, b: &[Interval], p: &crate::polar::Polar, w: &mut Work) -> f64 {
+        self.tape.eval(b, &mut w.regs, &mut w.out);
+        let s = w.out[self.x_at() + p.speed];
+        s.lo.max(1e-6 * s.hi).max(f64::MIN_POSITIVE)
     }
 
     /// The leaves (drawn from by `leaves_cover`), with the largest of those
@@ -185,7 +241,7 @@ impl Problem {
         if rate >= REFINE_BELOW {
             return None;
         }
-        let widths: Vec<f64> = r.z.iter().map(|i| i.width()).collect();
+        let widths = self.split_widths(r);
         let mut inside: Vec<Vec<Interval>> = Vec::new();
         let mut open: BinaryHeap<Piece> = leaves
             .iter()

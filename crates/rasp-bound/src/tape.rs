@@ -26,6 +26,9 @@ enum Op {
     Func(Fun, u32),
     /// Two enclosures of one value: their intersection.
     Meet(u32, u32),
+    /// An angle of the vector `(x, y)`: `atan2(y, x)` in doubles,
+    /// [`Interval::atan2`] over boxes (modulo `2 pi` across its cut).
+    Angle(u32, u32),
 }
 
 /// A register of a [`Tape`].
@@ -67,6 +70,16 @@ impl Tape {
     /// are computed from the inputs rather than being inputs).
     pub fn set_state_slots(&mut self, slots: Vec<Slot>) {
         self.state_slots = slots;
+    }
+
+    /// `sqrt(a)`.
+    pub fn sqrt(&mut self, a: Slot) -> Slot {
+        self.push(Op::Func(Fun::Sqrt, a.0))
+    }
+
+    /// An angle of the vector `(x, y)` (see `Op::Angle`).
+    pub fn angle(&mut self, y: Slot, x: Slot) -> Slot {
+        self.push(Op::Angle(y.0, x.0))
     }
 
     /// A value known only to be real (a placeholder that proves nothing).
@@ -346,6 +359,15 @@ impl Tape {
                         me[j] = a[j].meet(b[j]).unwrap_or(a[j]);
                     }
                 }
+                Op::Angle(y, x) => {
+                    let (y, x) = (arg(y), arg(x));
+                    me[0] = y[0].atan2(x[0]);
+                    // d atan2 = (x dy - y dx) / (x^2 + y^2).
+                    let r2 = x[0].sqr().add(y[0].sqr());
+                    for j in 1..s {
+                        me[j] = x[0].mul(y[j]).sub(y[0].mul(x[j])).div(r2);
+                    }
+                }
                 Op::Func(f, a) => {
                     let a = arg(a);
                     let (v, d) = match f {
@@ -459,6 +481,7 @@ impl Tape {
                 Op::Neg(a) => r(a).neg(),
                 Op::Pow(a, k) => r(a).powi(k),
                 Op::Meet(a, b) => r(a).meet(r(b)).unwrap_or(r(a)),
+                Op::Angle(y, x) => r(y).atan2(r(x)),
                 Op::Func(f, a) => match f {
                     Fun::Sin => r(a).sin(),
                     Fun::Cos => r(a).cos(),
@@ -488,6 +511,7 @@ impl Tape {
                 Op::Pow(a, k) => r(a).powi(k as i32),
                 // The plain expansion: sampling reads values, not bounds.
                 Op::Meet(a, _) => r(a),
+                Op::Angle(y, x) => r(y).atan2(r(x)),
                 Op::Func(f, a) => match f {
                     Fun::Sin => r(a).sin(),
                     Fun::Cos => r(a).cos(),

@@ -187,15 +187,31 @@ fn bounds_with_a_contracted_solved_state_hold_at_sampled_states() {
     use rasp_bound::StateKind;
     assert!(p.kinds().contains(&StateKind::Solved), "{:?}", p.kinds());
     assert!(p.kinds().contains(&StateKind::Angle), "{:?}", p.kinds());
+    assert!(p.over_velocity());
+}
+
+/// The search runs over the velocity only where the law is symmetric
+/// under the mirror `(theta + pi, -v)`: a constant push on the speed,
+/// `der(v) = a + 1/10`, puts `cos(theta) / 10` into the drift of `ydot`,
+/// which the mirror negates, so that unicycle is searched over its states,
+/// and its bounds still hold at sampled states.
+#[test]
+fn an_asymmetric_unicycle_is_searched_over_its_states() {
+    let s = synthesised("tests/systems/unicycle_disc.rasp", |s| {
+        s.replace("der(v) = a", "der(v) = a + 1/10")
+    });
+    let p = check_against_samples(s, 5);
+    assert!(!p.over_velocity());
 }
 
 /// The unicycle with `mu = 1`: at low levels `S_c` holds states that stop
 /// the car (`v = 0`, where `det A = v` vanishes), so no such level has
-/// bounded inputs. A midpoint whose `det A` has the sign opposite to its
-/// ancestor's, joined to it inside `S_c`, ends the decision as a failure
-/// within 3,000 boxes, where the search for a proof would spend its whole
-/// budget: the state reported is that midpoint, with `v != 0` (not an
-/// exactly singular midpoint, which fails on its own).
+/// bounded inputs. The search runs over the velocity (`w = (v cos theta, v
+/// sin theta)`), where a box whose `det A` may vanish has its midpoint's
+/// errors moved to `w = 0`: that state lies in `S_c` here, and ends the
+/// decision as a failure within 3,000 boxes, where the search for a proof
+/// would spend its whole budget. The state reported is that stopped car,
+/// with its `Psi` at or above the level.
 #[test]
 fn a_level_set_across_the_singular_set_fails_fast() {
     let mut s = synthesised("tests/systems/unicycle_disc.rasp", |s| {
@@ -206,9 +222,10 @@ fn a_level_set_across_the_singular_set_fails_fast() {
     for c in [q(1, 10), q(1, 2)] {
         let r = p.region(&c).unwrap();
         match p.decide(&r, &none, 3_000) {
-            rasp_bound::Verdict::Fails { ratio, state, .. } => {
+            rasp_bound::Verdict::Fails { ratio, state, psi } => {
                 assert!(ratio.is_infinite(), "c = {c}: {ratio}");
-                assert!(state[3].abs() > 1e-3, "c = {c}: {state:?}");
+                assert!(state[3].abs() < 1e-9, "c = {c}: {state:?}");
+                assert!(psi >= c.to_f64().unwrap(), "c = {c}: Psi {psi}");
             }
             v => panic!("c = {c}: {v:?}"),
         }
