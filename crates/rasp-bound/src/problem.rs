@@ -229,13 +229,13 @@ impl Problem {
         // is round there, and the map (x = e + k(lower levels)) has a unit
         // triangular Jacobian, so uniform samples stay uniform. So it does
         // where the others are one heading and one speed (crate::polar).
-        let polar = if kinds.iter().all(|k| matches!(k, StateKind::Chain(_))) {
+        let all_chains = kinds.iter().all(|k| matches!(k, StateKind::Chain(_)));
+        let polar = if all_chains {
             None
         } else {
             crate::polar::detect(d.cas, sys, &eta, &kinds)
         };
-        let errors_coords =
-            polar.is_some() || kinds.iter().all(|k| matches!(k, StateKind::Chain(_)));
+        let errors_coords = all_chains || polar.is_some();
         // The search coordinate of each chain coordinate (errors only).
         let z_of: Vec<usize> = (0..neta)
             .map(|j| match &polar {

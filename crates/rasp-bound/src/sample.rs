@@ -189,15 +189,13 @@ impl Problem {
                     let (k, x) = cover.draw_in(&mut rng);
                     if self.at_point(&x, r, w).is_some() {
                         let mut state = w.fout[self.x_at()..self.x_at() + self.nx].to_vec();
-                        if let (Some(p), Some(f)) = (&self.polar, &floors)
-                            && rng.r#gen::<f64>() * state[p.speed].abs() > f[k]
-                        {
-                            continue;
-                        }
-                        if let Some(p) = &self.polar
-                            && rng.r#gen::<bool>()
-                        {
-                            p.mirror(&mut state);
+                        if let (Some(p), Some(f)) = (&self.polar, &floors) {
+                            if rng.r#gen::<f64>() * state[p.speed].abs() > f[k] {
+                                continue;
+                            }
+                            if rng.r#gen::<bool>() {
+                                p.mirror(&mut state);
+                            }
                         }
                         out.push(state);
                     }
