@@ -394,6 +394,8 @@ impl Problem {
         let m = self.nu;
         let nobj = 2 * m + 1;
         let mut best = vec![f64::NEG_INFINITY; nobj];
+        // Where each best value was seen (a box's midpoint).
+        let mut best_at: Vec<Option<Vec<f64>>> = vec![None; nobj];
         let groups: Vec<Vec<usize>> = if self.errors_coords {
             std::iter::once(vec![2 * m])
                 .chain((0..m).map(|i| vec![2 * i, 2 * i + 1]))
@@ -421,7 +423,14 @@ impl Problem {
             // Each search starts from the boxes the one before closed, with
             // their enclosures of every objective (pointmass3: 30.9 / 29.3 /
             // 36.8 against 30.9 / 30.2 / 38.4 from the whole box each time).
-            let found = self.search(r, o, group, std::mem::take(&mut start), &mut best);
+            let found = self.search(
+                r,
+                o,
+                group,
+                std::mem::take(&mut start),
+                &mut best,
+                &mut best_at,
+            );
             for &k in group {
                 closed[k] = found.closed[k];
             }
@@ -430,6 +439,14 @@ impl Problem {
             within += found.boxes.min(share);
             past += found.boxes.saturating_sub(share);
             settled &= found.settled;
+        }
+        // After the searches, which the values seen steer, so that the
+        // ascents change no bound (crate::ascent).
+        let mut w = Work::default();
+        for (k, z) in best_at.into_iter().enumerate() {
+            if let Some(z) = z {
+                self.ascend(k, &z, r, &mut w, &mut best);
+            }
         }
         let leaves = start.into_iter().map(|e| e.b).collect();
         let input_range = (0..m)
@@ -506,6 +523,7 @@ impl Problem {
         group: &[usize],
         start: Vec<Evaluated>,
         best: &mut [f64],
+        best_at: &mut [Option<Vec<f64>>],
     ) -> Search {
         let m = self.nu;
         let nobj = 2 * m + 1;
@@ -540,15 +558,18 @@ impl Problem {
                 seen > 0.0 && e.upper[k] > (1.0 + opt.goal) * seen
             })
         };
-        let merge = |c: Child, best: &mut [f64], heap: &mut BinaryHeap<Evaluated>| {
+        let merge = |c: Child,
+                     best: &mut [f64],
+                     best_at: &mut [Option<Vec<f64>>],
+                     heap: &mut BinaryHeap<Evaluated>| {
             if let Some((u, det)) = c.point {
-                if let Some(u) = u {
-                    for (i, v) in u.iter().enumerate() {
-                        best[2 * i] = best[2 * i].max(*v);
-                        best[2 * i + 1] = best[2 * i + 1].max(-v);
+                let seen = crate::ascent::objectives(u.as_deref(), det, m);
+                for (k, v) in seen.into_iter().enumerate() {
+                    if v > best[k] {
+                        best[k] = v;
+                        best_at[k] = Some(c.b.iter().map(|i| i.mid()).collect());
                     }
                 }
-                best[2 * m] = best[2 * m].max(-det);
             }
             heap.push(Evaluated {
                 key: key_of(&c.upper, best),
@@ -560,7 +581,7 @@ impl Problem {
         if start.is_empty()
             && let Some(c) = self.evaluate(r.z.clone(), r, &mut Work::default(), &[])
         {
-            merge(c, best, &mut heap);
+            merge(c, best, best_at, &mut heap);
         }
         for e in start {
             let key = key_of(&e.upper, best);
@@ -603,7 +624,7 @@ impl Problem {
                 .map_init(Work::default, |w, b| self.evaluate(b, r, w, &corners))
                 .collect();
             for c in children.into_iter().flatten() {
-                merge(c, best, &mut heap);
+                merge(c, best, best_at, &mut heap);
             }
         }
         Search {

@@ -10,6 +10,7 @@
 //! with directed widening; the sampled extremes beside each bound are plain
 //! doubles and prove nothing.
 
+mod ascent;
 mod branch;
 mod error;
 pub mod interval;
