@@ -154,6 +154,24 @@ impl Problem {
         limits: &[Option<(Q, Q)>],
         boxes: Option<usize>,
     ) -> Result<Level, BoundError> {
+        self.choose_level_above(limits, boxes, None)
+    }
+
+    /// [`Problem::choose_level_with`] knowing `refuted_psi`, the `Psi` of a
+    /// state where the law breaks a limit (evidence, in doubles): every
+    /// level up to it fails, so the bisection starts above it and spends no
+    /// decision there. Only the bracket moves and the level chosen is
+    /// proven as before; the bisection then probes other levels, which may
+    /// end lower or higher (arm2-reach: 849/100 against 187/20, since its
+    /// decision at 931/100, resumed from the boxes left open at 621/100,
+    /// ran out of budget where 238/25 from scratch and 897/100 from the
+    /// boxes of 421/50 hold).
+    pub fn choose_level_above(
+        &self,
+        limits: &[Option<(Q, Q)>],
+        boxes: Option<usize>,
+        refuted_psi: Option<f64>,
+    ) -> Result<Level, BoundError> {
         let lim: Vec<Option<Interval>> = limits
             .iter()
             .map(|l| {
@@ -197,7 +215,13 @@ impl Problem {
         // with more boxes gets far looser bounds, as above).
         let mut open: Option<Open> = None;
         let mut refuted: Option<Refuted> = None;
-        let (lo, hi) = bisect((0.0, TOP), BISECTIONS, |t| {
+        // A hint at or above the top contradicts the decision just proven
+        // there; the proof stands and the hint is dropped.
+        let floor = refuted_psi
+            .map(|p| p / top)
+            .filter(|t| t.is_finite() && *t > 0.0 && *t < TOP)
+            .unwrap_or(0.0);
+        let (lo, hi) = bisect((floor, TOP), BISECTIONS, |t| {
             let (found, v, left) = decide(t, open.as_ref())?;
             // The bisection only climbs above a refuted level, so the last
             // witness found is the highest.

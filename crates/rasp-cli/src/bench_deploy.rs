@@ -9,8 +9,9 @@ use std::time::Instant;
 use num_traits::ToPrimitive;
 use rasp_bound::Problem;
 
+use crate::artifacts::{DEFAULT_SEED, SYNTH_SAMPLES, prepare, sim_config};
 use crate::bench::{median, synthesised};
-use crate::deployment::{SAMPLE_SEED, SAMPLED_STATES};
+use crate::deployment::{SAMPLE_SEED, SAMPLED_STATES, limits_f64, sample_c_psi};
 use crate::load::EXIT_OK;
 
 /// The shipped examples with a certified level (poly4 and arm2-searched
@@ -36,6 +37,10 @@ struct Parts {
 fn analyse(run: &mut crate::synth::Run, threads: usize) -> Option<(Parts, f64)> {
     let name = run.loaded.model.name.clone();
     let limits = run.loaded.model.input_limits.clone();
+    // The closed loop and the simulation box, as `synth` builds them
+    // before its analysis (not timed, like the synthesis).
+    let cfg = sim_config(run, None, DEFAULT_SEED, SYNTH_SAMPLES);
+    let closed = prepare(run, cfg.as_ref())?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -48,7 +53,18 @@ fn analyse(run: &mut crate::synth::Run, threads: usize) -> Option<(Parts, f64)> 
             .ok()?;
         let built = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let level = problem.choose_level(&limits).map_err(|e| say(&e)).ok()?;
+        // The refuting state the level search starts above, found as in
+        // `synth` (with limits and a simulation box).
+        let has_limits = limits.iter().any(Option::is_some);
+        let hint = cfg.as_ref().filter(|_| has_limits).and_then(|cfg| {
+            sample_c_psi(&closed, cfg, &limits_f64(&limits))
+                .hint
+                .map(|p| p.psi)
+        });
+        let level = problem
+            .choose_level_above(&limits, None, hint)
+            .map_err(|e| say(&e))
+            .ok()?;
         let searched = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let states = problem.sample(&level.region, &level.bounds, SAMPLED_STATES, SAMPLE_SEED);
@@ -116,7 +132,7 @@ pub fn run(files: &[PathBuf], runs: usize) -> ExitCode {
         );
     }
     println!(
-        "\nseconds, median of {} runs each, one process; the synthesis is done once per model and not timed, nor is the coverage of C_Psi; level search: the bisection's decisions and the final bound search; sampling: {SAMPLED_STATES} states of S_c",
+        "\nseconds, median of {} runs each, one process; the synthesis is done once per model and not timed, nor is the coverage of C_Psi; level search: with limits the states of C_Psi drawn and the refuting state searched from them, then the bisection's decisions and the final bound search; sampling: {SAMPLED_STATES} states of S_c",
         runs.max(1)
     );
     ExitCode::from(EXIT_OK)

@@ -6,6 +6,7 @@
 use num_traits::ToPrimitive;
 use rasp_bound::{Level, Problem};
 use rasp_codegen::Status;
+use rasp_poly::Q;
 use rasp_sim::{ClosedLoop, SimConfig, admissible, candidate};
 use serde_json::{Value, json};
 
@@ -115,7 +116,14 @@ pub fn analyse(
         Ok(p) => p,
         Err(e) => return fail(run, has_limits, e.to_string(), boxes),
     };
-    let level = match problem.choose_level_with(&limits, Some(boxes)) {
+    let lim_f = limits_f64(&limits);
+    // With limits the states of C_Psi are drawn first: the highest state
+    // found breaking a limit starts the level search above it.
+    let mut c_psi = cfg
+        .filter(|_| has_limits)
+        .map(|cfg| sample_c_psi(closed, cfg, &lim_f));
+    let hint = c_psi.as_ref().and_then(|c| c.hint.as_ref().map(|p| p.psi));
+    let level = match problem.choose_level_above(&limits, Some(boxes), hint) {
         Ok(l) => l,
         Err(e) => return fail(run, has_limits, e.to_string(), boxes),
     };
@@ -131,17 +139,6 @@ pub fn analyse(
     let states = problem.sample(&level.region, &level.bounds, samples, SAMPLE_SEED);
     let sampled = sampled_max(closed, &states, problem.nu());
     let seconds = t0.elapsed().as_secs_f64();
-    let lim_f: Vec<Option<(f64, f64)>> = limits
-        .iter()
-        .map(|l| {
-            l.as_ref().map(|(a, b)| {
-                (
-                    a.to_f64().unwrap_or(f64::NAN),
-                    b.to_f64().unwrap_or(f64::NAN),
-                )
-            })
-        })
-        .collect();
     let inputs: Vec<InputReport> = (0..problem.nu())
         .map(|i| InputReport {
             name: problem.input_names()[i].clone(),
@@ -150,9 +147,12 @@ pub fn analyse(
             sampled: sampled[i].max(level.bounds.abs_sampled(i)),
         })
         .collect();
-    let (coverage, refuted) = match cfg {
-        Some(cfg) => {
-            let (v, refuted) = coverage(closed, cfg, &level, &lim_f, &states);
+    if c_psi.is_none() {
+        c_psi = cfg.map(|cfg| sample_c_psi(closed, cfg, &lim_f));
+    }
+    let (coverage, refuted) = match &mut c_psi {
+        Some(c_psi) => {
+            let (v, refuted) = coverage(closed, c_psi, &level, &lim_f, &states);
             (Some(v), refuted)
         }
         None => (None, None),
@@ -278,23 +278,37 @@ fn sampled_max(closed: &Loop, states: &[Vec<f64>], nu: usize) -> Vec<f64> {
     best
 }
 
-/// Share of the sampled `C_Psi` states (of the simulation box, outside
-/// the target) that lie in `S_c`; beside it what the same states say of
-/// every level of this law: the 90th percentile of each input over
-/// `C_Psi`, and the ceiling, the share of `C_Psi` above the highest level
-/// refuted by a state where the law breaks a limit or meets the singular
-/// set: found by local searches from these states and from the states
-/// `on_level` of `S_c` ([`refute::highest`]), or the level search's
-/// witness. No level of this law keeps more, so the ceiling shows whether
-/// the level is set by the law or by the proof. Also the `Psi` of that
-/// refuting state, when one was found.
-fn coverage(
-    closed: &Loop,
-    cfg: &SimConfig,
-    level: &Level,
-    limits: &[Option<(f64, f64)>],
-    on_level: &[Vec<f64>],
-) -> (Value, Option<f64>) {
+/// The declared limits in doubles.
+pub(crate) fn limits_f64(limits: &[Option<(Q, Q)>]) -> Vec<Option<(f64, f64)>> {
+    limits
+        .iter()
+        .map(|l| {
+            l.as_ref().map(|(a, b)| {
+                (
+                    a.to_f64().unwrap_or(f64::NAN),
+                    b.to_f64().unwrap_or(f64::NAN),
+                )
+            })
+        })
+        .collect()
+}
+
+/// States of `C_Psi` drawn from the simulation box, the inputs' sizes
+/// there, and the highest refuting state a local search finds from them
+/// (with limits), before any level is chosen.
+pub(crate) struct CPsi {
+    sampled: Vec<Point>,
+    abs_u: Vec<Vec<f64>>,
+    draws: u64,
+    /// The highest refuting state found, with limits.
+    pub hint: Option<Point>,
+}
+
+/// Draws [`COVERAGE_STATES`] states of `C_Psi` in the simulation box and,
+/// with limits, climbs from them to the highest state where the law
+/// breaks one ([`refute::highest`], steps a share of the spread of the
+/// states drawn): the level search starts above it.
+pub(crate) fn sample_c_psi(closed: &Loop, cfg: &SimConfig, limits: &[Option<(f64, f64)>]) -> CPsi {
     let nu = limits.len();
     let (mut draws, mut u) = (0u64, vec![0.0; nu]);
     let mut sampled: Vec<Point> = Vec::new();
@@ -313,6 +327,54 @@ fn coverage(
         let psi = closed.certificate(&x);
         sampled.push(Point { psi, state: x });
     }
+    let hint = limits.iter().any(Option::is_some).then(|| {
+        let spread: Vec<f64> = (0..closed.nx())
+            .map(|k| {
+                let (lo, hi) = sampled
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                        (a.min(p.state[k]), b.max(p.state[k]))
+                    });
+                match hi - lo {
+                    w if w > 0.0 && w.is_finite() => CLIMB_STEP * w,
+                    _ => CLIMB_STEP,
+                }
+            })
+            .collect();
+        refute::highest(closed, &sampled, limits, &spread)
+    });
+    CPsi {
+        sampled,
+        abs_u,
+        draws,
+        hint: hint.flatten(),
+    }
+}
+
+/// Share of the sampled `C_Psi` states (of the simulation box, outside
+/// the target) that lie in `S_c`; beside it what the same states say of
+/// every level of this law: the 90th percentile of each input over
+/// `C_Psi`, and the ceiling, the share of `C_Psi` above the highest level
+/// refuted by a state where the law breaks a limit or meets the singular
+/// set: found by local searches from these states and from the states
+/// `on_level` of `S_c` ([`refute::highest`]), or the level search's
+/// witness. No level of this law keeps more, so the ceiling shows whether
+/// the level is set by the law or by the proof. Also the `Psi` of that
+/// refuting state, when one was found.
+fn coverage(
+    closed: &Loop,
+    c_psi: &mut CPsi,
+    level: &Level,
+    limits: &[Option<(f64, f64)>],
+    on_level: &[Vec<f64>],
+) -> (Value, Option<f64>) {
+    let CPsi {
+        sampled,
+        abs_u,
+        draws,
+        hint,
+    } = c_psi;
+    let draws = *draws;
     let n = sampled.len();
     let scale: Vec<f64> = level
         .region
@@ -330,7 +392,7 @@ fn coverage(
             state: x.clone(),
         })
         .collect();
-    starts.extend_from_slice(&sampled);
+    starts.extend_from_slice(sampled);
     let t0 = std::time::Instant::now();
     let climbed = refute::highest(closed, &starts, limits, &scale)
         .map(|w| (w, "a local search from sampled states"));
@@ -342,9 +404,14 @@ fn coverage(
         };
         (w, "the level search's witness")
     });
+    // The state the level search started above, found the same way.
+    let before = hint
+        .clone()
+        .map(|w| (w, "a local search from sampled states"));
     let floor = climbed
         .into_iter()
         .chain(searched)
+        .chain(before)
         .max_by(|a, b| a.0.psi.total_cmp(&b.0.psi));
     let share = |keep: &dyn Fn(f64) -> bool| {
         (n > 0).then(|| sampled.iter().filter(|w| keep(w.psi)).count() as f64 / n as f64)

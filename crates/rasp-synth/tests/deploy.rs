@@ -312,3 +312,36 @@ fn the_level_search_finds_the_known_best_level_with_a_witness_below_it() {
     );
     assert!(few.level >= chosen.level, "{} < {c}", few.level);
 }
+
+/// A refuting state's `Psi` handed to the level search moves only its
+/// bracket: below the known best level `c*` (as above) the level is found
+/// within the same 1.2%; above it (a wrong hint) the level comes out
+/// above the hint, higher than it need be, and still proven within the
+/// limit.
+#[test]
+fn a_refuting_hint_moves_only_the_bracket_of_the_level_search() {
+    let (mut s, [k0, k, mu, kappa]) = linear_double_integrator();
+    let (a, b) = (k * k - 2.0 * mu, kappa - k);
+    let norm = (a * a + 2.0 * mu * b * b).sqrt();
+    let lim = rasp_bound::round_up((k * k0).abs() + 0.5f64.sqrt() * norm);
+    let l = lim.to_f64().unwrap();
+    let best = 1.0 - ((l - (k * k0).abs()) / norm).powi(2);
+    let p = bound_problem(&mut s).unwrap().unwrap();
+    let limits = vec![Some((-lim.clone(), lim.clone()))];
+    let below = p
+        .choose_level_above(&limits, None, Some(0.9 * best))
+        .unwrap();
+    let c = below.level.to_f64().unwrap();
+    assert!(below.miss.is_none());
+    assert!(c >= best && c <= best * 1.012, "level {c} against {best}");
+    let hint = 0.5 * (best + 1.0);
+    let above = p.choose_level_above(&limits, None, Some(hint)).unwrap();
+    let c = above.level.to_f64().unwrap();
+    assert!(above.miss.is_none());
+    assert!(c >= hint, "level {c} below the hint {hint}");
+    assert!(
+        above.bounds.abs_bound(0) <= l,
+        "{:?}",
+        above.bounds.input_range
+    );
+}
