@@ -277,6 +277,22 @@ fn refined_draws_are_distributed_as_plain_rejection() {
     }
 }
 
+/// Declared input limits, exact.
+type Limits = Vec<Option<(Q, Q)>>;
+
+/// The double integrator's bound problem with the limit `|u| <= L` of the
+/// known-answer tests below, `L` (in doubles) and the best level `c*` for it.
+fn limited_double_integrator() -> (rasp_bound::Problem, Limits, f64, f64) {
+    let (mut s, [k0, k, mu, kappa]) = linear_double_integrator();
+    let (a, b) = (k * k - 2.0 * mu, kappa - k);
+    let norm = (a * a + 2.0 * mu * b * b).sqrt();
+    let lim = rasp_bound::round_up((k * k0).abs() + 0.5f64.sqrt() * norm);
+    let l = lim.to_f64().unwrap();
+    let best = 1.0 - ((l - (k * k0).abs()) / norm).powi(2);
+    let p = bound_problem(&mut s).unwrap().unwrap();
+    (p, vec![Some((-lim.clone(), lim))], l, best)
+}
+
 /// The level search on a known answer: the double integrator with the
 /// limit `|u| <= L`, where `sup |u|` over `S_c` (by hand, as above) falls
 /// to `L` at `c* = 1 - ((L - |k k0|) / norm)^2`. The chosen level lies
@@ -287,14 +303,7 @@ fn refined_draws_are_distributed_as_plain_rejection() {
 /// lower level than the default.
 #[test]
 fn the_level_search_finds_the_known_best_level_with_a_witness_below_it() {
-    let (mut s, [k0, k, mu, kappa]) = linear_double_integrator();
-    let (a, b) = (k * k - 2.0 * mu, kappa - k);
-    let norm = (a * a + 2.0 * mu * b * b).sqrt();
-    let lim = rasp_bound::round_up((k * k0).abs() + 0.5f64.sqrt() * norm);
-    let l = lim.to_f64().unwrap();
-    let best = 1.0 - ((l - (k * k0).abs()) / norm).powi(2);
-    let p = bound_problem(&mut s).unwrap().unwrap();
-    let limits = vec![Some((-lim.clone(), lim.clone()))];
+    let (p, limits, _, best) = limited_double_integrator();
     let chosen = p.choose_level(&limits).unwrap();
     let c = chosen.level.to_f64().unwrap();
     assert!(chosen.miss.is_none());
@@ -320,14 +329,7 @@ fn the_level_search_finds_the_known_best_level_with_a_witness_below_it() {
 /// limit.
 #[test]
 fn a_refuting_hint_moves_only_the_bracket_of_the_level_search() {
-    let (mut s, [k0, k, mu, kappa]) = linear_double_integrator();
-    let (a, b) = (k * k - 2.0 * mu, kappa - k);
-    let norm = (a * a + 2.0 * mu * b * b).sqrt();
-    let lim = rasp_bound::round_up((k * k0).abs() + 0.5f64.sqrt() * norm);
-    let l = lim.to_f64().unwrap();
-    let best = 1.0 - ((l - (k * k0).abs()) / norm).powi(2);
-    let p = bound_problem(&mut s).unwrap().unwrap();
-    let limits = vec![Some((-lim.clone(), lim.clone()))];
+    let (p, limits, l, best) = limited_double_integrator();
     let below = p
         .choose_level_above(&limits, None, Some(0.9 * best))
         .unwrap();
