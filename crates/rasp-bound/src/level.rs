@@ -46,6 +46,10 @@ const BISECTIONS: usize = 10;
 /// Highest level tried, as a share of the largest value of `psi`.
 pub(crate) const TOP: f64 = 0.99;
 
+/// Lowest level a geometric bisection tries, as a share of the largest
+/// value of `psi`: the lowest that ten halvings of `[0, TOP]` reach.
+const LOWEST: f64 = TOP / 1024.0;
+
 /// Relative width of the bracket at which the bisection stops: the level
 /// is rounded up to three digits anyway, and each step near the threshold
 /// is the dearest (the guided racetrack's last three took 3.8 of its 9.7 s
@@ -69,10 +73,12 @@ pub(crate) enum Found {
 /// Narrows `[lo, hi]`, where `hi` holds and `lo` does not, by at most
 /// `steps` bisections of a monotone predicate, until it is narrower than
 /// [`LEVEL_RTOL`] of an `hi` whose level set is nonempty; the narrowed
-/// interval.
+/// interval. With `geometric = Some(f)` each step tries the geometric mean
+/// of `hi` and `max(lo, f)` instead of the midpoint.
 pub(crate) fn bisect(
     (mut lo, mut hi): (f64, f64),
     steps: usize,
+    geometric: Option<f64>,
     mut holds: impl FnMut(f64) -> Result<Found, BoundError>,
 ) -> Result<(f64, f64), BoundError> {
     let mut nonempty = false;
@@ -80,7 +86,10 @@ pub(crate) fn bisect(
         if nonempty && hi - lo <= LEVEL_RTOL * hi {
             break;
         }
-        let mid = 0.5 * (lo + hi);
+        let mid = match geometric {
+            Some(f) => (lo.max(f) * hi).sqrt(),
+            None => 0.5 * (lo + hi),
+        };
         match holds(mid)? {
             Found::Fails => lo = mid,
             Found::FailsUpTo(t) => lo = t.max(mid).min(hi),
@@ -221,7 +230,13 @@ impl Problem {
             .map(|p| p / top)
             .filter(|t| t.is_finite() && *t > 0.0 && *t < TOP)
             .unwrap_or(0.0);
-        let (lo, hi) = bisect((floor, TOP), BISECTIONS, |t| {
+        // With limits and nothing known below, the level may lie orders of
+        // magnitude under the top (dubins-deploy: 0.0087 of it), and each
+        // decision that holds from scratch costs more the lower it is
+        // (there: six in a row from 0.495 down, 37 s of its 52); halving
+        // the ratio to the top gets there in fewer of them.
+        let geometric = (has_limits && floor == 0.0).then_some(LOWEST);
+        let (lo, hi) = bisect((floor, TOP), BISECTIONS, geometric, |t| {
             let (found, v, left) = decide(t, open.as_ref())?;
             // The bisection only climbs above a refuted level, so the last
             // witness found is the highest.
@@ -352,15 +367,25 @@ mod tests {
     /// Levels above 0.6 are empty, those in `[0.3, 0.6]` hold: the bracket
     /// narrows to one percent, and only about a level that holds on a
     /// nonempty set (an empty one has no bounds to report).
+    /// A level 0.005 of the top: geometric steps find it within 1% in ten
+    /// decisions, halving steps only within 20%.
+    #[test]
+    fn a_geometric_bisection_finds_a_low_level_in_ten_steps() {
+        let (_, hi) = bisect((0.0, 0.99), 10, Some(LOWEST), band(0.005, 0.6)).unwrap();
+        assert!((0.005..=0.00505).contains(&hi), "{hi}");
+        let (_, halved) = bisect((0.0, 0.99), 10, None, band(0.005, 0.6)).unwrap();
+        assert!(halved > 0.00505, "{halved}");
+    }
+
     #[test]
     fn the_bisection_stops_at_one_percent_of_a_nonempty_level() {
-        let (lo, hi) = bisect((0.0, 0.99), 30, band(0.3, 0.6)).unwrap();
+        let (lo, hi) = bisect((0.0, 0.99), 30, None, band(0.3, 0.6)).unwrap();
         assert!(lo < 0.3 && (0.3..=0.6).contains(&hi), "{lo} {hi}");
         assert!(hi - lo <= LEVEL_RTOL * hi, "{lo} {hi}");
         // Empty down to just above the threshold: the bracket is narrow
         // long before a nonempty level is found, and the search goes on.
         let thin = band(0.3, 0.301);
-        let (_, hi) = bisect((0.0, 0.99), 30, &thin).unwrap();
+        let (_, hi) = bisect((0.0, 0.99), 30, None, &thin).unwrap();
         assert_eq!(thin(hi).unwrap(), Found::Holds, "{hi}");
     }
 
@@ -379,7 +404,7 @@ mod tests {
                 found => found,
             })
         };
-        let (lo, hi) = bisect((0.0, 0.99), 30, witnessed).unwrap();
+        let (lo, hi) = bisect((0.0, 0.99), 30, None, witnessed).unwrap();
         assert!(
             (0.29999..0.3).contains(&lo) && (0.3..=0.6).contains(&hi),
             "{lo} {hi}"
@@ -390,14 +415,14 @@ mod tests {
             calls.set(calls.get() + 1);
             band(0.3, 0.6)(t)
         };
-        let (plain_lo, _) = bisect((0.0, 0.99), 30, plain).unwrap();
+        let (plain_lo, _) = bisect((0.0, 0.99), 30, None, plain).unwrap();
         assert!(
             plain_lo < lo && with_witness <= calls.get(),
             "{plain_lo} {lo}"
         );
         // Contradictory evidence, a witness above a level that holds, stops
         // at that level instead of passing it.
-        let (lo, hi) = bisect((0.0, 0.99), 30, |t| {
+        let (lo, hi) = bisect((0.0, 0.99), 30, None, |t| {
             Ok(if t >= 0.5 {
                 Found::Holds
             } else {

@@ -226,7 +226,9 @@ impl Problem {
         if from >= TOP || found_at(&round_up(TOP * top))? == Found::Fails {
             return Ok(None);
         }
-        let (_, hi) = bisect((from, TOP), BISECTIONS, |t| found_at(&round_up(t * top)))?;
+        let (_, hi) = bisect((from, TOP), BISECTIONS, None, |t| {
+            found_at(&round_up(t * top))
+        })?;
         match self.level_at(&round_up(hi * top)) {
             Ok(mut l) => {
                 // S_c shrinks as c grows: bounds proven on the lower level
