@@ -231,10 +231,10 @@ impl Problem {
             .filter(|t| t.is_finite() && *t > 0.0 && *t < TOP)
             .unwrap_or(0.0);
         // With limits and nothing known below, the level may lie orders of
-        // magnitude under the top (dubins-deploy: 0.0087 of it), and each
-        // decision that holds from scratch costs more the lower it is
-        // (there: six in a row from 0.495 down, 37 s of its 52); halving
-        // the ratio to the top gets there in fewer of them.
+        // magnitude under the top, where ten halvings of the bracket stop
+        // within 20% of it and geometric steps within 1% (dubins-deploy:
+        // 351/1000 against 277/500 in the same time; its six decisions
+        // from 0.495 down had each held from scratch, 37 s of its 52).
         let geometric = (has_limits && floor == 0.0).then_some(LOWEST);
         let (lo, hi) = bisect((floor, TOP), BISECTIONS, geometric, |t| {
             let (found, v, left) = decide(t, open.as_ref())?;
@@ -364,9 +364,6 @@ mod tests {
         }
     }
 
-    /// Levels above 0.6 are empty, those in `[0.3, 0.6]` hold: the bracket
-    /// narrows to one percent, and only about a level that holds on a
-    /// nonempty set (an empty one has no bounds to report).
     /// A level 0.005 of the top: geometric steps find it within 1% in ten
     /// decisions, halving steps only within 20%.
     #[test]
@@ -377,6 +374,9 @@ mod tests {
         assert!(halved > 0.00505, "{halved}");
     }
 
+    /// Levels above 0.6 are empty, those in `[0.3, 0.6]` hold: the bracket
+    /// narrows to one percent, and only about a level that holds on a
+    /// nonempty set (an empty one has no bounds to report).
     #[test]
     fn the_bisection_stops_at_one_percent_of_a_nonempty_level() {
         let (lo, hi) = bisect((0.0, 0.99), 30, None, band(0.3, 0.6)).unwrap();
