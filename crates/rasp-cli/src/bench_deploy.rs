@@ -11,7 +11,7 @@ use rasp_bound::Problem;
 
 use crate::artifacts::{DEFAULT_SEED, SYNTH_SAMPLES, prepare, sim_config};
 use crate::bench::{median, synthesised};
-use crate::deployment::{SAMPLE_SEED, SAMPLED_STATES, limits_f64, sample_c_psi};
+use crate::deployment::{SAMPLE_SEED, SAMPLED_STATES, before_level, limits_f64};
 use crate::load::EXIT_OK;
 
 /// The shipped examples with a certified level (poly4 and arm2-searched
@@ -55,12 +55,8 @@ fn analyse(run: &mut crate::synth::Run, threads: usize) -> Option<(Parts, f64)> 
         let t = Instant::now();
         // The refuting state the level search starts above, found as in
         // `synth` (with limits and a simulation box).
-        let has_limits = limits.iter().any(Option::is_some);
-        let hint = cfg.as_ref().filter(|_| has_limits).and_then(|cfg| {
-            sample_c_psi(&closed, cfg, &limits_f64(&limits))
-                .hint
-                .map(|p| p.psi)
-        });
+        let hint =
+            before_level(&closed, cfg.as_ref(), &limits_f64(&limits)).and_then(|c| c.hint_psi());
         let level = problem
             .choose_level_above(&limits, None, hint)
             .map_err(|e| say(&e))

@@ -117,12 +117,8 @@ pub fn analyse(
         Err(e) => return fail(run, has_limits, e.to_string(), boxes),
     };
     let lim_f = limits_f64(&limits);
-    // With limits the states of C_Psi are drawn first: the highest state
-    // found breaking a limit starts the level search above it.
-    let mut c_psi = cfg
-        .filter(|_| has_limits)
-        .map(|cfg| sample_c_psi(closed, cfg, &lim_f));
-    let hint = c_psi.as_ref().and_then(|c| c.hint.as_ref().map(|p| p.psi));
+    let mut c_psi = before_level(closed, cfg, &lim_f);
+    let hint = c_psi.as_ref().and_then(CPsi::hint_psi);
     let level = match problem.choose_level_above(&limits, Some(boxes), hint) {
         Ok(l) => l,
         Err(e) => return fail(run, has_limits, e.to_string(), boxes),
@@ -301,14 +297,35 @@ pub(crate) struct CPsi {
     abs_u: Vec<Vec<f64>>,
     draws: u64,
     /// The highest refuting state found, with limits.
-    pub hint: Option<Point>,
+    hint: Option<Point>,
+}
+
+impl CPsi {
+    /// `Psi` at the highest refuting state found, the level search's hint.
+    pub(crate) fn hint_psi(&self) -> Option<f64> {
+        self.hint.as_ref().map(|p| p.psi)
+    }
+}
+
+/// With limits, the states of `C_Psi` drawn before the level search (see
+/// [`sample_c_psi`]), whose highest state found breaking a limit starts
+/// the search above it; `None` without limits or a simulation box, where
+/// they are drawn after it, for the coverage only.
+pub(crate) fn before_level(
+    closed: &Loop,
+    cfg: Option<&SimConfig>,
+    limits: &[Option<(f64, f64)>],
+) -> Option<CPsi> {
+    let has_limits = limits.iter().any(Option::is_some);
+    cfg.filter(|_| has_limits)
+        .map(|cfg| sample_c_psi(closed, cfg, limits))
 }
 
 /// Draws [`COVERAGE_STATES`] states of `C_Psi` in the simulation box and,
 /// with limits, climbs from them to the highest state where the law
 /// breaks one ([`refute::highest`], steps a share of the spread of the
 /// states drawn): the level search starts above it.
-pub(crate) fn sample_c_psi(closed: &Loop, cfg: &SimConfig, limits: &[Option<(f64, f64)>]) -> CPsi {
+fn sample_c_psi(closed: &Loop, cfg: &SimConfig, limits: &[Option<(f64, f64)>]) -> CPsi {
     let nu = limits.len();
     let (mut draws, mut u) = (0u64, vec![0.0; nu]);
     let mut sampled: Vec<Point> = Vec::new();
