@@ -187,12 +187,52 @@ impl Problem {
     /// Encloses the tape's outputs over a box in `w.out`; false when the
     /// box provably misses `S_c \ Xr`.
     pub(crate) fn enclose(&self, b: &[Interval], r: &Region, w: &mut Work) -> bool {
-        // The natural enclosure is five times cheaper and often prunes.
+        self.enclose_natural(b, r, w) && self.refine(b, r, w)
+    }
+
+    /// The natural enclosure of the tape's outputs over a box in `w.out`
+    /// (its registers in `w.regs`); false when it proves the box misses
+    /// `S_c \ Xr`. Five times cheaper than [`Problem::refine`], and often
+    /// enough.
+    fn enclose_natural(&self, b: &[Interval], r: &Region, w: &mut Work) -> bool {
         self.tape_for(r).eval(b, &mut w.regs, &mut w.out);
-        if self.outside(&w.out, &r.eta, r.level) {
+        !self.outside(&w.out, &r.eta, r.level)
+    }
+
+    /// Contracts a box to `S_c` ([`Problem::contract`]) and encloses the
+    /// tape over what is left as [`Problem::enclose_natural`] does; false
+    /// when either proves it misses `S_c \ Xr`.
+    fn contract_natural(&self, b: &mut [Interval], r: &Region, w: &mut Work) -> bool {
+        let before = b.to_vec();
+        if !self.contract(b, r, &mut w.contraction) {
             return false;
         }
-        self.tape_for(r).eval_centred(b, &mut w.centred, &mut w.out);
+        // Over the states the contraction starts from the natural
+        // enclosure of the box: where it leaves the box as it was, that
+        // enclosure is the one wanted.
+        if !self.errors_coords && !self.solved.is_empty() && *b == before[..] {
+            std::mem::swap(&mut w.regs, &mut w.contraction.regs);
+            std::mem::swap(&mut w.out, &mut w.contraction.out);
+            return !self.outside(&w.out, &r.eta, r.level);
+        }
+        self.enclose_natural(b, r, w)
+    }
+
+    /// Whether the natural enclosure in `w.out` proves the whole box lies
+    /// in `S_c \ Xr`, where no tighter enclosure can prune it.
+    fn inside_naturally(&self, r: &Region, w: &Work) -> bool {
+        let o = &w.out;
+        o[self.psi_at()].lo >= r.level.hi
+            && o[self.phi_at()].lo >= 0.0
+            && o[self.domain_at()..self.x_at()].iter().all(|d| d.lo >= 0.0)
+    }
+
+    /// Tightens the natural enclosure that [`Problem::enclose_natural`]
+    /// left in `w` by the mean-value forms; false when they prove the box
+    /// misses `S_c \ Xr`.
+    fn refine(&self, b: &[Interval], r: &Region, w: &mut Work) -> bool {
+        self.tape_for(r)
+            .eval_centred_after(b, &w.regs, &mut w.centred, &mut w.out);
         if self.outside(&w.out, &r.eta, r.level) {
             return false;
         }
@@ -221,18 +261,20 @@ impl Problem {
             && o[self.domain_at()..self.x_at()].iter().all(|d| *d >= 0.0)
     }
 
-    /// Interval facts about a box, `None` when it provably misses `S_c \ Xr`.
+    /// Interval facts about a box whose natural enclosure
+    /// ([`Problem::contract_natural`]) is in `w`, tightened by the
+    /// mean-value forms; `None` when they prove it misses `S_c \ Xr`.
     /// Each `(k, enough)` of `corners` asks for input objective `k` (`u_i` at
     /// `k = 2i`, `-u_i` at `2i + 1`) to be bounded about its best centre as well
     /// ([`crate::tape::Tape::corner`]) when its bound is above `enough`.
-    fn facts(
+    fn refined_facts(
         &self,
         b: &[Interval],
         r: &Region,
         w: &mut Work,
         corners: &[(usize, f64)],
     ) -> Option<BoxFacts> {
-        if !self.enclose(b, r, w) {
+        if !self.refine(b, r, w) {
             return None;
         }
         let m = self.nu;
@@ -264,6 +306,17 @@ impl Problem {
             let u = (!det.contains_zero()).then(|| vals[..m].to_vec());
             return Some(BoxFacts { u, det });
         }
+        Some(self.plain_facts(w))
+    }
+
+    /// The facts that the enclosure in `w.out` gives as it stands.
+    fn plain_facts(&self, w: &Work) -> BoxFacts {
+        let m = self.nu;
+        if let Some(at) = self.u_at() {
+            let det = w.out[at + m];
+            let u = (!det.contains_zero()).then(|| w.out[at..at + m].to_vec());
+            return BoxFacts { u, det };
+        }
         let a = &w.out[self.a_at()..self.a_at() + m * m];
         let rhs = &w.out[self.rhs_at()..self.rhs_at() + m];
         let det = det_interval(a, m);
@@ -272,7 +325,7 @@ impl Problem {
         } else {
             solve(a, rhs, m).map(|s| s.0)
         };
-        Some(BoxFacts { u, det })
+        BoxFacts { u, det }
     }
 
     /// Narrows the enclosures `vals` of the tape's outputs from `first` on
@@ -338,14 +391,45 @@ impl Problem {
         r: &Region,
         w: &mut Work,
         corners: &[(usize, f64)],
+        seen: &[f64],
     ) -> Option<Child> {
-        if !self.contract(&mut b, r, &mut w.contraction) {
+        if !self.contract_natural(&mut b, r, w) {
             return None;
         }
-        let f = self.facts(&b, r, w, corners)?;
-        let m = self.nu;
         let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
+        // A box wholly in S_c \ Xr whose natural bounds are all below the
+        // values already seen is settled for every search to come: the
+        // mean-value forms could only tighten bounds that no bound
+        // reported depends on, and it is never split.
+        if self.inside_naturally(r, w) {
+            let upper = self.uppers(&self.plain_facts(w));
+            if upper.iter().zip(seen).all(|(u, s)| u <= s) {
+                let point = self.at_point(&mid, r, w);
+                let smear = Vec::new();
+                return Some(Child {
+                    b,
+                    upper,
+                    smear,
+                    point,
+                });
+            }
+        }
+        let f = self.refined_facts(&b, r, w, corners)?;
         let point = self.at_point(&mid, r, w);
+        let upper = self.uppers(&f);
+        let smear = self.smears(&b, r, w);
+        Some(Child {
+            b,
+            upper,
+            smear,
+            point,
+        })
+    }
+
+    /// The objectives' upper bounds from a box's facts: `u_i` and `-u_i`
+    /// per input, then `-|det A|`.
+    fn uppers(&self, f: &BoxFacts) -> Vec<f64> {
+        let m = self.nu;
         let mut upper = vec![f64::INFINITY; 2 * m + 1];
         if let Some(u) = &f.u {
             for (i, v) in u.iter().enumerate() {
@@ -354,13 +438,7 @@ impl Problem {
             }
         }
         upper[2 * m] = -f.det.mig();
-        let smear = self.smears(&b, r, w);
-        Some(Child {
-            b,
-            upper,
-            smear,
-            point,
-        })
+        upper
     }
 
     /// The smears `max |df/dz_j| * width_j` of each input and of `det A`
@@ -579,7 +657,7 @@ impl Problem {
             });
         };
         if start.is_empty()
-            && let Some(c) = self.evaluate(r.z.clone(), r, &mut Work::default(), &[])
+            && let Some(c) = self.evaluate(r.z.clone(), r, &mut Work::default(), &[], best)
         {
             merge(c, best, best_at, &mut heap);
         }
@@ -621,7 +699,7 @@ impl Problem {
                 .collect();
             let children: Vec<Option<Child>> = batch
                 .par_drain(..)
-                .map_init(Work::default, |w, b| self.evaluate(b, r, w, &corners))
+                .map_init(Work::default, |w, b| self.evaluate(b, r, w, &corners, best))
                 .collect();
             for c in children.into_iter().flatten() {
                 merge(c, best, best_at, &mut heap);
@@ -646,19 +724,18 @@ impl Problem {
         widths: &[f64],
         w: &mut Work,
     ) -> Step {
-        if !self.contract(&mut b, r, &mut w.contraction) {
+        if !self.contract_natural(&mut b, r, w) {
             return Step::Done;
         }
-        let Some(f) = self.facts(&b, r, w, corners) else {
+        // Where the natural enclosure proves the limits, the mean-value
+        // forms are not needed.
+        if within(&self.plain_facts(w), limits) {
+            return Step::Done;
+        }
+        let Some(f) = self.refined_facts(&b, r, w, corners) else {
             return Step::Done;
         };
-        let ok = f.u.as_ref().is_some_and(|u| {
-            u.iter().zip(limits).all(|(v, l)| match l {
-                Some(l) => l.lo <= v.lo && v.hi <= l.hi,
-                None => v.is_bounded(),
-            })
-        });
-        if ok {
+        if within(&f, limits) {
             return Step::Done;
         }
         let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
@@ -855,6 +932,17 @@ fn seen_range(max_u: f64, max_neg_u: f64) -> Interval {
 /// Whether an objective's upper bound counts as settled at `best`.
 fn done(upper: f64, best: f64, rtol: f64) -> bool {
     upper <= enough(best, rtol)
+}
+
+/// Whether a box's facts prove every input within its limit (`None`:
+/// only bounded) and `A` nonsingular.
+fn within(f: &BoxFacts, limits: &[Option<Interval>]) -> bool {
+    f.u.as_ref().is_some_and(|u| {
+        u.iter().zip(limits).all(|(v, l)| match l {
+            Some(l) => l.lo <= v.lo && v.hi <= l.hi,
+            None => v.is_bounded(),
+        })
+    })
 }
 
 /// The largest upper bound of an objective that counts as settled at `best`.

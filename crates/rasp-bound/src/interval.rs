@@ -42,22 +42,30 @@ fn up(x: f64) -> f64 {
     }
 }
 
-/// The sum rounded down and up: exact sums (TwoSum finds a zero rounding
-/// error) are not widened, so a derivative that is exactly zero stays zero.
+/// The sum and its rounding error (TwoSum: `a + b = s + err` exactly when
+/// `err` is finite).
 #[inline]
-fn sum_bounds(a: f64, b: f64) -> (f64, f64) {
+fn two_sum(a: f64, b: f64) -> (f64, f64) {
     let s = a + b;
     let bb = s - a;
-    let err = (a - (s - bb)) + (b - bb);
-    if !err.is_finite() {
-        (down(s), up(s))
-    } else if err > 0.0 {
-        (s, up(s))
-    } else if err < 0.0 {
-        (down(s), s)
-    } else {
-        (s, s)
-    }
+    (s, (a - (s - bb)) + (b - bb))
+}
+
+/// The sum rounded down: an exact sum (TwoSum finds a zero rounding error)
+/// is not widened, so a derivative that is exactly zero stays zero.
+#[inline]
+fn sum_down(a: f64, b: f64) -> f64 {
+    let (s, err) = two_sum(a, b);
+    // A NaN error (an overflow, or an infinite operand) widens too. Only
+    // this side's test: the pair of both cost 6% more of an arm search.
+    if err >= 0.0 { s } else { down(s) }
+}
+
+/// The sum rounded up; see [`sum_down`].
+#[inline]
+fn sum_up(a: f64, b: f64) -> f64 {
+    let (s, err) = two_sum(a, b);
+    if err <= 0.0 { s } else { up(s) }
 }
 
 /// The product rounded down; an exact zero when a factor is zero (also
@@ -299,7 +307,7 @@ impl Add for Interval {
         if self.lo == 0.0 && self.hi == 0.0 {
             return o;
         }
-        Interval::new(sum_bounds(self.lo, o.lo).0, sum_bounds(self.hi, o.hi).1)
+        Interval::new(sum_down(self.lo, o.lo), sum_up(self.hi, o.hi))
     }
 }
 
@@ -308,7 +316,7 @@ impl Sub for Interval {
     type Output = Interval;
     #[inline]
     fn sub(self, o: Interval) -> Interval {
-        Interval::new(sum_bounds(self.lo, -o.hi).0, sum_bounds(self.hi, -o.lo).1)
+        Interval::new(sum_down(self.lo, -o.hi), sum_up(self.hi, -o.lo))
     }
 }
 

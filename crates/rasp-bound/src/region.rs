@@ -38,8 +38,9 @@ pub struct Region {
 /// Scratch buffers of [`Problem::contract`].
 #[derive(Default)]
 pub(crate) struct Contraction {
-    regs: Vec<Interval>,
-    out: Vec<Interval>,
+    pub(crate) regs: Vec<Interval>,
+    pub(crate) out: Vec<Interval>,
+    lin_regs: Vec<Interval>,
     lin: Vec<Interval>,
 }
 
@@ -336,7 +337,7 @@ impl Problem {
                 None => return false,
             }
         }
-        self.linear.eval(b, &mut w.regs, &mut w.lin);
+        self.linear.eval(b, &mut w.lin_regs, &mut w.lin);
         let (nr, ns) = (self.rows.len(), self.solved.len());
         let jac = &w.lin[..nr * ns];
         let rhs: Vec<Interval> = self

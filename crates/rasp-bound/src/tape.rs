@@ -40,6 +40,9 @@ pub struct Slot(u32);
 pub struct Tape {
     n_inputs: usize,
     ops: Vec<Op>,
+    /// Per instruction, the inputs it depends on (bit `j` for input `j`;
+    /// every bit from input 63 on).
+    deps: Vec<u64>,
     outputs: Vec<u32>,
     memo: HashMap<Id, u32>,
     /// Where state `k` lives, when not simply input `k`.
@@ -62,6 +65,19 @@ impl Tape {
     }
 
     fn push(&mut self, op: Op) -> Slot {
+        let d = |r: u32| self.deps[r as usize];
+        let dep = match op {
+            Op::Input(i) => 1u64.checked_shl(i as u32).unwrap_or(u64::MAX),
+            Op::Const(..) => 0,
+            Op::Add(a, b)
+            | Op::Sub(a, b)
+            | Op::Mul(a, b)
+            | Op::Div(a, b)
+            | Op::Meet(a, b)
+            | Op::Angle(a, b) => d(a) | d(b),
+            Op::Neg(a) | Op::Pow(a, _) | Op::Func(_, a) => d(a),
+        };
+        self.deps.push(dep);
         self.ops.push(op);
         Slot(self.ops.len() as u32 - 1)
     }
@@ -296,94 +312,148 @@ impl Tape {
     /// by forward differentiation in intervals. Tighter on small boxes,
     /// where the natural enclosure's dependency error dominates.
     pub fn eval_centred(&self, x: &[Interval], w: &mut CentredWork, out: &mut Vec<Interval>) {
+        let mut natural = std::mem::take(&mut w.natural);
+        if let Some(last) = self.ops.len().checked_sub(1) {
+            self.eval_to(x, &mut natural, last as u32);
+        }
+        self.eval_centred_after(x, &natural, w, out);
+        w.natural = natural;
+    }
+
+    /// [`Tape::eval_centred`] given the registers `natural` that
+    /// [`Tape::eval`] left over the same box `x` (the values, which the
+    /// forward differentiation would otherwise compute again).
+    pub(crate) fn eval_centred_after(
+        &self,
+        x: &[Interval],
+        natural: &[Interval],
+        w: &mut CentredWork,
+        out: &mut Vec<Interval>,
+    ) {
+        debug_assert_eq!(natural.len(), self.ops.len());
         let n = self.n_inputs;
         let mid: Vec<Interval> = x.iter().map(|i| Interval::point(i.mid())).collect();
         self.eval(&mid, &mut w.regs, &mut w.at_mid);
-        // Registers: value then n partial derivatives, flattened.
+        // Registers: value then n partial derivatives, flattened. Only the
+        // partials of the inputs an instruction depends on are computed
+        // and read (about half of them, in the shipped examples' tapes);
+        // the others are exactly zero, and a term with such a factor is
+        // dropped, which is what the arithmetic with that zero gives.
         let s = n + 1;
-        w.dual.clear();
-        w.dual.resize(self.ops.len() * s, Interval::point(0.0));
+        let zero = Interval::point(0.0);
+        w.dual.resize(self.ops.len() * s, zero);
+        let has = |d: u64, j: usize| d & (1 << (j - 1).min(63)) != 0;
         for (k, op) in self.ops.iter().enumerate() {
             let (done, rest) = w.dual.split_at_mut(k * s);
             let me = &mut rest[..s];
             let arg = |r: u32| &done[r as usize * s..r as usize * s + s];
+            let dep_of = |r: u32| self.deps[r as usize];
+            me[0] = natural[k];
+            let dep = self.deps[k];
             match *op {
                 Op::Input(i) => {
-                    me[0] = x[i];
-                    me[1 + i] = Interval::point(1.0);
+                    for j in bits(dep, n) {
+                        me[j] = Interval::point(if j == 1 + i { 1.0 } else { 0.0 });
+                    }
                 }
-                Op::Const(c, _) => me[0] = c,
-                Op::Add(a, b) | Op::Sub(a, b) => {
-                    let (a, b) = (arg(a), arg(b));
+                Op::Const(..) => {}
+                Op::Add(ra, rb) | Op::Sub(ra, rb) => {
+                    let (a, b) = (arg(ra), arg(rb));
+                    let (da, db) = (dep_of(ra), dep_of(rb));
                     let add = matches!(op, Op::Add(..));
-                    for j in 0..s {
-                        me[j] = if add { a[j].add(b[j]) } else { a[j].sub(b[j]) };
+                    for j in bits(dep, n) {
+                        me[j] = match (has(da, j), has(db, j), add) {
+                            (true, true, true) => a[j].add(b[j]),
+                            (true, true, false) => a[j].sub(b[j]),
+                            (true, false, _) => a[j],
+                            (false, _, true) => b[j],
+                            (false, _, false) => b[j].neg(),
+                        };
                     }
                 }
-                Op::Mul(a, b) => {
-                    let (a, b) = (arg(a), arg(b));
-                    me[0] = if std::ptr::eq(a, b) {
-                        a[0].sqr()
-                    } else {
-                        a[0].mul(b[0])
-                    };
-                    for j in 1..s {
-                        me[j] = a[j].mul(b[0]).add(a[0].mul(b[j]));
+                Op::Mul(ra, rb) => {
+                    let (a, b) = (arg(ra), arg(rb));
+                    let (da, db) = (dep_of(ra), dep_of(rb));
+                    for j in bits(dep, n) {
+                        me[j] = match (has(da, j), has(db, j)) {
+                            (true, true) => a[j].mul(b[0]).add(a[0].mul(b[j])),
+                            (true, false) => a[j].mul(b[0]),
+                            _ => a[0].mul(b[j]),
+                        };
                     }
                 }
-                Op::Div(a, b) => {
-                    let (a, b) = (arg(a), arg(b));
-                    let q = a[0].div(b[0]);
-                    me[0] = q;
-                    for j in 1..s {
-                        me[j] = a[j].sub(q.mul(b[j])).div(b[0]);
+                Op::Div(ra, rb) => {
+                    let (a, b) = (arg(ra), arg(rb));
+                    let (da, db) = (dep_of(ra), dep_of(rb));
+                    let q = me[0];
+                    for j in bits(dep, n) {
+                        let num = match (has(da, j), has(db, j)) {
+                            (true, true) => a[j].sub(q.mul(b[j])),
+                            (true, false) => a[j],
+                            _ => q.mul(b[j]).neg(),
+                        };
+                        me[j] = num.div(b[0]);
                     }
                 }
                 Op::Neg(a) => {
                     let a = arg(a);
-                    for j in 0..s {
+                    for j in bits(dep, n) {
                         me[j] = a[j].neg();
                     }
                 }
                 Op::Pow(a, e) => {
                     let a = arg(a);
-                    me[0] = a[0].powi(e);
                     let d = Interval::point(e as f64).mul(a[0].powi(e - 1));
-                    for j in 1..s {
+                    for j in bits(dep, n) {
                         me[j] = d.mul(a[j]);
                     }
                 }
-                Op::Meet(a, b) => {
-                    let (a, b) = (arg(a), arg(b));
-                    for j in 0..s {
-                        me[j] = a[j].meet(b[j]).unwrap_or(a[j]);
+                Op::Meet(ra, rb) => {
+                    let (a, b) = (arg(ra), arg(rb));
+                    let (da, db) = (dep_of(ra), dep_of(rb));
+                    for j in bits(dep, n) {
+                        let (x, y) = (
+                            if has(da, j) { a[j] } else { zero },
+                            if has(db, j) { b[j] } else { zero },
+                        );
+                        me[j] = x.meet(y).unwrap_or(x);
                     }
                 }
-                Op::Angle(y, x) => {
-                    let (y, x) = (arg(y), arg(x));
-                    me[0] = y[0].atan2(x[0]);
+                Op::Angle(ry, rx) => {
+                    let (y, x) = (arg(ry), arg(rx));
+                    let (dy, dx) = (dep_of(ry), dep_of(rx));
                     // d atan2 = (x dy - y dx) / (x^2 + y^2).
                     let r2 = x[0].sqr().add(y[0].sqr());
-                    for j in 1..s {
-                        me[j] = x[0].mul(y[j]).sub(y[0].mul(x[j])).div(r2);
+                    for j in bits(dep, n) {
+                        let num = match (has(dy, j), has(dx, j)) {
+                            (true, true) => x[0].mul(y[j]).sub(y[0].mul(x[j])),
+                            (true, false) => x[0].mul(y[j]),
+                            _ => y[0].mul(x[j]).neg(),
+                        };
+                        me[j] = num.div(r2);
                     }
                 }
                 Op::Func(f, a) => {
                     let a = arg(a);
-                    let (v, d) = match f {
-                        Fun::Sin => (a[0].sin(), a[0].cos()),
-                        Fun::Cos => (a[0].cos(), a[0].sin().neg()),
-                        Fun::Exp => (a[0].exp(), a[0].exp()),
-                        Fun::Log => (a[0].log(), Interval::point(1.0).div(a[0])),
-                        Fun::Sqrt => {
-                            let r = a[0].sqrt();
-                            (r, Interval::point(0.5).div(r))
-                        }
+                    let d = match f {
+                        Fun::Sin => a[0].cos(),
+                        Fun::Cos => a[0].sin().neg(),
+                        Fun::Exp => me[0],
+                        Fun::Log => Interval::point(1.0).div(a[0]),
+                        Fun::Sqrt => Interval::point(0.5).div(me[0]),
                     };
-                    me[0] = v;
-                    for j in 1..s {
+                    for j in bits(dep, n) {
                         me[j] = d.mul(a[j]);
                     }
+                }
+            }
+        }
+        // The outputs' partials are read whole (`mean_value`, `corner`).
+        for &k in &self.outputs {
+            let dep = self.deps[k as usize];
+            for j in 1..s {
+                if !has(dep, j) {
+                    w.dual[k as usize * s + j] = zero;
                 }
             }
         }
@@ -531,9 +601,18 @@ impl Tape {
 #[derive(Clone, Debug, Default)]
 pub struct CentredWork {
     regs: Vec<Interval>,
+    natural: Vec<Interval>,
     at_mid: Vec<Interval>,
     dual: Vec<Interval>,
     centre: Vec<Interval>,
+}
+
+/// The registers `1 + j` of the partials in `dep` among `n` inputs (every
+/// one from input 63 on, where the bits run out).
+fn bits(dep: u64, n: usize) -> impl Iterator<Item = usize> {
+    (0..n)
+        .filter(move |&j| dep & (1 << j.min(63)) != 0)
+        .map(|j| j + 1)
 }
 
 /// Interval value of a polynomial at a box (for the small searches in the
@@ -641,5 +720,64 @@ mod tests {
         let exact = 300.0 * (2.41f64 - 1.9).powi(4);
         assert!(cen[0].lo <= exact && exact <= cen[0].hi, "{cen:?}");
         assert!(cen[0].width() < 0.5, "centred {cen:?} natural {nat:?}");
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn partials_hold_the_derivatives_and_are_zero_off_the_inputs_used(
+            lo in proptest::collection::vec(-2f64..2.0, 3),
+            w in proptest::collection::vec(0f64..1.0, 3),
+            t in proptest::collection::vec(0.01f64..0.99, 3),
+        ) {
+            // g uses x0 and x1, k only x2, h all three (through g).
+            let mut tp = Tape::new(3);
+            let x: Vec<Slot> = (0..3).map(|i| tp.input(i)).collect();
+            let two = tp.constant(&q(2, 1));
+            let one = tp.constant(&q(1, 1));
+            let x0sq = tp.mul(x[0], x[0]);
+            let den = tp.add(two, x0sq);
+            let num = tp.mul(x[0], x[1]);
+            let g = tp.div(num, den);
+            let x2sq = tp.pow(x[2], 2);
+            let r = tp.add(one, x2sq);
+            let k = tp.sqrt(r);
+            let s2 = tp.push(Op::Func(Fun::Sin, x[2].0));
+            let e1 = tp.push(Op::Func(Fun::Exp, x[1].0));
+            let sg = tp.mul(s2, g);
+            let h = tp.sub(sg, e1);
+            tp.set_outputs(&[g, k, h]);
+            let b: Vec<Interval> = lo.iter().zip(&w).map(|(l, w)| Interval::new(*l, l + w)).collect();
+            let mut cw = CentredWork::default();
+            let mut out = Vec::new();
+            tp.eval_centred(&b, &mut cw, &mut out);
+            let zero = Interval::point(0.0);
+            proptest::prop_assert_eq!(tp.mean_value(&cw, 0).grad[2], zero);
+            proptest::prop_assert_eq!(tp.mean_value(&cw, 1).grad[0], zero);
+            proptest::prop_assert_eq!(tp.mean_value(&cw, 1).grad[1], zero);
+            let f = |p: &[f64]| {
+                let g = p[0] * p[1] / (2.0 + p[0] * p[0]);
+                [g, (1.0 + p[2] * p[2]).sqrt(), p[2].sin() * g - p[1].exp()]
+            };
+            let at: Vec<f64> = b.iter().zip(&t).map(|(i, t)| i.lo + t * i.width()).collect();
+            for (o, v) in f(&at).iter().enumerate() {
+                proptest::prop_assert!(out[o].lo <= *v && *v <= out[o].hi, "{o}: {v} {:?}", out[o]);
+            }
+            // Central differences, inside the box, against each partial.
+            let step = 1e-6;
+            for j in 0..3 {
+                let (mut up, mut down) = (at.clone(), at.clone());
+                up[j] += step;
+                down[j] -= step;
+                let (fu, fd) = (f(&up), f(&down));
+                for o in 0..3 {
+                    let d = (fu[o] - fd[o]) / (2.0 * step);
+                    let gi = tp.mean_value(&cw, o).grad[j];
+                    proptest::prop_assert!(
+                        gi.lo - 1e-6 <= d && d <= gi.hi + 1e-6,
+                        "d{o}/dx{j}: {d} {gi:?}"
+                    );
+                }
+            }
+        }
     }
 }
