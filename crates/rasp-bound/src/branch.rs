@@ -4,7 +4,7 @@
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
-use std::ops::{Add, Mul, Neg, Sub};
+use std::ops::{Add, Mul, Sub};
 
 use rayon::prelude::*;
 
@@ -558,37 +558,6 @@ impl Problem {
         }
     }
 
-    /// The range of input `i` over both branches of a velocity, from its
-    /// range on the searched one (`crate::polar`): negated on the mirror
-    /// where `A`'s column is.
-    fn both_branches(&self, i: usize, range: Interval) -> Interval {
-        match &self.polar {
-            Some(p) if p.flips[i] => range.hull(range.neg()),
-            _ => range,
-        }
-    }
-
-    /// What limits must hold on the searched branch of a velocity for
-    /// `limits` to hold on both: an input that changes sign on the mirror
-    /// keeps within the limit and its reflection (an interval that nothing
-    /// lies in when they do not meet).
-    fn on_both_branches(&self, limits: &[Option<Interval>]) -> Vec<Option<Interval>> {
-        limits
-            .iter()
-            .enumerate()
-            .map(|(i, l)| match (&self.polar, l) {
-                (Some(p), Some(l)) if p.flips[i] => {
-                    let core = l.meet(l.neg()).unwrap_or(Interval {
-                        lo: f64::INFINITY,
-                        hi: f64::NEG_INFINITY,
-                    });
-                    Some(core)
-                }
-                _ => *l,
-            })
-            .collect()
-    }
-
     /// One best-first search for the objectives `group` (of `u_i`, `-u_i`
     /// per input, then `-|det A|`) from the boxes `start` (which cover
     /// `S_c \ Xr`; the whole box when empty): for one function in the order
@@ -739,14 +708,18 @@ impl Problem {
             return Step::Done;
         }
         let mid: Vec<f64> = b.iter().map(|i| i.mid()).collect();
+        let point = self.at_point(&mid, r, w);
         if let Some(p) = &self.polar
             && f.det.contains_zero()
-            && let Some(v) = self.stopped(&mid, p, r, w)
         {
-            return Step::Fails(v);
+            let at_mid = w.fout.clone();
+            if let Some(v) = self.stopped(&mid, p, r, w) {
+                return Step::Fails(v);
+            }
+            w.fout = at_mid;
         }
         let mut sign = None;
-        if let Some((u, _)) = self.at_point(&mid, r, w) {
+        if let Some((u, _)) = point {
             let ratio = match u {
                 None => f64::INFINITY,
                 Some(u) => ratio(&u, limits),
@@ -786,6 +759,7 @@ impl Problem {
     /// `S_c \ Xr`: a failure, `A` singular there. On the branch `s >= 0`
     /// `det A` keeps one sign, so the sign test above never sees the
     /// singular set; this finds it directly (doubles: evidence, not proof).
+    /// Reads the tape's outputs at `z` from `w.fout`, and overwrites them.
     fn stopped(
         &self,
         z: &[f64],
@@ -793,7 +767,6 @@ impl Problem {
         r: &Region,
         w: &mut Work,
     ) -> Option<Verdict> {
-        self.tape.eval_f64(z, &mut w.fregs, &mut w.fout);
         let mut at = z.to_vec();
         for j in [p.cos_row, p.sin_row] {
             at[self.z_of[j]] -= w.fout[j];

@@ -17,9 +17,12 @@
 //! each input of a negated column changes sign: the searches cover the
 //! branch `s >= 0` and the mirror holds the rest.
 
+use std::ops::Neg;
+
 use rasp_cas::{Cas, Fun, Id, Node, SystemAnalysis};
 
-use crate::problem::StateKind;
+use crate::interval::Interval;
+use crate::problem::{Problem, StateKind};
 
 /// Largest probability the CAS's zero test may leave that a symmetry it
 /// accepts is false (Schwartz-Zippel over the prime `2^61 - 1`).
@@ -48,6 +51,39 @@ impl Polar {
         let t = x[self.angle] + pi;
         x[self.angle] = if t > pi { t - 2.0 * pi } else { t };
         x[self.speed] = -x[self.speed];
+    }
+}
+
+impl Problem {
+    /// The range of input `i` over both branches of a velocity, from its
+    /// range on the searched one: negated on the mirror
+    /// where `A`'s column is.
+    pub(crate) fn both_branches(&self, i: usize, range: Interval) -> Interval {
+        match &self.polar {
+            Some(p) if p.flips[i] => range.hull(range.neg()),
+            _ => range,
+        }
+    }
+
+    /// What limits must hold on the searched branch of a velocity for
+    /// `limits` to hold on both: an input that changes sign on the mirror
+    /// keeps within the limit and its reflection (an interval that nothing
+    /// lies in when they do not meet).
+    pub(crate) fn on_both_branches(&self, limits: &[Option<Interval>]) -> Vec<Option<Interval>> {
+        limits
+            .iter()
+            .enumerate()
+            .map(|(i, l)| match (&self.polar, l) {
+                (Some(p), Some(l)) if p.flips[i] => {
+                    let core = l.meet(l.neg()).unwrap_or(Interval {
+                        lo: f64::INFINITY,
+                        hi: f64::NEG_INFINITY,
+                    });
+                    Some(core)
+                }
+                _ => *l,
+            })
+            .collect()
     }
 }
 

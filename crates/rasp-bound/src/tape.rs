@@ -44,6 +44,8 @@ pub struct Tape {
     /// every bit from input 63 on).
     deps: Vec<u64>,
     outputs: Vec<u32>,
+    /// Per output, the instructions it depends on, in order.
+    slices: Vec<Vec<u32>>,
     memo: HashMap<Id, u32>,
     /// Where state `k` lives, when not simply input `k`.
     state_slots: Vec<Slot>,
@@ -305,6 +307,22 @@ impl Tape {
     /// Declares the outputs, in order.
     pub fn set_outputs(&mut self, outs: &[Slot]) {
         self.outputs = outs.iter().map(|s| s.0).collect();
+        self.slices = self
+            .outputs
+            .iter()
+            .map(|&k| {
+                let mut need = vec![false; k as usize + 1];
+                need[k as usize] = true;
+                for i in (0..=k as usize).rev() {
+                    if need[i] {
+                        for a in operands(self.ops[i]) {
+                            need[a as usize] = true;
+                        }
+                    }
+                }
+                (0..=k).filter(|&i| need[i as usize]).collect()
+            })
+            .collect();
     }
 
     /// Mean-value enclosures of the outputs over the box `x`, intersected
@@ -517,7 +535,7 @@ impl Tape {
             w.centre
                 .push(Interval::point(if c.is_finite() { c } else { xj.mid() }));
         }
-        let mut acc = at_point.eval_to(&w.centre, &mut w.regs, at_point.outputs[o]);
+        let mut acc = at_point.eval_output(&w.centre, &mut w.regs, o);
         for ((g, xj), cj) in grad.iter().zip(x).zip(&w.centre) {
             acc = acc.add(g.mul(xj.sub(*cj)));
         }
@@ -539,30 +557,22 @@ impl Tape {
         debug_assert_eq!(x.len(), self.n_inputs);
         regs.clear();
         for op in &self.ops[..=last as usize] {
-            let r = |k: u32| regs[k as usize];
-            let v = match *op {
-                Op::Input(k) => x[k],
-                Op::Const(i, _) => i,
-                Op::Add(a, b) => r(a).add(r(b)),
-                Op::Sub(a, b) => r(a).sub(r(b)),
-                Op::Mul(a, b) if a == b => r(a).sqr(),
-                Op::Mul(a, b) => r(a).mul(r(b)),
-                Op::Div(a, b) => r(a).div(r(b)),
-                Op::Neg(a) => r(a).neg(),
-                Op::Pow(a, k) => r(a).powi(k),
-                Op::Meet(a, b) => r(a).meet(r(b)).unwrap_or(r(a)),
-                Op::Angle(y, x) => r(y).atan2(r(x)),
-                Op::Func(f, a) => match f {
-                    Fun::Sin => r(a).sin(),
-                    Fun::Cos => r(a).cos(),
-                    Fun::Exp => r(a).exp(),
-                    Fun::Log => r(a).log(),
-                    Fun::Sqrt => r(a).sqrt(),
-                },
-            };
+            let v = apply(*op, x, regs);
             regs.push(v);
         }
         regs[last as usize]
+    }
+
+    /// The enclosure of output `o` over the box `x`, from only the
+    /// instructions it depends on (`Psi` needs 136 of the arm's 452,
+    /// its inputs 307); `regs` holds them after, the other registers are stale.
+    fn eval_output(&self, x: &[Interval], regs: &mut Vec<Interval>, o: usize) -> Interval {
+        debug_assert_eq!(x.len(), self.n_inputs);
+        regs.resize(self.ops.len(), Interval::point(0.0));
+        for &k in &self.slices[o] {
+            regs[k as usize] = apply(self.ops[k as usize], x, regs);
+        }
+        regs[self.outputs[o] as usize]
     }
 
     /// The outputs in doubles at the point `x` (no rigour: for sampling).
@@ -605,6 +615,47 @@ pub struct CentredWork {
     at_mid: Vec<Interval>,
     dual: Vec<Interval>,
     centre: Vec<Interval>,
+}
+
+/// The instructions an instruction reads.
+fn operands(op: Op) -> impl Iterator<Item = u32> {
+    let (a, b) = match op {
+        Op::Input(_) | Op::Const(..) => (None, None),
+        Op::Add(a, b)
+        | Op::Sub(a, b)
+        | Op::Mul(a, b)
+        | Op::Div(a, b)
+        | Op::Meet(a, b)
+        | Op::Angle(a, b) => (Some(a), Some(b)),
+        Op::Neg(a) | Op::Pow(a, _) | Op::Func(_, a) => (Some(a), None),
+    };
+    a.into_iter().chain(b)
+}
+
+/// One instruction over the box `x`, its operands read from `regs`.
+#[inline]
+fn apply(op: Op, x: &[Interval], regs: &[Interval]) -> Interval {
+    let r = |k: u32| regs[k as usize];
+    match op {
+        Op::Input(k) => x[k],
+        Op::Const(i, _) => i,
+        Op::Add(a, b) => r(a).add(r(b)),
+        Op::Sub(a, b) => r(a).sub(r(b)),
+        Op::Mul(a, b) if a == b => r(a).sqr(),
+        Op::Mul(a, b) => r(a).mul(r(b)),
+        Op::Div(a, b) => r(a).div(r(b)),
+        Op::Neg(a) => r(a).neg(),
+        Op::Pow(a, k) => r(a).powi(k),
+        Op::Meet(a, b) => r(a).meet(r(b)).unwrap_or(r(a)),
+        Op::Angle(y, x) => r(y).atan2(r(x)),
+        Op::Func(f, a) => match f {
+            Fun::Sin => r(a).sin(),
+            Fun::Cos => r(a).cos(),
+            Fun::Exp => r(a).exp(),
+            Fun::Log => r(a).log(),
+            Fun::Sqrt => r(a).sqrt(),
+        },
+    }
 }
 
 /// The registers `1 + j` of the partials in `dep` among `n` inputs (every
