@@ -73,7 +73,13 @@ impl Problem {
         // Near the top, S_c lies next to the peak, where the expansion about
         // it is tight; further down it only costs (the deployable racetrack
         // at a quarter of the top: 158 s against 85 s, the same level).
-        let about = self.tape_about.is_some() && level.lo >= ABOUT_LEVEL * psi_max;
+        // Over the outputs and errors it bought nothing even there (the
+        // guided racetrack's search at 563/10: 430 / 15.49 / 0.00624 in
+        // 13.3 s with it, 430 / 15.53 / 0.00617 in 8.3 s without); over
+        // the states it does (the guided arm at 79/5: 3,628 / 751 with it,
+        // 8,910 / 2,021 without).
+        let about =
+            self.tape_about.is_some() && !self.errors_coords && level.lo >= ABOUT_LEVEL * psi_max;
         Ok(Region {
             level,
             psi_max,
