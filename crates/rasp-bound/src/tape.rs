@@ -24,8 +24,6 @@ enum Op {
     Neg(u32),
     Pow(u32, i64),
     Func(Fun, u32),
-    /// Two enclosures of one value: their intersection.
-    Meet(u32, u32),
     /// An angle of the vector `(x, y)`: `atan2(y, x)` in doubles,
     /// [`Interval::atan2`] over boxes (modulo `2 pi` across its cut).
     Angle(u32, u32),
@@ -71,12 +69,9 @@ impl Tape {
         let dep = match op {
             Op::Input(i) => 1u64.checked_shl(i as u32).unwrap_or(u64::MAX),
             Op::Const(..) => 0,
-            Op::Add(a, b)
-            | Op::Sub(a, b)
-            | Op::Mul(a, b)
-            | Op::Div(a, b)
-            | Op::Meet(a, b)
-            | Op::Angle(a, b) => d(a) | d(b),
+            Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) | Op::Angle(a, b) => {
+                d(a) | d(b)
+            }
             Op::Neg(a) | Op::Pow(a, _) | Op::Func(_, a) => d(a),
         };
         self.deps.push(dep);
@@ -264,10 +259,12 @@ impl Tape {
     /// of `y` itself, from terms of ten thousand that cancel (its proven
     /// torques in 200,000 boxes: 12,562 / 2,923 against 22,025 / 5,378).
     ///
-    /// Far from the centre the powers are large instead, so the result is
-    /// the intersection with the plain expansion: where the level set is
-    /// wide (the deployable racetrack, far below the peak) the shifted form
-    /// alone loosened `Psi` until singular boxes were no longer pruned.
+    /// Far from the centre the powers are large instead: where the level
+    /// set is wide (the deployable racetrack, far below the peak) this form
+    /// loosened `Psi` until singular boxes were no longer pruned. So it is
+    /// used only near the top (`crate::region`), and alone there: its
+    /// intersection with the plain expansion gave the guided arm the same
+    /// bounds to the last bit over 1,083,220 boxes, in 1.47 times the time.
     pub fn poly_about(&mut self, p: &Poly, vars: &[Slot], centre: &[Q]) -> Slot {
         use num_traits::Zero;
         if centre.iter().all(Q::is_zero) {
@@ -294,9 +291,7 @@ impl Tape {
                 s
             })
             .collect();
-        let about = self.poly(&shifted, &d);
-        let plain = self.poly(p, vars);
-        self.push(Op::Meet(plain.0, about.0))
+        self.poly(&shifted, &d)
     }
 
     /// Number of instructions.
@@ -424,17 +419,6 @@ impl Tape {
                     let d = Interval::point(e as f64).mul(a[0].powi(e - 1));
                     for j in bits(dep, n) {
                         me[j] = d.mul(a[j]);
-                    }
-                }
-                Op::Meet(ra, rb) => {
-                    let (a, b) = (arg(ra), arg(rb));
-                    let (da, db) = (dep_of(ra), dep_of(rb));
-                    for j in bits(dep, n) {
-                        let (x, y) = (
-                            if has(da, j) { a[j] } else { zero },
-                            if has(db, j) { b[j] } else { zero },
-                        );
-                        me[j] = x.meet(y).unwrap_or(x);
                     }
                 }
                 Op::Angle(ry, rx) => {
@@ -589,8 +573,6 @@ impl Tape {
                 Op::Div(a, b) => r(a) / r(b),
                 Op::Neg(a) => -r(a),
                 Op::Pow(a, k) => r(a).powi(k as i32),
-                // The plain expansion: sampling reads values, not bounds.
-                Op::Meet(a, _) => r(a),
                 Op::Angle(y, x) => r(y).atan2(r(x)),
                 Op::Func(f, a) => match f {
                     Fun::Sin => r(a).sin(),
@@ -621,12 +603,9 @@ pub struct CentredWork {
 fn operands(op: Op) -> impl Iterator<Item = u32> {
     let (a, b) = match op {
         Op::Input(_) | Op::Const(..) => (None, None),
-        Op::Add(a, b)
-        | Op::Sub(a, b)
-        | Op::Mul(a, b)
-        | Op::Div(a, b)
-        | Op::Meet(a, b)
-        | Op::Angle(a, b) => (Some(a), Some(b)),
+        Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) | Op::Angle(a, b) => {
+            (Some(a), Some(b))
+        }
         Op::Neg(a) | Op::Pow(a, _) | Op::Func(_, a) => (Some(a), None),
     };
     a.into_iter().chain(b)
@@ -646,7 +625,6 @@ fn apply(op: Op, x: &[Interval], regs: &[Interval]) -> Interval {
         Op::Div(a, b) => r(a).div(r(b)),
         Op::Neg(a) => r(a).neg(),
         Op::Pow(a, k) => r(a).powi(k),
-        Op::Meet(a, b) => r(a).meet(r(b)).unwrap_or(r(a)),
         Op::Angle(y, x) => r(y).atan2(r(x)),
         Op::Func(f, a) => match f {
             Fun::Sin => r(a).sin(),
@@ -692,7 +670,7 @@ mod tests {
     }
 
     #[test]
-    fn a_polynomial_about_a_centre_is_tight_near_it_and_never_looser_than_plain() {
+    fn a_polynomial_about_a_centre_is_tight_near_it_and_holds_its_range_far_from_it() {
         // (y - 19/10)^4 expanded has terms near 30 that cancel at y = 1.9.
         let y = Poly::var(1, 0);
         let p = (&y - &Poly::constant(1, q(19, 10))).pow(4);
@@ -708,10 +686,9 @@ mod tests {
         let exact = 0.05f64.powi(4);
         assert!(out[1].lo <= 0.0 && exact <= out[1].hi, "{out:?}");
         assert!(out[1].width() < 1e-4 && out[0].width() > 1.0, "{out:?}");
-        // Far from the centre it is the plain expansion's enclosure or better.
+        // Far from the centre it still holds the range.
         let far = [Interval::new(-3.0, -2.9)];
         t.eval(&far, &mut Vec::new(), &mut out);
-        assert!(out[1].width() <= out[0].width(), "{out:?}");
         let (lo, hi) = (4.8f64.powi(4), 4.9f64.powi(4));
         assert!(out[1].lo <= lo && hi <= out[1].hi, "{out:?}");
     }
