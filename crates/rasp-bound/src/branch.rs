@@ -183,6 +183,16 @@ struct BoxFacts {
     det: Interval,
 }
 
+impl BoxFacts {
+    /// The facts from enclosures of `u` then `det A` (`u` unknown where
+    /// `det A` may vanish).
+    fn of_u_det(vals: &[Interval]) -> BoxFacts {
+        let (u, det) = (&vals[..vals.len() - 1], vals[vals.len() - 1]);
+        let u = (!det.contains_zero()).then(|| u.to_vec());
+        BoxFacts { u, det }
+    }
+}
+
 impl Problem {
     /// Encloses the tape's outputs over a box in `w.out`; false when the
     /// box provably misses `S_c \ Xr`.
@@ -202,15 +212,15 @@ impl Problem {
     /// Contracts a box to `S_c` ([`Problem::contract`]) and encloses the
     /// tape over what is left as [`Problem::enclose_natural`] does; false
     /// when either proves it misses `S_c \ Xr`.
-    fn contract_natural(&self, b: &mut [Interval], r: &Region, w: &mut Work) -> bool {
-        let before = b.to_vec();
-        if !self.contract(b, r, &mut w.contraction) {
-            return false;
-        }
+    pub(crate) fn contract_natural(&self, b: &mut [Interval], r: &Region, w: &mut Work) -> bool {
         // Over the states the contraction starts from the natural
         // enclosure of the box: where it leaves the box as it was, that
         // enclosure is the one wanted.
-        if !self.errors_coords && !self.solved.is_empty() && *b == before[..] {
+        let before = (!self.errors_coords && !self.solved.is_empty()).then(|| b.to_vec());
+        if !self.contract(b, r, &mut w.contraction) {
+            return false;
+        }
+        if before.is_some_and(|before| *b == before[..]) {
             std::mem::swap(&mut w.regs, &mut w.contraction.regs);
             std::mem::swap(&mut w.out, &mut w.contraction.out);
             return !self.outside(&w.out, &r.eta, r.level);
@@ -221,7 +231,7 @@ impl Problem {
     /// Tightens the natural enclosure that [`Problem::enclose_natural`]
     /// left in `w` by the mean-value forms; false when they prove the box
     /// misses `S_c \ Xr`.
-    fn refine(&self, b: &[Interval], r: &Region, w: &mut Work) -> bool {
+    pub(crate) fn refine(&self, b: &[Interval], r: &Region, w: &mut Work) -> bool {
         self.tape_for(r)
             .eval_centred_after(b, &w.regs, &mut w.centred, &mut w.out);
         if self.outside(&w.out, &r.eta, r.level) {
@@ -293,9 +303,7 @@ impl Problem {
                 };
                 *v = v.meet(side)?;
             }
-            let det = vals[m];
-            let u = (!det.contains_zero()).then(|| vals[..m].to_vec());
-            return Some(BoxFacts { u, det });
+            return Some(BoxFacts::of_u_det(&vals));
         }
         Some(self.plain_facts(w))
     }
@@ -304,9 +312,7 @@ impl Problem {
     fn plain_facts(&self, w: &Work) -> BoxFacts {
         let m = self.nu;
         if let Some(at) = self.u_at() {
-            let det = w.out[at + m];
-            let u = (!det.contains_zero()).then(|| w.out[at..at + m].to_vec());
-            return BoxFacts { u, det };
+            return BoxFacts::of_u_det(&w.out[at..=at + m]);
         }
         let a = &w.out[self.a_at()..self.a_at() + m * m];
         let rhs = &w.out[self.rhs_at()..self.rhs_at() + m];

@@ -309,10 +309,7 @@ impl Problem {
     /// Where the box lies against `S_c \ Xr`: `None` when it provably misses
     /// it, else whether it may cross its boundary (the box contracted).
     fn place(&self, b: &mut [Interval], r: &Region, w: &mut Work) -> Option<bool> {
-        if !self.contract(b, r, &mut w.contraction) {
-            return None;
-        }
-        if !self.enclose(b, r, w) {
+        if !self.contract_natural(b, r, w) || !self.refine(b, r, w) {
             return None;
         }
         let out = &w.out;

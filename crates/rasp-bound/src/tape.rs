@@ -38,8 +38,7 @@ pub struct Slot(u32);
 pub struct Tape {
     n_inputs: usize,
     ops: Vec<Op>,
-    /// Per instruction, the inputs it depends on (bit `j` for input `j`;
-    /// every bit from input 63 on).
+    /// Per instruction, the inputs it depends on ([`bit`] of each).
     deps: Vec<u64>,
     outputs: Vec<u32>,
     /// Per output, the instructions it depends on, in order.
@@ -67,7 +66,7 @@ impl Tape {
     fn push(&mut self, op: Op) -> Slot {
         let d = |r: u32| self.deps[r as usize];
         let dep = match op {
-            Op::Input(i) => 1u64.checked_shl(i as u32).unwrap_or(u64::MAX),
+            Op::Input(i) => bit(i),
             Op::Const(..) => 0,
             Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) | Op::Angle(a, b) => {
                 d(a) | d(b)
@@ -355,7 +354,7 @@ impl Tape {
         let s = n + 1;
         let zero = Interval::point(0.0);
         w.dual.resize(self.ops.len() * s, zero);
-        let has = |d: u64, j: usize| d & (1 << (j - 1).min(63)) != 0;
+        let has = |d: u64, j: usize| d & bit(j - 1) != 0;
         for (k, op) in self.ops.iter().enumerate() {
             let (done, rest) = w.dual.split_at_mut(k * s);
             let me = &mut rest[..s];
@@ -636,12 +635,15 @@ fn apply(op: Op, x: &[Interval], regs: &[Interval]) -> Interval {
     }
 }
 
-/// The registers `1 + j` of the partials in `dep` among `n` inputs (every
-/// one from input 63 on, where the bits run out).
+/// The bit of input `j` in a dependency mask: inputs from 63 on share the
+/// last one, so each of them counts as depending on all of them.
+fn bit(j: usize) -> u64 {
+    1 << j.min(63)
+}
+
+/// The registers `1 + j` of the partials in `dep` among `n` inputs.
 fn bits(dep: u64, n: usize) -> impl Iterator<Item = usize> {
-    (0..n)
-        .filter(move |&j| dep & (1 << j.min(63)) != 0)
-        .map(|j| j + 1)
+    (0..n).filter(move |&j| dep & bit(j) != 0).map(|j| j + 1)
 }
 
 /// Interval value of a polynomial at a box (for the small searches in the
