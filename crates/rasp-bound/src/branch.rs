@@ -238,10 +238,20 @@ impl Problem {
             return false;
         }
         // A box across the boundary of S_c: the bound of Psi about its
-        // best centre may still prove it outside.
+        // best centre may still prove it outside, and where the
+        // derivatives' form does not, the slopes' may. Measured at 200,000
+        // boxes of the guided arm's final search: 6,299 / 1,390 against
+        // 6,519 / 1,435 for 6% more time, and the search stops at 1.4
+        // times in 946,138 boxes against 1,083,220. The inputs' slopes
+        // (in `refined_facts`) are not taken: they tightened pointmass3's
+        // bounds in 100,000 boxes from 29.0 / 28.5 / 37.1 to 25.5 / 24.7 /
+        // 35.3 in 1.5-1.6 times the time, which more boxes match, and
+        // added nothing to the arm's beyond those of Psi, in 1.65 times
+        // the time (15.1 s against 9.2 s).
         if w.out[self.psi_at()].lo < r.level.lo {
             let tape = self.tape_for(r);
-            let hi = tape.corner(&self.tape, b, &mut w.centred, self.psi_at(), true);
+            let psi = self.psi_at();
+            let hi = tape.corner(&self.tape, b, &mut w.centred, psi, true, Some(r.level.lo));
             if hi < r.level.lo {
                 return false;
             }
@@ -295,7 +305,7 @@ impl Problem {
                     continue;
                 }
                 let tape = self.tape_for(r);
-                let c = tape.corner(&self.tape, b, &mut w.centred, at + i, upper);
+                let c = tape.corner(&self.tape, b, &mut w.centred, at + i, upper, None);
                 let side = if upper {
                     Interval::new(f64::NEG_INFINITY, c)
                 } else {

@@ -43,6 +43,9 @@ pub struct Tape {
     outputs: Vec<u32>,
     /// Per output, the instructions it depends on, in order.
     slices: Vec<Vec<u32>>,
+    /// Per output, whether [`Tape::slope_bound`] may bound it: its slice
+    /// holds no angle, whose cut at `pi` a slope would not see.
+    sloped: Vec<bool>,
     memo: HashMap<Id, u32>,
     /// Where state `k` lives, when not simply input `k`.
     state_slots: Vec<Slot>,
@@ -317,6 +320,14 @@ impl Tape {
                 (0..=k).filter(|&i| need[i as usize]).collect()
             })
             .collect();
+        self.sloped = self
+            .slices
+            .iter()
+            .map(|sl| {
+                sl.iter()
+                    .all(|&i| !matches!(self.ops[i as usize], Op::Angle(..)))
+            })
+            .collect();
     }
 
     /// Mean-value enclosures of the outputs over the box `x`, intersected
@@ -492,7 +503,10 @@ impl Tape {
     ///
     /// The value at the centre comes from `at_point`, a tape with the same
     /// outputs (at a point the plain expansion is as tight and cheaper),
-    /// evaluated only as far as output `o`.
+    /// evaluated only as far as output `o`. When `slope_above` is given and
+    /// the bound is above it (for the lower bound: minus the bound), the
+    /// slope form about the same centre ([`Tape::slope_bound`]) is taken as
+    /// well, and the narrower of the two kept.
     pub(crate) fn corner(
         &self,
         at_point: &Tape,
@@ -500,6 +514,7 @@ impl Tape {
         w: &mut CentredWork,
         o: usize,
         upper: bool,
+        slope_above: Option<f64>,
     ) -> f64 {
         let s = self.n_inputs + 1;
         let k = self.outputs[o] as usize;
@@ -518,11 +533,165 @@ impl Tape {
             w.centre
                 .push(Interval::point(if c.is_finite() { c } else { xj.mid() }));
         }
-        let mut acc = at_point.eval_output(&w.centre, &mut w.regs, o);
+        let fc = at_point.eval_output(&w.centre, &mut w.regs, o);
+        let mut acc = fc;
         for ((g, xj), cj) in grad.iter().zip(x).zip(&w.centre) {
             acc = acc.add(g.mul(xj.sub(*cj)));
         }
+        let bound = if upper { acc.hi } else { -acc.lo };
+        if slope_above.is_some_and(|t| bound > t) && self.sloped[o] {
+            if !std::ptr::eq(self, at_point) {
+                self.eval_output(&w.centre, &mut w.cregs, o);
+            } else {
+                std::mem::swap(&mut w.regs, &mut w.cregs);
+            }
+            let by_slope = self.slope_bound(x, w, o, fc);
+            if let Some(m) = acc.meet(by_slope) {
+                acc = m;
+            }
+        }
         if upper { acc.hi } else { acc.lo }
+    }
+
+    /// `f(c) + S (X - c)` for output `o` over the box `x`, with `fc` an
+    /// enclosure of `f(c)` at the centre `c` in `w.centre` and `S` its
+    /// slopes about `c`: `f(x) - f(c) = S(x) (x - c)` with `S(x)` in `S`
+    /// for every `x` in the box. Each instruction's slope takes the
+    /// operand values at `c` where the identity allows (`a b - a(c) b(c)
+    /// = (a - a(c)) b + a(c) (b - b(c))`), so it is narrower than the
+    /// derivative's enclosure, which needs them over the whole box: for a
+    /// square, `a + a(c)` against `2 a`. Near a peak that halves the form's
+    /// overestimate.
+    ///
+    /// Reads the natural enclosures that [`Tape::eval_centred_after`] left
+    /// in `w` over the same box, and this tape's registers at `c` in
+    /// `w.cregs` ([`Tape::eval_output`] of output `o`).
+    fn slope_bound(&self, x: &[Interval], w: &mut CentredWork, o: usize, fc: Interval) -> Interval {
+        let n = self.n_inputs;
+        let s = n + 1;
+        let zero = Interval::point(0.0);
+        let CentredWork {
+            cregs,
+            dual,
+            slope,
+            centre,
+            ..
+        } = w;
+        slope.resize(self.ops.len() * s, zero);
+        let nat = |k: u32| dual[k as usize * s];
+        let at_c = |k: u32| cregs[k as usize];
+        let has = |d: u64, j: usize| d & bit(j - 1) != 0;
+        for &k in &self.slices[o] {
+            let k = k as usize;
+            let (done, rest) = slope.split_at_mut(k * s);
+            let me = &mut rest[..s];
+            let arg = |r: u32| &done[r as usize * s..r as usize * s + s];
+            let dep_of = |r: u32| self.deps[r as usize];
+            let dep = self.deps[k];
+            match self.ops[k] {
+                Op::Input(i) => {
+                    for j in bits(dep, n) {
+                        me[j] = Interval::point(if j == 1 + i { 1.0 } else { 0.0 });
+                    }
+                }
+                Op::Const(..) => {}
+                op @ (Op::Add(ra, rb) | Op::Sub(ra, rb)) => {
+                    let (a, b) = (arg(ra), arg(rb));
+                    let (da, db) = (dep_of(ra), dep_of(rb));
+                    let add = matches!(op, Op::Add(..));
+                    for j in bits(dep, n) {
+                        me[j] = match (has(da, j), has(db, j), add) {
+                            (true, true, true) => a[j].add(b[j]),
+                            (true, true, false) => a[j].sub(b[j]),
+                            (true, false, _) => a[j],
+                            (false, _, true) => b[j],
+                            (false, _, false) => b[j].neg(),
+                        };
+                    }
+                }
+                Op::Mul(ra, rb) if ra == rb => {
+                    let a = arg(ra);
+                    let h = nat(ra).add(at_c(ra));
+                    for j in bits(dep, n) {
+                        me[j] = a[j].mul(h);
+                    }
+                }
+                Op::Mul(ra, rb) => {
+                    let (a, b) = (arg(ra), arg(rb));
+                    let (da, db) = (dep_of(ra), dep_of(rb));
+                    let (nb, ca) = (nat(rb), at_c(ra));
+                    for j in bits(dep, n) {
+                        me[j] = match (has(da, j), has(db, j)) {
+                            (true, true) => a[j].mul(nb).add(ca.mul(b[j])),
+                            (true, false) => a[j].mul(nb),
+                            _ => ca.mul(b[j]),
+                        };
+                    }
+                }
+                Op::Div(ra, rb) => {
+                    let (a, b) = (arg(ra), arg(rb));
+                    let (da, db) = (dep_of(ra), dep_of(rb));
+                    let (qc, nb) = (at_c(k as u32), nat(rb));
+                    for j in bits(dep, n) {
+                        let num = match (has(da, j), has(db, j)) {
+                            (true, true) => a[j].sub(qc.mul(b[j])),
+                            (true, false) => a[j],
+                            _ => qc.mul(b[j]).neg(),
+                        };
+                        me[j] = num.div(nb);
+                    }
+                }
+                Op::Neg(ra) => {
+                    let a = arg(ra);
+                    for j in bits(dep, n) {
+                        me[j] = a[j].neg();
+                    }
+                }
+                Op::Pow(ra, e) => {
+                    let a = arg(ra);
+                    let (na, ca) = (nat(ra), at_c(ra));
+                    // (a^e - a(c)^e) / (a - a(c)): the sum of a^i a(c)^(e-1-i),
+                    // and, by the mean value theorem, e a^(e-1) somewhere
+                    // between a and a(c), both in the natural enclosure.
+                    let by_mvt = Interval::point(e as f64).mul(na.powi(e - 1));
+                    let h = if e == 0 {
+                        zero
+                    } else if e >= 2 {
+                        let sum =
+                            (0..e).fold(zero, |acc, i| acc.add(na.powi(i).mul(ca.powi(e - 1 - i))));
+                        sum.meet(by_mvt).unwrap_or(sum)
+                    } else {
+                        by_mvt
+                    };
+                    for j in bits(dep, n) {
+                        me[j] = h.mul(a[j]);
+                    }
+                }
+                Op::Angle(..) => unreachable!("sloped outputs read no angle"),
+                Op::Func(f, ra) => {
+                    let a = arg(ra);
+                    // By the mean value theorem, f' somewhere between a
+                    // and a(c); for the root, 1 / (sqrt a + sqrt a(c)).
+                    let na = nat(ra);
+                    let h = match f {
+                        Fun::Sin => na.cos(),
+                        Fun::Cos => na.sin().neg(),
+                        Fun::Exp => nat(k as u32),
+                        Fun::Log => Interval::point(1.0).div(na),
+                        Fun::Sqrt => Interval::point(1.0).div(nat(k as u32).add(at_c(k as u32))),
+                    };
+                    for j in bits(dep, n) {
+                        me[j] = h.mul(a[j]);
+                    }
+                }
+            }
+        }
+        let k = self.outputs[o] as usize;
+        let mut acc = fc;
+        for j in bits(self.deps[k], n) {
+            acc = acc.add(slope[k * s + j].mul(x[j - 1].sub(centre[j - 1])));
+        }
+        acc
     }
 
     /// Interval enclosures of the outputs over the box `x`.
@@ -596,6 +765,10 @@ pub struct CentredWork {
     at_mid: Vec<Interval>,
     dual: Vec<Interval>,
     centre: Vec<Interval>,
+    /// This tape's registers at the centre of a corner form.
+    cregs: Vec<Interval>,
+    /// Slopes about that centre, laid out as `dual`.
+    slope: Vec<Interval>,
 }
 
 /// The instructions an instruction reads.
@@ -710,8 +883,8 @@ mod tests {
         let b = [Interval::new(1.0, 2.0), Interval::new(0.0, 1.0)];
         t.eval_centred(&b, &mut w, &mut out);
         let (hi, lo) = (
-            t.corner(&t, &b, &mut w, 0, true),
-            t.corner(&t, &b, &mut w, 0, false),
+            t.corner(&t, &b, &mut w, 0, true, Some(f64::NEG_INFINITY)),
+            t.corner(&t, &b, &mut w, 0, false, Some(f64::NEG_INFINITY)),
         );
         assert!(lo <= 1.0 && lo > 1.0 - 1e-12, "{lo}");
         assert!((4.0..4.0 + 1e-12).contains(&hi), "{hi}");
@@ -722,8 +895,8 @@ mod tests {
         let mv = t.mean_value(&w, 1);
         let centred = mv.value.add(mv.grad[0].mul(b[0].sub(Interval::point(0.5))));
         let (hi, lo) = (
-            t.corner(&t, &b, &mut w, 1, true),
-            t.corner(&t, &b, &mut w, 1, false),
+            t.corner(&t, &b, &mut w, 1, true, Some(f64::NEG_INFINITY)),
+            t.corner(&t, &b, &mut w, 1, false, Some(f64::NEG_INFINITY)),
         );
         assert!(lo <= 0.0 && 4.0 <= hi, "[{lo}, {hi}]");
         assert!(
@@ -752,7 +925,85 @@ mod tests {
         assert!(cen[0].width() < 0.5, "centred {cen:?} natural {nat:?}");
     }
 
+    #[test]
+    fn a_slope_about_the_centre_halves_the_derivative_form_of_a_square() {
+        // x^2 (as a power and as a product) over [-1, 1] about 0: the slope
+        // X + 0 against the derivative 2 X, so [-1, 1] against [-2, 2].
+        let mut t = Tape::new(1);
+        let v = t.input(0);
+        let (p, m) = (t.pow(v, 2), t.mul(v, v));
+        t.set_outputs(&[p, m]);
+        let b = [Interval::new(-1.0, 1.0)];
+        let mut w = CentredWork::default();
+        t.eval_centred(&b, &mut w, &mut Vec::new());
+        for o in 0..2 {
+            let grad = t.mean_value(&w, o).grad[0];
+            assert!(grad.lo <= -2.0 && 2.0 <= grad.hi && grad.width() < 4.0 + 1e-9);
+            w.centre = vec![Interval::point(0.0)];
+            let fc = t.eval_output(&w.centre, &mut w.cregs, o);
+            let s = t.slope_bound(&b, &mut w, o, fc);
+            assert!(
+                s.lo <= 0.0 && 1.0 <= s.hi && s.width() <= 2.0 + 1e-9,
+                "{o}: {s:?}"
+            );
+            // The corner form takes the narrower of the two.
+            let hi = t.corner(&t, &b, &mut w, o, true, Some(f64::NEG_INFINITY));
+            assert!((1.0..1.0 + 1e-9).contains(&hi), "{o}: {hi}");
+        }
+    }
+
     proptest::proptest! {
+        #[test]
+        fn slopes_about_any_point_of_the_box_hold_the_function_over_it(
+            lo in proptest::collection::vec(-2f64..2.0, 3),
+            w in proptest::collection::vec(0f64..1.0, 3),
+            c in proptest::collection::vec(0f64..1.0, 3),
+            t in proptest::collection::vec(proptest::collection::vec(0f64..1.0, 3), 8),
+        ) {
+            // Every kind of instruction a slope has a rule for but the angle.
+            let mut tp = Tape::new(3);
+            let x: Vec<Slot> = (0..3).map(|i| tp.input(i)).collect();
+            let two = tp.constant(&q(2, 1));
+            let x0sq = tp.mul(x[0], x[0]);
+            let den = tp.add(two, x0sq);
+            let num = tp.mul(x[0], x[1]);
+            let g = tp.div(num, den);
+            let cube = tp.pow(x[2], 3);
+            let r = tp.add(den, cube);
+            let r2 = tp.mul(r, r);
+            let k = tp.sqrt(r2);
+            let s2 = tp.push(Op::Func(Fun::Sin, x[2].0));
+            let c1 = tp.push(Op::Func(Fun::Cos, x[1].0));
+            let e1 = tp.push(Op::Func(Fun::Exp, x[1].0));
+            let l = tp.push(Op::Func(Fun::Log, den.0));
+            let sg = tp.mul(s2, g);
+            let h0 = tp.sub(sg, e1);
+            let h1 = tp.mul(h0, c1);
+            let h2 = tp.add(h1, l);
+            let h = tp.push(Op::Neg(h2.0));
+            tp.set_outputs(&[g, k, h]);
+            let f = |p: &[f64]| {
+                let d = 2.0 + p[0] * p[0];
+                let g = p[0] * p[1] / d;
+                let h = (p[2].sin() * g - p[1].exp()) * p[1].cos() + d.ln();
+                [g, (d + p[2].powi(3)).abs(), -h]
+            };
+            let b: Vec<Interval> = lo.iter().zip(&w).map(|(l, w)| Interval::new(*l, l + w)).collect();
+            let mut cw = CentredWork::default();
+            tp.eval_centred(&b, &mut cw, &mut Vec::new());
+            cw.centre = b.iter().zip(&c).map(|(i, c)| Interval::point(i.lo + c * i.width())).collect();
+            for o in 0..3 {
+                let fc = tp.eval_output(&cw.centre.clone(), &mut cw.cregs, o);
+                let s = tp.slope_bound(&b, &mut cw, o, fc);
+                for tj in &t {
+                    let at: Vec<f64> = b.iter().zip(tj).map(|(i, t)| i.lo + t * i.width()).collect();
+                    let v = f(&at)[o];
+                    let slack = 1e-9 * (1.0 + v.abs());
+                    proptest::prop_assert!(s.lo - slack <= v && v <= s.hi + slack, "{o}: {v} {s:?}");
+                }
+            }
+        }
+
         #[test]
         fn partials_hold_the_derivatives_and_are_zero_off_the_inputs_used(
             lo in proptest::collection::vec(-2f64..2.0, 3),
