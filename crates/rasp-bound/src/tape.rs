@@ -373,27 +373,10 @@ impl Tape {
             let dep_of = |r: u32| self.deps[r as usize];
             me[0] = natural[k];
             let dep = self.deps[k];
+            if self.linear_partials(k, done, me) {
+                continue;
+            }
             match *op {
-                Op::Input(i) => {
-                    for j in bits(dep, n) {
-                        me[j] = Interval::point(if j == 1 + i { 1.0 } else { 0.0 });
-                    }
-                }
-                Op::Const(..) => {}
-                Op::Add(ra, rb) | Op::Sub(ra, rb) => {
-                    let (a, b) = (arg(ra), arg(rb));
-                    let (da, db) = (dep_of(ra), dep_of(rb));
-                    let add = matches!(op, Op::Add(..));
-                    for j in bits(dep, n) {
-                        me[j] = match (has(da, j), has(db, j), add) {
-                            (true, true, true) => a[j].add(b[j]),
-                            (true, true, false) => a[j].sub(b[j]),
-                            (true, false, _) => a[j],
-                            (false, _, true) => b[j],
-                            (false, _, false) => b[j].neg(),
-                        };
-                    }
-                }
                 Op::Mul(ra, rb) => {
                     let (a, b) = (arg(ra), arg(rb));
                     let (da, db) = (dep_of(ra), dep_of(rb));
@@ -418,12 +401,6 @@ impl Tape {
                         me[j] = num.div(b[0]);
                     }
                 }
-                Op::Neg(a) => {
-                    let a = arg(a);
-                    for j in bits(dep, n) {
-                        me[j] = a[j].neg();
-                    }
-                }
                 Op::Pow(a, e) => {
                     let a = arg(a);
                     let d = Interval::point(e as f64).mul(a[0].powi(e - 1));
@@ -444,6 +421,9 @@ impl Tape {
                         };
                         me[j] = num.div(r2);
                     }
+                }
+                Op::Input(_) | Op::Const(..) | Op::Add(..) | Op::Sub(..) | Op::Neg(_) => {
+                    unreachable!("linear_partials")
                 }
                 Op::Func(f, a) => {
                     let a = arg(a);
@@ -478,6 +458,48 @@ impl Tape {
             }
             out.push(r[0].meet(mv).unwrap_or(r[0]));
         }
+    }
+
+    /// The partials of instruction `k` in `me` when it is linear in its
+    /// operands (an input, a constant, a sum, a difference, a negation),
+    /// whose derivatives and slopes are the same; `done` holds the
+    /// instructions before it, laid out as [`CentredWork`]'s `dual`. False,
+    /// with `me` untouched, for the others.
+    fn linear_partials(&self, k: usize, done: &[Interval], me: &mut [Interval]) -> bool {
+        let n = self.n_inputs;
+        let s = n + 1;
+        let arg = |r: u32| &done[r as usize * s..r as usize * s + s];
+        let has = |r: u32, j: usize| self.deps[r as usize] & bit(j - 1) != 0;
+        let dep = self.deps[k];
+        match self.ops[k] {
+            Op::Input(i) => {
+                for j in bits(dep, n) {
+                    me[j] = Interval::point(if j == 1 + i { 1.0 } else { 0.0 });
+                }
+            }
+            Op::Const(..) => {}
+            op @ (Op::Add(ra, rb) | Op::Sub(ra, rb)) => {
+                let (a, b) = (arg(ra), arg(rb));
+                let add = matches!(op, Op::Add(..));
+                for j in bits(dep, n) {
+                    me[j] = match (has(ra, j), has(rb, j), add) {
+                        (true, true, true) => a[j].add(b[j]),
+                        (true, true, false) => a[j].sub(b[j]),
+                        (true, false, _) => a[j],
+                        (false, _, true) => b[j],
+                        (false, _, false) => b[j].neg(),
+                    };
+                }
+            }
+            Op::Neg(ra) => {
+                let a = arg(ra);
+                for j in bits(dep, n) {
+                    me[j] = a[j].neg();
+                }
+            }
+            _ => return false,
+        }
+        true
     }
 
     /// Mean-value data of output `o` from the last [`Tape::eval_centred`]
@@ -588,27 +610,10 @@ impl Tape {
             let arg = |r: u32| &done[r as usize * s..r as usize * s + s];
             let dep_of = |r: u32| self.deps[r as usize];
             let dep = self.deps[k];
+            if self.linear_partials(k, done, me) {
+                continue;
+            }
             match self.ops[k] {
-                Op::Input(i) => {
-                    for j in bits(dep, n) {
-                        me[j] = Interval::point(if j == 1 + i { 1.0 } else { 0.0 });
-                    }
-                }
-                Op::Const(..) => {}
-                op @ (Op::Add(ra, rb) | Op::Sub(ra, rb)) => {
-                    let (a, b) = (arg(ra), arg(rb));
-                    let (da, db) = (dep_of(ra), dep_of(rb));
-                    let add = matches!(op, Op::Add(..));
-                    for j in bits(dep, n) {
-                        me[j] = match (has(da, j), has(db, j), add) {
-                            (true, true, true) => a[j].add(b[j]),
-                            (true, true, false) => a[j].sub(b[j]),
-                            (true, false, _) => a[j],
-                            (false, _, true) => b[j],
-                            (false, _, false) => b[j].neg(),
-                        };
-                    }
-                }
                 Op::Mul(ra, rb) if ra == rb => {
                     let a = arg(ra);
                     let h = nat(ra).add(at_c(ra));
@@ -641,12 +646,6 @@ impl Tape {
                         me[j] = num.div(nb);
                     }
                 }
-                Op::Neg(ra) => {
-                    let a = arg(ra);
-                    for j in bits(dep, n) {
-                        me[j] = a[j].neg();
-                    }
-                }
                 Op::Pow(ra, e) => {
                     let a = arg(ra);
                     let (na, ca) = (nat(ra), at_c(ra));
@@ -668,6 +667,9 @@ impl Tape {
                     }
                 }
                 Op::Angle(..) => unreachable!("sloped outputs read no angle"),
+                Op::Input(_) | Op::Const(..) | Op::Add(..) | Op::Sub(..) | Op::Neg(_) => {
+                    unreachable!("linear_partials")
+                }
                 Op::Func(f, ra) => {
                     let a = arg(ra);
                     // By the mean value theorem, f' somewhere between a
@@ -925,6 +927,15 @@ mod tests {
         assert!(cen[0].width() < 0.5, "centred {cen:?} natural {nat:?}");
     }
 
+    /// `2 + x0^2` and `g = x0 x1 / (2 + x0^2)`, for the property tests.
+    fn quotient(tp: &mut Tape, x: &[Slot]) -> (Slot, Slot) {
+        let two = tp.constant(&q(2, 1));
+        let x0sq = tp.mul(x[0], x[0]);
+        let den = tp.add(two, x0sq);
+        let num = tp.mul(x[0], x[1]);
+        (den, tp.div(num, den))
+    }
+
     #[test]
     fn a_slope_about_the_centre_halves_the_derivative_form_of_a_square() {
         // x^2 (as a power and as a product) over [-1, 1] about 0: the slope
@@ -963,11 +974,7 @@ mod tests {
             // Every kind of instruction a slope has a rule for but the angle.
             let mut tp = Tape::new(3);
             let x: Vec<Slot> = (0..3).map(|i| tp.input(i)).collect();
-            let two = tp.constant(&q(2, 1));
-            let x0sq = tp.mul(x[0], x[0]);
-            let den = tp.add(two, x0sq);
-            let num = tp.mul(x[0], x[1]);
-            let g = tp.div(num, den);
+            let (den, g) = quotient(&mut tp, &x);
             let cube = tp.pow(x[2], 3);
             let r = tp.add(den, cube);
             let r2 = tp.mul(r, r);
@@ -1013,12 +1020,8 @@ mod tests {
             // g uses x0 and x1, k only x2, h all three (through g).
             let mut tp = Tape::new(3);
             let x: Vec<Slot> = (0..3).map(|i| tp.input(i)).collect();
-            let two = tp.constant(&q(2, 1));
             let one = tp.constant(&q(1, 1));
-            let x0sq = tp.mul(x[0], x[0]);
-            let den = tp.add(two, x0sq);
-            let num = tp.mul(x[0], x[1]);
-            let g = tp.div(num, den);
+            let (_, g) = quotient(&mut tp, &x);
             let x2sq = tp.pow(x[2], 2);
             let r = tp.add(one, x2sq);
             let k = tp.sqrt(r);
