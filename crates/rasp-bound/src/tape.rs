@@ -589,15 +589,58 @@ impl Tape {
     /// in `w` over the same box, and this tape's registers at `c` in
     /// `w.cregs` ([`Tape::eval_output`] of output `o`).
     fn slope_bound(&self, x: &[Interval], w: &mut CentredWork, o: usize, fc: Interval) -> Interval {
+        self.slopes(w, o);
+        let s = self.n_inputs + 1;
+        let k = self.outputs[o] as usize;
+        let mut acc = fc;
+        for j in bits(self.deps[k], self.n_inputs) {
+            acc = acc.add(w.slope[k * s + j].mul(x[j - 1].sub(w.centre[j - 1])));
+        }
+        acc
+    }
+
+    /// Computes the slopes of output `o` about the midpoint of the box `x`
+    /// into `w`, as [`Tape::slope_bound`] does about its centre, for
+    /// [`Tape::slopes_of`]; false (and nothing computed) when the output
+    /// reads an angle. Reads what [`Tape::eval_centred_after`] left in `w`
+    /// over `x`.
+    pub(crate) fn slopes_at_mid(&self, x: &[Interval], w: &mut CentredWork, o: usize) -> bool {
+        if !self.sloped[o] {
+            return false;
+        }
+        w.centre.clear();
+        w.centre.extend(x.iter().map(|i| Interval::point(i.mid())));
+        self.eval_output(&w.centre, &mut w.cregs, o);
+        self.slopes(w, o);
+        let s = self.n_inputs + 1;
+        let k = self.outputs[o] as usize;
+        for j in 1..s {
+            if self.deps[k] & bit(j - 1) == 0 {
+                w.slope[k * s + j] = Interval::point(0.0);
+            }
+        }
+        true
+    }
+
+    /// The slopes of output `o` that [`Tape::slopes_at_mid`] left in `w`:
+    /// `f(x) - f(m) = S(x) (x - m)` with `S(x)` in them over the box, so
+    /// they stand wherever a mean-value form about `m` takes the
+    /// derivatives' enclosures, and are narrower.
+    pub(crate) fn slopes_of<'w>(&self, w: &'w CentredWork, o: usize) -> &'w [Interval] {
+        let s = self.n_inputs + 1;
+        let k = self.outputs[o] as usize;
+        &w.slope[k * s + 1..k * s + s]
+    }
+
+    /// The slopes of output `o`'s instructions about the centre in
+    /// `w.centre` into `w.slope`, from this tape's registers there in
+    /// `w.cregs` and the natural enclosures in `w.dual`.
+    fn slopes(&self, w: &mut CentredWork, o: usize) {
         let n = self.n_inputs;
         let s = n + 1;
         let zero = Interval::point(0.0);
         let CentredWork {
-            cregs,
-            dual,
-            slope,
-            centre,
-            ..
+            cregs, dual, slope, ..
         } = w;
         slope.resize(self.ops.len() * s, zero);
         let nat = |k: u32| dual[k as usize * s];
@@ -688,12 +731,6 @@ impl Tape {
                 }
             }
         }
-        let k = self.outputs[o] as usize;
-        let mut acc = fc;
-        for j in bits(self.deps[k], n) {
-            acc = acc.add(slope[k * s + j].mul(x[j - 1].sub(centre[j - 1])));
-        }
-        acc
     }
 
     /// Interval enclosures of the outputs over the box `x`.
@@ -999,14 +1036,29 @@ mod tests {
             let mut cw = CentredWork::default();
             tp.eval_centred(&b, &mut cw, &mut Vec::new());
             cw.centre = b.iter().zip(&c).map(|(i, c)| Interval::point(i.lo + c * i.width())).collect();
+            let centre = cw.centre.clone();
             for o in 0..3 {
-                let fc = tp.eval_output(&cw.centre.clone(), &mut cw.cregs, o);
+                // `slopes_at_mid` below moves the centre to the midpoint.
+                cw.centre = centre.clone();
+                let fc = tp.eval_output(&centre, &mut cw.cregs, o);
                 let s = tp.slope_bound(&b, &mut cw, o, fc);
+                // And about the midpoint, as the multiplier's form takes them.
+                proptest::prop_assert!(tp.slopes_at_mid(&b, &mut cw, o));
+                let mid: Vec<Interval> = b.iter().map(|i| Interval::point(i.mid())).collect();
+                let fm = tp.eval_output(&mid, &mut Vec::new(), o);
+                let about_mid = tp
+                    .slopes_of(&cw, o)
+                    .iter()
+                    .zip(&b)
+                    .zip(&mid)
+                    .fold(fm, |acc, ((sj, bj), mj)| acc.add(sj.mul(bj.sub(*mj))));
                 for tj in &t {
                     let at: Vec<f64> = b.iter().zip(tj).map(|(i, t)| i.lo + t * i.width()).collect();
                     let v = f(&at)[o];
-                    let slack = 1e-9 * (1.0 + v.abs());
-                    proptest::prop_assert!(s.lo - slack <= v && v <= s.hi + slack, "{o}: {v} {s:?}");
+                    let slack = 1e-12 * (1.0 + v.abs());
+                    for (ei, e) in [s, about_mid].iter().enumerate() {
+                        proptest::prop_assert!(e.lo - slack <= v && v <= e.hi + slack, "{o} {ei}: {v} {e:?}");
+                    }
                 }
             }
         }
