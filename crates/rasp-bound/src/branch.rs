@@ -356,7 +356,7 @@ impl Problem {
         let value = tape.mean_value(&w.centred, self.psi_at()).value;
         // Psi's slopes about the midpoint stand in for its derivatives
         // (`f(x) - f(m) = S(x) (x - m)` is all the form needs), and are
-        // narrower: the guided arm's final search at 79/5 stops at 1.4
+        // usually narrower: the guided arm's final search at 79/5 stops at 1.4
         // times in 655,062 boxes against 946,138 (3,583 / 742 against
         // 3,628 / 751; at 200,000 boxes 5,559 / 1,194 against 6,299 /
         // 1,390).

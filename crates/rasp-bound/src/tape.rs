@@ -580,10 +580,10 @@ impl Tape {
     /// slopes about `c`: `f(x) - f(c) = S(x) (x - c)` with `S(x)` in `S`
     /// for every `x` in the box. Each instruction's slope takes the
     /// operand values at `c` where the identity allows (`a b - a(c) b(c)
-    /// = (a - a(c)) b + a(c) (b - b(c))`), so it is narrower than the
-    /// derivative's enclosure, which needs them over the whole box: for a
-    /// square, `a + a(c)` against `2 a`. Near a peak that halves the form's
-    /// overestimate.
+    /// = (a - a(c)) b + a(c) (b - b(c))`), so it is usually narrower than
+    /// the derivative's enclosure, which needs them over the whole box: for
+    /// a square, `a + a(c)` against `2 a`, which near a peak halves the
+    /// form's overestimate.
     ///
     /// Reads the natural enclosures that [`Tape::eval_centred_after`] left
     /// in `w` over the same box, and this tape's registers at `c` in
@@ -625,7 +625,7 @@ impl Tape {
     /// The slopes of output `o` that [`Tape::slopes_at_mid`] left in `w`:
     /// `f(x) - f(m) = S(x) (x - m)` with `S(x)` in them over the box, so
     /// they stand wherever a mean-value form about `m` takes the
-    /// derivatives' enclosures, and are narrower.
+    /// derivatives' enclosures, and are usually narrower.
     pub(crate) fn slopes_of<'w>(&self, w: &'w CentredWork, o: usize) -> &'w [Interval] {
         let s = self.n_inputs + 1;
         let k = self.outputs[o] as usize;
