@@ -360,7 +360,7 @@ impl Problem {
         // times in 655,062 boxes against 946,138 (3,583 / 742 against
         // 3,628 / 751; at 200,000 boxes 5,559 / 1,194 against 6,299 /
         // 1,390).
-        let grad = if tape.slopes_at_mid(b, &mut w.centred, self.psi_at()) {
+        let grad = if tape.slopes_at_mid(&mut w.centred, self.psi_at()) {
             tape.slopes_of(&w.centred, self.psi_at())
         } else {
             tape.mean_value(&w.centred, self.psi_at()).grad

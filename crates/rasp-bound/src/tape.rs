@@ -10,9 +10,9 @@ use rasp_cas::{Cas, Fun, Id, Node};
 use rasp_poly::{Poly, Q};
 
 use crate::interval::Interval;
+use crate::penalty::MeanValue;
 
 mod slope;
-use crate::penalty::MeanValue;
 
 /// One instruction; operands name earlier instructions.
 #[derive(Clone, Copy, Debug)]
@@ -358,7 +358,7 @@ impl Tape {
         debug_assert_eq!(natural.len(), self.ops.len());
         let n = self.n_inputs;
         let mid: Vec<Interval> = x.iter().map(|i| Interval::point(i.mid())).collect();
-        self.eval(&mid, &mut w.regs, &mut w.at_mid);
+        self.eval(&mid, &mut w.mid_regs, &mut w.at_mid);
         // Registers: value then n partial derivatives, flattened. Only the
         // partials of the inputs an instruction depends on are computed
         // and read (about half of them, in the shipped examples' tapes);
@@ -643,7 +643,10 @@ impl Tape {
 /// Buffers of [`Tape::eval_centred`].
 #[derive(Clone, Debug, Default)]
 pub struct CentredWork {
+    /// Scratch registers of the corner forms' point evaluations.
     regs: Vec<Interval>,
+    /// The registers at the box's midpoint, kept for the slopes about it.
+    mid_regs: Vec<Interval>,
     natural: Vec<Interval>,
     at_mid: Vec<Interval>,
     dual: Vec<Interval>,
@@ -887,7 +890,7 @@ mod tests {
                 let fc = tp.eval_output(&centre, &mut cw.cregs, o);
                 let s = tp.slope_bound(&b, &mut cw, o, fc);
                 // And about the midpoint, as the multiplier's form takes them.
-                proptest::prop_assert!(tp.slopes_at_mid(&b, &mut cw, o));
+                proptest::prop_assert!(tp.slopes_at_mid(&mut cw, o));
                 let mid: Vec<Interval> = b.iter().map(|i| Interval::point(i.mid())).collect();
                 let fm = tp.eval_output(&mid, &mut Vec::new(), o);
                 let about_mid = tp

@@ -31,7 +31,7 @@ impl Tape {
         o: usize,
         fc: Interval,
     ) -> Interval {
-        self.slopes(w, o);
+        self.slopes(w, o, false);
         let s = self.n_inputs + 1;
         let k = self.outputs[o] as usize;
         let mut acc = fc;
@@ -41,19 +41,17 @@ impl Tape {
         acc
     }
 
-    /// Computes the slopes of output `o` about the midpoint of the box `x`
-    /// into `w`, as [`Tape::slope_bound`] does about its centre, for
+    /// Computes the slopes of output `o` about the midpoint of the box of
+    /// the last [`Tape::eval_centred_after`] in `w` (from the registers it
+    /// left there, at the midpoint and over the box), as
+    /// [`Tape::slope_bound`] does about its centre, for
     /// [`Tape::slopes_of`]; false (and nothing computed) when the output
-    /// reads an angle. Reads what [`Tape::eval_centred_after`] left in `w`
-    /// over `x`.
-    pub(crate) fn slopes_at_mid(&self, x: &[Interval], w: &mut CentredWork, o: usize) -> bool {
+    /// reads an angle.
+    pub(crate) fn slopes_at_mid(&self, w: &mut CentredWork, o: usize) -> bool {
         if !self.sloped[o] {
             return false;
         }
-        w.centre.clear();
-        w.centre.extend(x.iter().map(|i| Interval::point(i.mid())));
-        self.eval_output(&w.centre, &mut w.cregs, o);
-        self.slopes(w, o);
+        self.slopes(w, o, true);
         let s = self.n_inputs + 1;
         let k = self.outputs[o] as usize;
         for j in 1..s {
@@ -74,19 +72,25 @@ impl Tape {
         &w.slope[k * s + 1..k * s + s]
     }
 
-    /// The slopes of output `o`'s instructions about the centre in
-    /// `w.centre` into `w.slope`, from this tape's registers there in
-    /// `w.cregs` and the natural enclosures in `w.dual`.
-    fn slopes(&self, w: &mut CentredWork, o: usize) {
+    /// The slopes of output `o`'s instructions about a centre into
+    /// `w.slope`, from this tape's registers there (at the midpoint in
+    /// `w.mid_regs` when `at_mid`, else in `w.cregs`) and the natural
+    /// enclosures in `w.dual`.
+    fn slopes(&self, w: &mut CentredWork, o: usize, at_mid: bool) {
         let n = self.n_inputs;
         let s = n + 1;
         let zero = Interval::point(0.0);
         let CentredWork {
-            cregs, dual, slope, ..
+            mid_regs,
+            cregs,
+            dual,
+            slope,
+            ..
         } = w;
+        let centre = if at_mid { &*mid_regs } else { &*cregs };
         slope.resize(self.ops.len() * s, zero);
         let nat = |k: u32| dual[k as usize * s];
-        let at_c = |k: u32| cregs[k as usize];
+        let at_c = |k: u32| centre[k as usize];
         let has = |d: u64, j: usize| d & bit(j - 1) != 0;
         for &k in &self.slices[o] {
             let k = k as usize;
