@@ -208,6 +208,35 @@ fn a_model_that_leaves_the_degree_of_k1_open_verifies() {
     assert_eq!(code, 0, "{text}");
 }
 
+/// `k1_scale = 1/2`: the files keep the certified `k1` and rate, the law
+/// runs at half of both, and `verify` rebuilds the scaled design from the
+/// model (its backstepping identity at the halved rate included).
+#[test]
+fn a_scaled_k1_verifies_at_the_scaled_rate() {
+    let tmp = tempfile::tempdir().unwrap();
+    let source = std::fs::read_to_string(root().join("examples/mixed13.rasp")).unwrap();
+    let scaled = source.replace("k1_degree = 3", "k1_degree = 3\n  k1_scale = 1/2");
+    assert_ne!(scaled, source);
+    let model = tmp.path().join("scaled.rasp");
+    std::fs::write(&model, scaled).unwrap();
+    let (model, out) = (model.to_str().unwrap(), tmp.path().join("out"));
+    let (code, text) = rasp(&["synth", model, "-o", out.to_str().unwrap(), "--no-simulate"]);
+    assert_eq!(code, 0, "{text}");
+    let read = |f: &str| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join(f)).unwrap()).unwrap()
+    };
+    let (report, k1) = (read("report.json"), read("k1.json"));
+    let q = |v: &Value| rasp_poly::q_parse(v.as_str().unwrap()).unwrap();
+    let certified = q(&report["sos"]["lambda"]);
+    assert_eq!(q(&k1["lambda"]), certified);
+    assert_eq!(
+        q(&report["backstepping"]["lambda"]) * rasp_poly::Q::from_integer(2.into()),
+        certified
+    );
+    let (code, text) = verify(model, &out);
+    assert_eq!(code, 0, "{text}");
+}
+
 /// Each class of forgery, applied to a copy of the stored certificate of
 /// `example`; `expect` is part of the sentence that must name the failure.
 struct Tamper {

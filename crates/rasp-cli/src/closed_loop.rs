@@ -138,11 +138,8 @@ impl Loop {
                 .iter()
                 .map(|p| p.y.clone())
                 .collect(),
-            k1: s
-                .k1
-                .as_ref()
-                .map(|k| k.k1.iter().map(Poly::to_f64_poly).collect())
-                .unwrap_or_default(),
+            // The design's k1: the certified one times the model's k1_scale.
+            k1: design.k1.iter().map(Poly::to_f64_poly).collect(),
             lambda: num_traits::ToPrimitive::to_f64(&design.lambda).unwrap_or(0.0),
             nx: states.len(),
             nu: inputs.len(),

@@ -295,6 +295,10 @@ pub fn render_model(model: &Model) -> String {
     let _ = writeln!(out, "  mu = {}", gains_text(&s.mu));
     let _ = writeln!(out, "  kappa = {}", gains_text(&s.kappa));
     let _ = writeln!(out, "  k1_degree = {}", opt(&s.k1_degree));
+    // Only when set, so the digests of models without it stay as they were.
+    if let Some(k) = &s.k1_scale {
+        let _ = writeln!(out, "  k1_scale = {}", format_rational(k));
+    }
     let _ = writeln!(out, "  multiplier_degree = {}", opt(&s.multiplier_degree));
     if let Some(search) = &s.search {
         let _ = writeln!(

@@ -153,6 +153,9 @@ pub struct Synthesis {
     pub kappa: Option<Gains>,
     /// Degree of the polynomial controller `k1`.
     pub k1_degree: Option<u32>,
+    /// Factor `s > 0` on the certified `k1`: `s k1` is certified at the rate
+    /// `s lambda` by the same certificate, and backstepping uses it.
+    pub k1_scale: Option<BigRational>,
     /// Degree of the SOS multipliers.
     pub multiplier_degree: Option<u32>,
     /// Guide search settings, when the block asks for one.

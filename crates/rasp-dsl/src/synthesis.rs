@@ -12,11 +12,12 @@ use crate::lower::{Entity, Lowerer, did_you_mean, short_number};
 use crate::model::{Gains, GuideSearch, Span, Synthesis};
 use crate::number;
 
-const TOP_KEYS: [&str; 7] = [
+const TOP_KEYS: [&str; 8] = [
     "lambda",
     "mu",
     "kappa",
     "k1_degree",
+    "k1_scale",
     "multiplier_degree",
     "search",
     "simulate",
@@ -38,6 +39,7 @@ pub(crate) struct SynthesisBuilder {
     lambda_span: Option<Span>,
     mu_span: Option<Span>,
     kappa_span: Option<Span>,
+    k1_scale_span: Option<Span>,
     boxes: Vec<Bound>,
     box_span: Option<Span>,
     plots: Vec<Bound>,
@@ -59,6 +61,7 @@ impl SynthesisBuilder {
             lambda_span: None,
             mu_span: None,
             kappa_span: None,
+            k1_scale_span: None,
             boxes: Vec::new(),
             box_span: None,
             plots: Vec::new(),
@@ -146,6 +149,12 @@ impl SynthesisBuilder {
                     self.kappa_span = Some(b.value.span);
                 }
             }
+            (Block::Top, "k1_scale") => {
+                if let Some(q) = positive(lw, &b.value, &subject) {
+                    self.synthesis.k1_scale = Some(q);
+                    self.k1_scale_span = Some(b.value.span);
+                }
+            }
             (Block::Top, "k1_degree") => {
                 self.synthesis.k1_degree = integer_in(lw, &b.value, &subject, limits::K1_DEGREE);
             }
@@ -195,7 +204,8 @@ impl SynthesisBuilder {
         }
     }
 
-    /// `kappa <= lambda/2` keeps the certificate (method, section 4).
+    /// `kappa <= lambda/2` keeps the certificate (method, section 4), with
+    /// the rate `k1_scale lambda` of the scaled `k1`.
     fn check_kappa(&self, lw: &mut Lowerer<'_>) {
         let (Some(lambda), Some(kappa), Some(span)) = (
             &self.synthesis.lambda,
@@ -204,7 +214,11 @@ impl SynthesisBuilder {
         ) else {
             return;
         };
-        let half = lambda / BigRational::from_integer(2.into());
+        let rate = match &self.synthesis.k1_scale {
+            Some(s) => lambda * s,
+            None => lambda.clone(),
+        };
+        let half = rate / BigRational::from_integer(2.into());
         let values: Vec<&BigRational> = match kappa {
             Gains::Uniform(q) => vec![q],
             Gains::PerChain(chains) => chains.iter().flatten().collect(),
@@ -213,8 +227,13 @@ impl SynthesisBuilder {
             let mut d = Diagnostic::new(
                 span,
                 format!(
-                    "kappa = {} exceeds lambda/2 = {}",
+                    "kappa = {} exceeds {}lambda/2 = {}",
                     short_number(bad),
+                    if self.synthesis.k1_scale.is_some() {
+                        "k1_scale "
+                    } else {
+                        ""
+                    },
                     short_number(&half)
                 ),
             )
@@ -224,6 +243,9 @@ impl SynthesisBuilder {
             );
             if let Some(l) = self.lambda_span {
                 d = d.with_label(l, "lambda set here");
+            }
+            if let Some(l) = self.k1_scale_span {
+                d = d.with_label(l, "the rate of k1 scaled by this");
             }
             lw.error(d);
         }

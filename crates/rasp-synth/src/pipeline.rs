@@ -205,6 +205,17 @@ pub(crate) fn gains(
 
 /// The backstepping gains `kappa`: the paper's `lambda/2`, or the model's
 /// (default [`DEFAULT_KAPPA`], clipped to `lambda/2`).
+/// The `k1` that backstepping uses and its rate: the certified ones times
+/// the model's `k1_scale` `s`. For `s > 0` the same certificate proves
+/// `grad psi . (s k1) >= (s lambda) psi` wherever it proves the unscaled
+/// condition, so nothing is re-solved.
+pub(crate) fn scaled_k1(model: &Model, lambda: &Q, k1: &[Poly]) -> (Q, Vec<Poly>) {
+    match &model.synthesis.k1_scale {
+        Some(s) => (lambda * s, k1.iter().map(|p| p.scale(s)).collect()),
+        None => (lambda.clone(), k1.to_vec()),
+    }
+}
+
 pub(crate) fn kappa_of(
     model: &Model,
     gamma: &[u32],
@@ -437,13 +448,13 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
     if usable && (reason.is_none() || cfg.allow_uncertified) {
         let r = k1.as_ref().expect("usable k1");
         let t = Instant::now();
-        let lambda = r.lambda.clone();
+        let (lambda, k1_used) = scaled_k1(model, &r.lambda, &r.k1);
         let mu = gains(model.synthesis.mu.as_ref(), DEFAULT_MU, &gamma, "mu")?;
         let kappa = kappa_of(model, &gamma, &lambda, cfg.paper_kappa)?;
         let d = Design {
             chains: Chains::new(&gamma.iter().map(|&g| g as usize).collect::<Vec<_>>()),
             psi: guiding.clone(),
-            k1: r.k1.clone(),
+            k1: k1_used,
             lambda,
             mu,
             kappa,

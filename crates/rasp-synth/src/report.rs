@@ -37,7 +37,8 @@ pub fn k1_json(s: &Synthesis) -> Option<Value> {
     let mut v = json!({
         "outputs": outputs,
         "certified": s.certified,
-        "lambda": q_to_string(&design.lambda),
+        // The certified rate and k1; the model's `k1_scale` gives the design's.
+        "lambda": q_to_string(&k1.lambda),
         "mu": qs(&design.mu),
         "kappa": qs(&design.kappa),
         "k1": k1.k1.iter().map(|p| poly_text(p, outputs)).collect::<Vec<_>>(),

@@ -13,7 +13,7 @@
 use crate::guide::containment_multipliers;
 use crate::k1::{K1Problem, ScaledSets, multipliers, scale_sets};
 use crate::pipeline::{
-    DEFAULT_K1_DEGREE, DEFAULT_MU, build_controller, gains, kappa_of, region_of,
+    DEFAULT_K1_DEGREE, DEFAULT_MU, build_controller, gains, kappa_of, region_of, scaled_k1,
 };
 use crate::report::{
     backstepping_json, model_digest, poly_text, scaling_json, sets_json, system_json,
@@ -435,6 +435,7 @@ fn step_two(
     let (cert, k1_file) = (&bound.cert, &bound.k1_file);
     let a = &analysis;
     let gamma = &a.system.gamma;
+    let (lambda, k1) = scaled_k1(model, &lambda, &k1);
     let mu = c.run(
         "mu",
         gains(model.synthesis.mu.as_ref(), DEFAULT_MU, gamma, "mu").map_err(|e| e.to_string()),
