@@ -233,6 +233,7 @@ fn a_scaled_k1_verifies_at_the_scaled_rate() {
         q(&report["backstepping"]["lambda"]) * rasp_poly::Q::from_integer(2.into()),
         certified
     );
+    assert_eq!(report["backstepping"]["k1_scale"], "1/2");
     let (code, text) = verify(model, &out);
     assert_eq!(code, 0, "{text}");
 }

@@ -203,8 +203,6 @@ pub(crate) fn gains(
     }
 }
 
-/// The backstepping gains `kappa`: the paper's `lambda/2`, or the model's
-/// (default [`DEFAULT_KAPPA`], clipped to `lambda/2`).
 /// The `k1` that backstepping uses and its rate: the certified ones times
 /// the model's `k1_scale` `s`. For `s > 0` the same certificate proves
 /// `grad psi . (s k1) >= (s lambda) psi` wherever it proves the unscaled
@@ -216,6 +214,8 @@ pub(crate) fn scaled_k1(model: &Model, lambda: &Q, k1: &[Poly]) -> (Q, Vec<Poly>
     }
 }
 
+/// The backstepping gains `kappa`: the paper's `lambda/2`, or the model's
+/// (default [`DEFAULT_KAPPA`], clipped to `lambda/2`).
 pub(crate) fn kappa_of(
     model: &Model,
     gamma: &[u32],

@@ -241,6 +241,10 @@ pub fn report_json(s: &Synthesis, model_name: &str, source: &str, parse: Duratio
     if let Some(d) = &s.design {
         v["backstepping"] =
             json!({ "lambda": q_to_string(&d.lambda), "mu": qs(&d.mu), "kappa": qs(&d.kappa) });
+        // The model's `k1_scale`, as the ratio of the law's rate to the certified one.
+        if let Some(k1) = s.k1.as_ref().filter(|k| k.lambda != d.lambda) {
+            v["backstepping"]["k1_scale"] = Value::String(q_to_string(&(&d.lambda / &k1.lambda)));
+        }
     }
     v
 }
