@@ -169,11 +169,12 @@ fn limits_no_level_meets_end_with_exit_3_and_the_miss() {
     let run = Synth::run("tight", &["tests/systems/double_integrator_tight.rasp"]);
     let t = text(&run.out);
     assert_eq!(run.out.status.code(), Some(3), "{t}");
+    assert!(t.contains("the input limits"), "{t}");
     assert!(
-        t.contains("the input limits hold on no level of Psi"),
+        t.contains("on any level of Psi") || t.contains("on no level of Psi"),
         "{t}"
     );
-    assert!(t.contains("by a factor of"), "{t}");
+    assert!(t.contains("times the limits"), "{t}");
     assert!(!run.dir.exists(), "a failed run writes nothing");
 }
 

@@ -113,13 +113,25 @@ pub struct Level {
     pub bounds: Bounds,
     /// Proven bound of the time to reach the target from `S_c`.
     pub reach_time_bound: f64,
-    /// `None` when the limits hold; else the factor by which the best level
-    /// tried misses them (`max |u_i| / limit_i` at a state of that level).
-    pub miss: Option<f64>,
+    /// `None` when the limits hold; else by how much the highest level
+    /// tried misses them.
+    pub miss: Option<Miss>,
     /// The highest level below this one at which the search found a state
     /// where the law breaks a limit or meets the singular set; `None` when
     /// every level below that it tried was only left open.
     pub refuted: Option<Refuted>,
+}
+
+/// By how much the input limits are missed at a level.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Miss {
+    /// The largest proven bound over its limit, `max_i |u_i|_proven / limit_i`
+    /// (an upper bound of the true factor on `S_c`).
+    pub proven: f64,
+    /// `max |u_i| / limit_i` at a state of `S_c` the search found (a lower
+    /// bound of the true factor: no proof can succeed at this level), when
+    /// it found one.
+    pub at_state: Option<f64>,
 }
 
 /// Evidence (doubles, not a proof) that no level up to `psi` can be
@@ -294,9 +306,12 @@ impl Problem {
             return Err(BoundError::NoClearLevel);
         }
         let mut l = self.level_at(&round_up(c))?;
-        l.miss = Some(match verdict {
-            Verdict::Fails { ratio, .. } => ratio,
-            _ => miss_of(&l.bounds, lim),
+        l.miss = Some(Miss {
+            proven: miss_of(&l.bounds, lim),
+            at_state: match verdict {
+                Verdict::Fails { ratio, .. } => Some(ratio),
+                _ => None,
+            },
         });
         Ok(l)
     }

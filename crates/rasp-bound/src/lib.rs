@@ -12,6 +12,7 @@
 
 mod ascent;
 mod branch;
+pub mod domain;
 mod error;
 pub mod interval;
 mod level;
@@ -28,7 +29,7 @@ pub use branch::{Bounds, Open, SearchOptions, Verdict};
 pub use error::BoundError;
 pub use interval::Interval;
 pub use level::{
-    DECISION_BUDGET, LIMITS_DECISION_BUDGET, Level, Refuted, decision_boxes, round_up,
+    DECISION_BUDGET, LIMITS_DECISION_BUDGET, Level, Miss, Refuted, decision_boxes, round_up,
 };
 pub use problem::{LawData, Problem, StateKind};
 pub use region::{Region, coercive_radius};

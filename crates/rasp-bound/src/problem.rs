@@ -567,7 +567,7 @@ fn classify(cas: &mut Cas, sys: &SystemAnalysis, eta: &[Id]) -> Result<Vec<State
 
 /// Whether every root reaches `s` only through `sin` or `cos` of an
 /// argument that is `k s + (terms free of s)` with an integer `k`.
-fn periodic(cas: &Cas, roots: &[Id], s: Id) -> bool {
+pub(crate) fn periodic(cas: &Cas, roots: &[Id], s: Id) -> bool {
     let order = cas.reachable(roots);
     let mut bare = std::collections::HashMap::new();
     for &id in &order {

@@ -35,6 +35,7 @@ pub use simplify::{SIMPLIFY_BUDGET, SIMPLIFY_WORK, Simplified};
 mod analysis;
 mod lower;
 mod nonsingular;
+mod partial;
 mod poles;
 mod sampling;
 mod target;
@@ -44,10 +45,11 @@ pub use analysis::{
     Analysis, CasWarning, ControlSystem, Shown, SystemAnalysis, TEXT_LIMIT, analyse, analyse_system,
 };
 pub use lower::{Lowered, Site};
+pub use partial::{PartialOp, Requirement, Source, model_operations, partial_operations};
 mod diagnostics;
 mod summary;
 
 pub use diagnostics::{error_diagnostics, warning_diagnostics};
 
-pub use summary::CheckSummary;
+pub use summary::{CheckSummary, DefinedWhere};
 pub mod nlink;

@@ -30,6 +30,22 @@ pub struct CheckSummary {
     pub outputs: Vec<String>,
     /// DAG nodes of `A(x)` (all entries, shared).
     pub decoupling_dag_nodes: usize,
+    /// The conditions under which the model's `sqrt`, `log` and divisions
+    /// are defined, each with the exact proof that it holds at every state
+    /// when there is one (the others must hold on the certified set).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub defined_where: Vec<DefinedWhere>,
+}
+
+/// One condition of a partial operation, as `rasp check` lists it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DefinedWhere {
+    /// `sqrt in der(h1)`.
+    pub operation: String,
+    /// `2*g*h1 >= 0`.
+    pub condition: String,
+    /// How it holds at every state, when proven.
+    pub everywhere: Option<String>,
 }
 
 impl CheckSummary {
@@ -56,7 +72,21 @@ impl CheckSummary {
             warnings: analysis.warnings.iter().map(|w| w.to_string()).collect(),
             outputs: analysis.output_names.clone(),
             decoupling_dag_nodes: cas.dag_size(&all),
+            defined_where: Vec::new(),
         }
+    }
+
+    /// Adds the conditions of the model's partial operations.
+    pub fn with_conditions(mut self, ops: &[crate::partial::PartialOp]) -> CheckSummary {
+        self.defined_where = ops
+            .iter()
+            .map(|p| DefinedWhere {
+                operation: format!("{} in {}", p.operation, p.site),
+                condition: format!("{} {}", p.text, p.requirement.relation()),
+                everywhere: p.everywhere.clone(),
+            })
+            .collect();
+        self
     }
 }
 
@@ -97,6 +127,20 @@ impl fmt::Display for CheckSummary {
             "internal dynamics: dimension {}",
             self.internal_dynamics_dim
         )?;
+        for d in &self.defined_where {
+            match &d.everywhere {
+                Some(how) => writeln!(
+                    f,
+                    "defined where {} ({}): holds at every state ({how})",
+                    d.condition, d.operation
+                )?,
+                None => writeln!(
+                    f,
+                    "defined where {} ({}): synthesis must prove it on the certified set",
+                    d.condition, d.operation
+                )?,
+            }
+        }
         Ok(())
     }
 }

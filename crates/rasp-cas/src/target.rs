@@ -151,7 +151,12 @@ pub(crate) fn target_warnings(cas: &Cas, model: &Model, a: &Analysis) -> Vec<Cas
         }
         _ if !both_far.is_empty() => Vec::new(),
         _ if near.iter().chain(&far).any(|y| sets.in_target(y)) => {
-            vec![CasWarning::TargetDisjoint { region, span }]
+            let distance = gap(&sets, near.iter().chain(&far));
+            vec![CasWarning::TargetDisjoint {
+                region,
+                distance,
+                span,
+            }]
         }
         _ => vec![CasWarning::EmptyTarget {
             proven: false,
@@ -159,6 +164,28 @@ pub(crate) fn target_warnings(cas: &Cas, model: &Model, a: &Analysis) -> Vec<Cas
             span,
         }],
     }
+}
+
+/// The least distance between a safe and a target point among `points`.
+fn gap<'a>(sets: &Sets, points: impl Iterator<Item = &'a Vec<f64>>) -> Option<f64> {
+    let (mut safe, mut target) = (Vec::new(), Vec::new());
+    for y in points {
+        if sets.in_target(y) {
+            target.push(y);
+        } else if sets.psi.eval(y) > 0.0 && sets.admissible(y) {
+            safe.push(y);
+        }
+    }
+    let d = |a: &Vec<f64>, b: &Vec<f64>| {
+        a.iter()
+            .zip(b)
+            .map(|(u, v)| (u - v) * (u - v))
+            .sum::<f64>()
+            .sqrt()
+    };
+    safe.iter()
+        .flat_map(|a| target.iter().map(move |b| d(a, b)))
+        .min_by(f64::total_cmp)
 }
 
 /// `h(x)` at a state, when finite.

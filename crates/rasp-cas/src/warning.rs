@@ -56,6 +56,9 @@ pub enum CasWarning {
     TargetDisjoint {
         /// Where rasp looked.
         region: String,
+        /// The least distance in the outputs between a sampled safe point
+        /// and a sampled target point (an estimate from above).
+        distance: Option<f64>,
         /// The target.
         span: Option<Span>,
     },
@@ -143,10 +146,24 @@ impl fmt::Display for CasWarning {
                 f,
                 "the target set looks empty: phi < 0 at none of the points sampled in {region}"
             ),
-            CasWarning::TargetDisjoint { region, .. } => write!(
-                f,
-                "the target set does not meet the safe set: psi > 0 and phi < 0 at none of the points sampled in {region}, so no guide set can help"
-            ),
+            CasWarning::TargetDisjoint {
+                region, distance, ..
+            } => {
+                write!(
+                    f,
+                    "the target set does not meet the safe set: psi > 0 and phi < 0 at none of the points sampled in {region}"
+                )?;
+                if let Some(d) = distance {
+                    write!(
+                        f,
+                        " (the nearest sampled points of the two sets are {d:.4} apart in the outputs)"
+                    )?;
+                }
+                write!(
+                    f,
+                    ", so no controller can bring a safe state to the target without leaving the safe set, and no guide can help: move the target into the safe set or enlarge the safe set"
+                )
+            }
             CasWarning::TargetOutsidePlot { .. } => write!(
                 f,
                 "the part of the target inside the safe set lies outside the plot box: the plots will not show it"

@@ -41,6 +41,33 @@ pub fn revoke(run: &mut Run, why: String) {
     run.report["coverage"] = serde_json::Value::Null;
 }
 
+/// How far, in half-widths of the initial box (at least one unit), a state
+/// outside the chains may move from the box's centre in simulation before
+/// its dynamics count as unbounded.
+pub const INTERNAL_BLOWUP: f64 = 100.0;
+
+/// The internal dynamics are unbounded in simulation: a state outside the
+/// chains went [`INTERNAL_BLOWUP`] half-widths from its initial box.
+fn internal_blowup(run: &Run, cfg: &SimConfig, summary: &rasp_sim::Summary) -> Option<String> {
+    let internal = run.synthesis.internal.as_ref()?;
+    let states = &run.loaded.model.states;
+    states
+        .iter()
+        .zip(&summary.state_ranges)
+        .zip(&cfg.bounds)
+        .filter(|((s, _), _)| internal.states.contains(&s.name))
+        .find_map(|((s, &(lo, hi)), &(a, b))| {
+            let (c, w) = ((a + b) / 2.0, ((b - a) / 2.0).max(1.0));
+            let far = (lo - c).abs().max((hi - c).abs());
+            (far > INTERNAL_BLOWUP * w || !far.is_finite()).then(|| {
+                format!(
+                    "the internal dynamics are unbounded in simulation: {} reached [{lo:.4e}, {hi:.4e}] from the box [{a}, {b}], more than {INTERNAL_BLOWUP} half-widths away",
+                    s.name
+                )
+            })
+        })
+}
+
 /// Lowers the law of a run, if it has one.
 pub fn lowered(run: &Run) -> Result<Option<LoweredLaw>, rasp_codegen::CodegenError> {
     control_law(&run.synthesis, &run.loaded.model.name, &run.loaded.path)
@@ -403,6 +430,9 @@ pub fn write_artifacts(run: &mut Run, outputs: &Outputs, args: &SynthArgs) -> st
                     summary_line(&summary)
                 ),
             );
+        }
+        if let Some(why) = internal_blowup(run, &cfg, &summary) {
+            revoke(run, why);
         }
         if limit_violations(&run.report["simulation"]) > 0 && run.synthesis.certified {
             revoke(

@@ -197,7 +197,8 @@ fn add_analysis(
     let mut cas = rasp_cas::Cas::new();
     match rasp_cas::analyse(model, &mut cas) {
         Ok(a) => {
-            report.cas = Some(rasp_cas::CheckSummary::new(&a, &mut cas));
+            let ops = rasp_cas::model_operations(&mut cas, model, &a);
+            report.cas = Some(rasp_cas::CheckSummary::new(&a, &mut cas).with_conditions(&ops));
             let warnings = rasp_cas::warning_diagnostics(&a.system.warnings);
             report.located_warnings = error_reports(&warnings, source);
             Ok(warnings)

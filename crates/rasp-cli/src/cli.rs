@@ -164,6 +164,11 @@ pub struct EmitArgs {
     /// Floating-point type of the generated C and Rust.
     #[arg(long, value_enum, default_value_t = PrecisionArg::Double)]
     pub precision: PrecisionArg,
+    /// Emit the law without the deployment its input limits or disturbances
+    /// call for (no level, no status 3), on purpose; by default `emit`
+    /// proves the deployment as `synth` does and writes it into the code.
+    #[arg(long)]
+    pub ignore_limits: bool,
 }
 
 /// Arguments of `rasp simulate`.

@@ -39,16 +39,12 @@ fn run(p: &FlatProgram, (a, b): (&[f64], &[f64]), out: &mut [f64]) {
     });
 }
 
-/// The header note of a certified law (also what `rasp verify` regenerates).
-pub const CERTIFIED_NOTE: &str =
-    "exact rational SOS certificate; certificate identity checked exactly";
-
 /// The control law of a synthesis, ready for code generation.
 pub fn control_law<'a>(s: &'a Synthesis, name: &str, source: &str) -> Option<ControlLaw<'a>> {
     let b = s.backstep.as_ref()?;
     let certified = if s.certified {
         Certification::Certified {
-            note: CERTIFIED_NOTE.into(),
+            note: rasp_synth::internal::certified_note(s.internal.as_ref()),
         }
     } else {
         Certification::NotCertified {

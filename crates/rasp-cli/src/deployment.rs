@@ -157,6 +157,21 @@ pub fn analyse(
         refuted.filter(|&p| p >= level.level.to_f64().unwrap_or(f64::INFINITY) * (1.0 + 1e-9));
     run.report["deployment"] = report(&problem, &level, &inputs, coverage, states.len(), seconds);
     run.report["deployment"]["decision_boxes"] = json!(boxes);
+    // Limits that no level meets are the reason, whatever else is missing.
+    if let Some(mut miss) = level.miss {
+        // The sampled states of S_c are evidence too: the larger factor
+        // seen at a state is the one to report.
+        let sampled = inputs
+            .iter()
+            .filter_map(|i| i.limit.map(|(lo, hi)| i.sampled / lo.abs().min(hi.abs())))
+            .fold(0.0, f64::max);
+        if sampled > miss.at_state.unwrap_or(0.0) && sampled > 1.0 {
+            miss.at_state = Some(sampled);
+        }
+        run.report["deployment"]["limits_miss"]["factor_at_state"] = json!(miss.at_state);
+        revoke(run, miss_sentence(&level.level, &miss));
+        return None;
+    }
     // The proof is rigorous without samples, but "certified" also means the
     // generated law was seen to agree with it in floating point on S_c.
     if states.is_empty() {
@@ -180,16 +195,6 @@ pub fn analyse(
         revoke(run, why);
         return None;
     }
-    if let Some(miss) = level.miss {
-        revoke(
-            run,
-            format!(
-                "the input limits hold on no level of Psi: at the highest level tried, c = {}, the inputs exceed their limits by a factor of {miss:.3}",
-                rasp_poly::q_to_string(&level.level)
-            ),
-        );
-        return None;
-    }
     // A state of S_c where the law breaks a limit contradicts the proof,
     // like a sampled input above its bound.
     if let Some(psi) = refuted_above {
@@ -206,6 +211,22 @@ pub fn analyse(
     })
 }
 
+/// Why no level meets the limits, with both factors: the one a state of
+/// `S_c` shows (no proof can pass it) and the proven one.
+fn miss_sentence(c: &Q, miss: &rasp_bound::Miss) -> String {
+    let c = rasp_poly::q_to_string(c);
+    match miss.at_state {
+        Some(f) => format!(
+            "the input limits hold on no level of Psi: at the highest level tried, c = {c}, the law needs {f:.3} times an input's limit at a state of S_c (found by sampling and search: no level up to it can be proven), and the proven bounds there reach {:.3} times the limits",
+            miss.proven
+        ),
+        None => format!(
+            "the input limits are not proven on any level of Psi: at the highest level tried, c = {c}, the proven bounds reach {:.3} times the limits, and no state breaking them was found (more --decision-boxes may prove a level)",
+            miss.proven
+        ),
+    }
+}
+
 /// The deployment in one line for the terminal.
 pub fn summary_line(d: &Value) -> String {
     if let Some(e) = d.get("error").and_then(Value::as_str) {
@@ -216,8 +237,15 @@ pub fn summary_line(d: &Value) -> String {
         .into_iter()
         .flatten()
         .map(|b| {
+            let limit = b["limit"]
+                .as_array()
+                .map(|l| {
+                    let f = |v: &Value| v.as_f64().map_or("?".into(), |x| format!("{x}"));
+                    format!(", limits [{}, {}]", f(&l[0]), f(&l[1]))
+                })
+                .unwrap_or_default();
             format!(
-                "|{}| <= {:.4e} (sampled {:.4e})",
+                "|{}| <= {:.4e} (sampled {:.4e}{limit})",
                 b["input"].as_str().unwrap_or("?"),
                 b["bound"].as_f64().unwrap_or(f64::NAN),
                 b["sampled_max"].as_f64().unwrap_or(f64::NAN)
@@ -231,14 +259,25 @@ pub fn summary_line(d: &Value) -> String {
         (None, Some(_)) => " (no state found refutes a lower level)".to_string(),
         _ => String::new(),
     };
+    let number = |v: &Value, f: &dyn Fn(f64) -> String| {
+        v.as_f64()
+            .filter(|x| x.is_finite())
+            .map_or("not proven".to_string(), f)
+    };
+    let clearance = number(&d["singularity_clearance"]["proven_lower_bound"], &|x| {
+        format!(">= {x:.4e}")
+    });
+    let reach = number(&d["reach_time_bound"], &|x| format!("within {x:.4e}"));
+    let level = d["level"].as_str().unwrap_or("?");
+    if d["limits_met"] == json!(false) {
+        return format!(
+            "deployment: no level proven: the input limits are not met; at the highest level tried, c = {level}, the proven bounds are {}\n",
+            bounds.join(", ")
+        );
+    }
     format!(
-        "deployment: level c = {}, proven on S_c: {}, |det A| >= {:.4e}, target within {:.4e}; S_c holds {} of the sampled C_Psi{most}\n",
-        d["level"].as_str().unwrap_or("?"),
+        "deployment: level c = {level}, proven on S_c: {}, |det A| {clearance}, target {reach}; S_c holds {} of the sampled C_Psi{most}\n",
         bounds.join(", "),
-        d["singularity_clearance"]["proven_lower_bound"]
-            .as_f64()
-            .unwrap_or(f64::NAN),
-        d["reach_time_bound"].as_f64().unwrap_or(f64::NAN),
         share.map_or("an unknown share".to_string(), |s| format!(
             "{:.1}%",
             100.0 * s
@@ -509,5 +548,9 @@ fn report(
         "settled": b.settled,
         "seconds": seconds,
         "limits_met": l.miss.is_none(),
+        "limits_miss": l.miss.map(|m| json!({
+            "proven_factor": m.proven,
+            "factor_at_state": m.at_state,
+        })),
     })
 }

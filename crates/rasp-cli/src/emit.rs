@@ -66,6 +66,24 @@ pub fn run(args: &EmitArgs) -> ExitCode {
         );
         return ExitCode::from(EXIT_UNCERTIFIED);
     };
+    // Limits and disturbances call for the deployment: the code carries its
+    // level and status 3, as `synth` writes it, unless dropped on purpose.
+    let deployed = if args.ignore_limits || !crate::deployment::wanted(&run, false) {
+        None
+    } else {
+        crate::deployment::analyse(
+            &mut run,
+            &closed,
+            cfg.as_ref(),
+            crate::deployment::SAMPLED_STATES,
+            None,
+        )
+    };
+    if args.ignore_limits && crate::deployment::wanted(&run, false) {
+        eprintln!(
+            "rasp: --ignore-limits: the emitted law carries no deployment (no certified level, no status 3); its inputs are not proven within the model's limits"
+        );
+    }
     let certified = run.synthesis.certified;
     if !certified && !args.allow_uncertified {
         no_controller(&run);
@@ -77,7 +95,12 @@ pub fn run(args: &EmitArgs) -> ExitCode {
         let cannot = |e: std::io::Error| format!("cannot write {}: {e}", args.out.display());
         let files = match lang {
             Some(lang) => {
-                let (law, single) = law_in(&run, &closed, cfg.as_ref(), args.precision)?;
+                let (mut law, single) = law_in(&run, &closed, cfg.as_ref(), args.precision)?;
+                if let Some(d) = deployed.as_ref().filter(|_| certified) {
+                    law.set_deployment(Some(
+                        d.for_code(crate::disturbance::code_notes(&run.report)),
+                    ));
+                }
                 if let Some(s) = single {
                     println!("{}", s.line());
                 }

@@ -195,8 +195,31 @@ pub fn summary(run: &Run, dir: Option<&std::path::Path>) -> String {
         out.push_str(&crate::disturbance::summary_line(t));
     }
     if let Some(sim) = &run.simulation {
+        let limits = if run.loaded.model.input_limits.iter().any(Option::is_some) {
+            format!(
+                "; {} trajectories broke an input limit",
+                crate::artifacts::limit_violations(&run.report["simulation"])
+            )
+        } else {
+            String::new()
+        };
+        // The proven reach time beside the simulated one, so that a bound
+        // far above what trajectories take is visible.
+        let proven = run.report["deployment"]["limits_met"] == serde_json::json!(true);
+        let reach = match (
+            sim.max_time_to_target,
+            run.report["deployment"]["reach_time_bound"]
+                .as_f64()
+                .filter(|_| proven),
+        ) {
+            (Some(t), Some(b)) => {
+                format!("; longest time to the target {t:.4e}, proven at most {b:.4e} from S_c")
+            }
+            (Some(t), None) => format!("; longest time to the target {t:.4e}"),
+            _ => String::new(),
+        };
         out.push_str(&format!(
-            "simulation: {}\n",
+            "simulation: {}{limits}{reach}\n",
             crate::artifacts::summary_line(sim)
         ));
     }
@@ -213,7 +236,20 @@ pub fn summary(run: &Run, dir: Option<&std::path::Path>) -> String {
         });
     }
     if s.certified {
-        out.push_str("CERTIFIED: exact rational certificate\n");
+        match &s.internal {
+            Some(i) if !i.proven() => {
+                out.push_str(&format!(
+                    "CERTIFIED for the outputs only: exact rational certificate; {}{}\n",
+                    i.sentence(),
+                    simulated_ranges(run)
+                ));
+            }
+            Some(i) => out.push_str(&format!(
+                "CERTIFIED: exact rational certificate; {}\n",
+                i.sentence()
+            )),
+            None => out.push_str("CERTIFIED: exact rational certificate\n"),
+        }
     } else {
         out.push_str(&format!(
             "NOT CERTIFIED: {}\n",
@@ -227,6 +263,28 @@ pub fn summary(run: &Run, dir: Option<&std::path::Path>) -> String {
         ),
     }
     out
+}
+
+/// `; in simulation theta stayed in [-5.4, 5.5]`: the range of each state
+/// outside the chains, when a simulation ran.
+fn simulated_ranges(run: &Run) -> String {
+    let (Some(sim), Some(i)) = (&run.simulation, &run.synthesis.internal) else {
+        return String::new();
+    };
+    let parts: Vec<String> = run
+        .loaded
+        .model
+        .states
+        .iter()
+        .zip(&sim.state_ranges)
+        .filter(|(s, _)| i.states.contains(&s.name))
+        .map(|(s, (lo, hi))| format!("{} in [{lo:.4}, {hi:.4}]", s.name))
+        .collect();
+    if parts.is_empty() {
+        String::new()
+    } else {
+        format!("; in simulation {}", parts.join(", "))
+    }
 }
 
 /// Runs `rasp synth`.

@@ -2,7 +2,6 @@
 //! model. The library re-derives the certificates and the backstepping; here
 //! the generated C and Rust are regenerated and compared byte for byte.
 
-use crate::closed_loop::CERTIFIED_NOTE;
 use crate::load::{
     EXIT_INVALID, EXIT_OK, EXIT_UNCERTIFIED, EXIT_USAGE, cas_diagnostics, load, print_diagnostics,
 };
@@ -39,7 +38,7 @@ fn code_checks(r: &Rebuilt, name: &str, dir: &Path) -> Vec<Check> {
         (r.backstep.v.clone(), r.backstep.certificate.clone()),
         (name.to_string(), r.source.clone()),
         Certification::Certified {
-            note: CERTIFIED_NOTE.into(),
+            note: rasp_synth::internal::certified_note(r.internal.as_ref()),
         },
     );
     let lowered = match LoweredLaw::new(&law) {

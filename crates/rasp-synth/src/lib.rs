@@ -2,7 +2,9 @@
 //! and the pipeline from a validated model to a certified controller.
 
 pub mod deploy;
+pub mod domain;
 pub mod guide;
+pub mod internal;
 pub mod k1;
 pub mod obstruction;
 pub mod pipeline;

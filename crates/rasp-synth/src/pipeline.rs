@@ -82,6 +82,8 @@ pub struct StageTimes {
     pub backstepping: Duration,
     /// Building the controller as CAS expressions.
     pub controller: Duration,
+    /// Proving the conditions of the partial operations.
+    pub domain: Duration,
 }
 
 /// Why synthesis could not run at all (as opposed to running and not certifying).
@@ -156,6 +158,12 @@ pub struct Synthesis {
     pub backstep: Option<Backstepping>,
     /// The controller, when there is one.
     pub controller: Option<Controller>,
+    /// The partial operations of the model and the law, each decided on
+    /// the certified set (empty without a controller).
+    pub domain: Vec<crate::domain::DomainCondition>,
+    /// The internal dynamics, when the relative degrees sum to less than
+    /// the number of states: what the certificate does not cover.
+    pub internal: Option<crate::internal::InternalDynamics>,
     /// Exactly certified end to end.
     pub certified: bool,
     /// Why not certified.
@@ -327,13 +335,25 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
     let t = Instant::now();
     let mut obstructions = find_obstructions(&guiding, &analysis.phi, &analysis.domain, &region);
     times.obstruction = t.elapsed();
+    // A target outside the safe set, not the critical point, is then the
+    // cause, and no guide can repair it.
+    let target_problem = analysis.system.warnings.iter().find(|w| {
+        matches!(
+            w,
+            rasp_cas::CasWarning::TargetDisjoint { .. } | rasp_cas::CasWarning::EmptyTarget { .. }
+        )
+    });
     if obstructions.blocks() && reason.is_none() {
-        reason = Some(describe_obstruction(&obstructions, &guiding_name));
+        reason = Some(match target_problem {
+            Some(w) => w.to_string(),
+            None => describe_obstruction(&obstructions, &guiding_name),
+        });
     }
 
     // The automatic guide search, when asked for and psi cannot guide.
     let mut search = None;
-    if cfg.search_guide && analysis.guide.is_none() && reason.is_some() {
+    if cfg.search_guide && analysis.guide.is_none() && reason.is_some() && target_problem.is_none()
+    {
         let t = Instant::now();
         let settings = model.synthesis.search.clone().unwrap_or_default();
         let defaults = GuideSearchOptions::default();
@@ -476,6 +496,22 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
     } else {
         obstructions.clone()
     };
+    // The identity is formal: where a sqrt, log or division is undefined
+    // on the certified set, it proves nothing there.
+    let mut domain = Vec::new();
+    if let Some(c) = &controller {
+        let t = Instant::now();
+        domain = crate::domain::check_domain(&mut cas, model, &analysis, &guiding, c.certificate);
+        times.domain = t.elapsed();
+        if reason.is_none() {
+            reason =
+                crate::domain::failure(&domain, &cas, &analysis.system.states, guide.is_some());
+        }
+    }
+    let bounded = std::iter::once(&guiding)
+        .chain(&analysis.domain)
+        .any(|p| rasp_bound::coercive_radius(p, 0.0).is_some());
+    let internal = crate::internal::internal_dynamics(&mut cas, &analysis, bounded);
     let certified = reason.is_none()
         && k1
             .as_ref()
@@ -500,6 +536,8 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
         design,
         backstep: bs,
         controller,
+        domain,
+        internal,
         certified,
         reason,
         times,

@@ -181,9 +181,22 @@ pub fn report_json(s: &Synthesis, model_name: &str, source: &str, parse: Duratio
         "times_ms": {
             "parse": ms(parse), "cas": ms(t.cas), "obstruction": ms(t.obstruction), "guide": ms(t.guide),
             "sos_setup": ms(t.sos_setup), "sos_solve": ms(t.sos_solve), "certification": ms(t.certification),
-            "backstepping": ms(t.backstepping), "controller": ms(t.controller),
+            "backstepping": ms(t.backstepping), "controller": ms(t.controller), "domain": ms(t.domain),
         },
     });
+    if !s.domain.is_empty() {
+        v["domain_of_definition"] = domain_json(s);
+    }
+    if let Some(i) = &s.internal {
+        v["internal_dynamics"] = json!({
+            "dim": i.dim,
+            "states": i.states,
+            "certified": i.proven(),
+            "proof": i.proof,
+            "why_not": i.why,
+            "statement": i.sentence(),
+        });
+    }
     if let Some(r) = &s.reason {
         v["reason"] = Value::String(r.clone());
     }
@@ -249,6 +262,50 @@ pub fn report_json(s: &Synthesis, model_name: &str, source: &str, parse: Duratio
     v
 }
 
+/// Each partial operation, its condition, and how it was decided.
+fn domain_json(s: &Synthesis) -> Value {
+    use crate::domain::DomainVerdict;
+    let names: Vec<&str> = s
+        .analysis
+        .system
+        .states
+        .iter()
+        .map(|&x| s.cas.symbol_name(x).unwrap_or("?"))
+        .collect();
+    Value::Array(
+        s.domain
+            .iter()
+            .map(|c| {
+                let (proof, witness) = match &c.verdict {
+                    DomainVerdict::Everywhere(how) => (format!("at every state: {how}"), None),
+                    DomainVerdict::OnCertifiedSet { boxes } => (
+                        format!("on a set holding the certified set, by interval branch and bound ({boxes} boxes)"),
+                        None,
+                    ),
+                    DomainVerdict::Unproven { why, witness } => (
+                        format!("not proven: {why}"),
+                        witness.as_ref().map(|w| {
+                            json!({
+                                "state": names.iter().zip(&w.x).map(|(n, v)| (n.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
+                                "Psi": w.psi,
+                                "argument": w.value,
+                            })
+                        }),
+                    ),
+                };
+                json!({
+                    "operation": c.op.operation,
+                    "site": c.op.site,
+                    "condition": format!("{} {}", c.op.text, c.op.requirement.relation()),
+                    "proven": c.proven(),
+                    "proof": proof,
+                    "witness": witness,
+                })
+            })
+            .collect(),
+    )
+}
+
 /// `report.md`: the same, for people: a page of tables, exact numbers as
 /// fractions without quotes, the simulation as a table.
 pub fn report_md(report: &Value) -> String {
@@ -257,13 +314,26 @@ pub fn report_md(report: &Value) -> String {
     let text = |k: &str| get(k).map(plain).unwrap_or_default();
     let _ = writeln!(out, "# rasp synthesis report: {}\n", text("model"));
     let certified = get("certified").and_then(Value::as_bool).unwrap_or(false);
-    if certified {
+    let internal = get("internal_dynamics");
+    let outputs_only = internal
+        .and_then(|i| i.get("certified"))
+        .and_then(Value::as_bool)
+        == Some(false);
+    if certified && outputs_only {
+        let _ = writeln!(
+            out,
+            "**CERTIFIED for the outputs only**: exact rational certificate.\n"
+        );
+    } else if certified {
         let _ = writeln!(out, "**CERTIFIED**: exact rational certificate.\n");
     } else {
         let _ = writeln!(out, "**NOT CERTIFIED**.\n");
     }
     if let Some(r) = get("reason") {
         let _ = writeln!(out, "Reason: {}\n", plain(r));
+    }
+    if let Some(st) = internal.and_then(|i| i.get("statement")) {
+        let _ = writeln!(out, "Internal dynamics: {}\n", plain(st));
     }
     let _ = writeln!(out, "Model file: `{}`\n", text("source"));
 

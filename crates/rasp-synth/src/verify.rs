@@ -50,6 +50,8 @@ pub struct Rebuilt {
     pub backstep: Backstepping,
     /// The path the generated code's header names.
     pub source: String,
+    /// The internal dynamics, re-decided from the model.
+    pub internal: Option<crate::internal::InternalDynamics>,
 }
 
 /// The checks in order, and what was rebuilt when far enough.
@@ -486,6 +488,27 @@ fn step_two(
             &Value::from(cas.to_text(controller.certificate)),
         ),
     );
+    // The identity is formal: every sqrt, log and division must be proven
+    // defined on the certified set, as the synthesis proved it.
+    let domain = crate::domain::check_domain(
+        &mut cas,
+        model,
+        &analysis,
+        &bound.guiding,
+        controller.certificate,
+    );
+    let states = analysis.system.states.clone();
+    c.run(
+        "domain of definition",
+        match crate::domain::failure(&domain, &cas, &states, analysis.guide.is_some()) {
+            None => Ok(()),
+            Some(why) => Err(why),
+        },
+    );
+    let bounded = std::iter::once(&bound.guiding)
+        .chain(&analysis.domain)
+        .any(|p| rasp_bound::coercive_radius(p, 0.0).is_some());
+    let internal = crate::internal::internal_dynamics(&mut cas, &analysis, bounded);
     let source = cert["model"]["source"]
         .as_str()
         .unwrap_or_default()
@@ -495,6 +518,7 @@ fn step_two(
         analysis,
         backstep: b,
         source,
+        internal,
     })
 }
 

@@ -1,0 +1,308 @@
+//! "Certified" is true in the corners: a model undefined on part of its
+//! certified set is not certified, a certified one evaluates finitely in
+//! the generated C on its whole certified set, and internal dynamics are
+//! stated (and proven bounded where rasp can).
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use common::{rasp, root, text};
+
+fn system(name: &str) -> String {
+    root()
+        .join("tests/systems")
+        .join(name)
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// Runs `rasp synth` on a test system without simulating; (exit code, stdout).
+fn synth(name: &str, extra: &[&str]) -> (i32, String) {
+    let file = system(name);
+    let mut args = vec!["synth", file.as_str(), "--no-simulate"];
+    args.extend_from_slice(extra);
+    let o = rasp(&args);
+    (o.status.code().unwrap_or(-1), text(&o))
+}
+
+#[test]
+fn sqrt_of_a_state_the_safe_set_lets_go_negative_is_not_certified() {
+    let (code, out) = synth("tanks_open.rasp", &[]);
+    assert_eq!(code, 3, "{out}");
+    assert!(
+        out.contains("NOT CERTIFIED: sqrt in der(h1) needs 981*h1/50 >= 0"),
+        "{out}"
+    );
+    assert!(out.contains("inside the certified set) it is"), "{out}");
+    assert!(out.contains("so the model is undefined there"), "{out}");
+}
+
+#[test]
+fn division_by_zero_inside_the_safe_set_is_not_certified() {
+    let (code, out) = synth("pole.rasp", &[]);
+    assert_eq!(code, 3, "{out}");
+    assert!(
+        out.contains("NOT CERTIFIED: division in der(x2) needs x2 - 1/2 != 0"),
+        "{out}"
+    );
+    assert!(out.contains("x2 = 0.5000"), "{out}");
+}
+
+#[test]
+fn log_of_a_negative_argument_inside_the_safe_set_is_not_certified() {
+    let (code, out) = synth("logs.rasp", &[]);
+    assert_eq!(code, 3, "{out}");
+    assert!(
+        out.contains("NOT CERTIFIED: log in der(x2) needs x2 + 1/2 > 0"),
+        "{out}"
+    );
+    assert!(out.contains("inside the certified set) it is"), "{out}");
+}
+
+#[test]
+fn check_lists_the_conditions_of_partial_operations() {
+    let file = system("tanks_open.rasp");
+    let o = rasp(&["check", file.as_str()]);
+    let out = text(&o);
+    assert!(
+        out.contains("defined where 981*h1/50 >= 0 (sqrt in der(h1)): synthesis must prove it on the certified set"),
+        "{out}"
+    );
+    let o = rasp(&["check", file.as_str(), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert_eq!(
+        v["defined_where"][1]["condition"].as_str(),
+        Some("981*h2/50 >= 0"),
+        "{v}"
+    );
+}
+
+/// A C driver that draws states uniformly in a box, keeps those of the
+/// certified set outside the target (`Psi > 0`, `phi >= 0` with the
+/// tanks' target), and counts the statuses of the control function.
+const DRIVER: &str = r#"#include <stdio.h>
+#include <stdint.h>
+#include "tanks_controller.h"
+
+static uint64_t s = 0x9E3779B97F4A7C15ull;
+static double unit(void)
+{
+    s ^= s << 13; s ^= s >> 7; s ^= s << 17;
+    return (double)(s >> 11) / 9007199254740992.0;
+}
+
+int main(void)
+{
+    long kept = 0, status[4] = {0, 0, 0, 0};
+    while (kept < 100000) {
+        double x[tanks_NX], u[tanks_NU];
+        x[0] = -0.2 + 1.2 * unit();
+        x[1] = -0.2 + 1.2 * unit();
+        double phi = (x[0] - 0.4) * (x[0] - 0.4) + (x[1] - 0.4) * (x[1] - 0.4) - 0.01;
+        if (!(tanks_certificate(x) > 0.0) || phi < 0.0) {
+            continue;
+        }
+        kept++;
+        status[tanks_control(x, u)]++;
+    }
+    printf("%ld %ld %ld %ld %ld\n", kept, status[0], status[1], status[2], status[3]);
+    return 0;
+}
+"#;
+
+#[test]
+fn certified_tanks_evaluate_finitely_on_their_whole_certified_set() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out_dir = dir.path().join("out");
+    let (code, out) = synth("tanks.rasp", &["-o", out_dir.to_str().expect("utf-8")]);
+    assert_eq!(code, 0, "{out}");
+    let report: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out_dir.join("report.json")).expect("report"),
+    )
+    .expect("json");
+    let conds = report["domain_of_definition"]
+        .as_array()
+        .expect("conditions");
+    assert_eq!(conds.len(), 2, "{report}");
+    assert!(conds.iter().all(|c| c["proven"] == true), "{report}");
+    std::fs::write(out_dir.join("driver.c"), DRIVER).expect("driver");
+    let exe = out_dir.join("driver");
+    let cc = Command::new("cc")
+        .current_dir(&out_dir)
+        .args([
+            "-std=c99",
+            "-O2",
+            "driver.c",
+            "tanks_controller.c",
+            "-lm",
+            "-o",
+        ])
+        .arg(&exe)
+        .output()
+        .expect("cc runs");
+    assert!(
+        cc.status.success(),
+        "{}",
+        String::from_utf8_lossy(&cc.stderr)
+    );
+    let run = Command::new(Path::new(&exe)).output().expect("driver runs");
+    let counts: Vec<i64> = String::from_utf8_lossy(&run.stdout)
+        .split_whitespace()
+        .map(|w| w.parse().expect("count"))
+        .collect();
+    // 100,000 states of the certified set: none non-finite (status 2).
+    assert_eq!(counts[0], 100_000);
+    assert_eq!(counts[3], 0, "statuses {counts:?}");
+    assert_eq!(counts[1], 100_000, "statuses {counts:?}");
+}
+
+#[test]
+fn unsteered_internal_dynamics_are_stated_in_the_result_report_and_header() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out_dir = dir.path().join("out");
+    let (code, out) = synth("pvtol.rasp", &["-o", out_dir.to_str().expect("utf-8")]);
+    assert_eq!(code, 0, "{out}");
+    assert!(
+        out.contains("CERTIFIED for the outputs only: exact rational certificate; the certificate covers the outputs' chains only: the internal dynamics (theta, dtheta) are not certified (an input enters der(dtheta))"),
+        "{out}"
+    );
+    let md = std::fs::read_to_string(out_dir.join("report.md")).expect("report.md");
+    assert!(md.contains("**CERTIFIED for the outputs only**"), "{md}");
+    assert!(
+        md.contains("the internal dynamics (theta, dtheta) are not certified"),
+        "{md}"
+    );
+    let header = std::fs::read_to_string(out_dir.join("pvtol_controller.h")).expect("header");
+    // The note is wrapped into the header's comment lines.
+    let note = header.replace("\n * ", " ");
+    assert!(
+        note.contains("the internal dynamics (theta, dtheta) are not certified"),
+        "{header}"
+    );
+    let report: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out_dir.join("report.json")).expect("report"),
+    )
+    .expect("json");
+    assert_eq!(report["internal_dynamics"]["certified"], false);
+}
+
+#[test]
+fn stable_internal_dynamics_are_proven_bounded() {
+    let (code, out) = synth("internal_certified.rasp", &[]);
+    assert_eq!(code, 0, "{out}");
+    assert!(
+        out.contains("CERTIFIED: exact rational certificate; the internal dynamics (x3) are proven bounded: der(x3) = x1 - x3 is linear in them with a Hurwitz matrix (characteristic polynomial s + 1"),
+        "{out}"
+    );
+}
+
+#[test]
+fn limits_no_level_meets_are_told_with_the_factors_the_report_holds() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = system("double_integrator_tight.rasp");
+    let o = rasp(&[
+        "synth",
+        file.as_str(),
+        "--json",
+        "-o",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    let d = &r["deployment"];
+    assert_eq!(d["limits_met"], false, "{d}");
+    // The proven factor is the one the bounds and limits give.
+    let proven = d["limits_miss"]["proven_factor"].as_f64().expect("factor");
+    let from_bounds = d["input_bounds"]
+        .as_array()
+        .expect("bounds")
+        .iter()
+        .map(|b| b["bound"].as_f64().unwrap() / b["limit"][1].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert!(
+        (proven - from_bounds).abs() <= 1e-9 * from_bounds,
+        "{proven} {from_bounds}"
+    );
+    let reason = r["reason"].as_str().expect("reason");
+    assert!(reason.contains("the input limits"), "{reason}");
+    assert!(
+        reason.contains(&format!("{proven:.3} times the limits")),
+        "{reason}"
+    );
+    assert!(!reason.contains("no state of S_c was found"), "{reason}");
+    let o = rasp(&["synth", file.as_str()]);
+    let t = text(&o);
+    assert!(
+        t.contains("deployment: no level proven: the input limits are not met"),
+        "{t}"
+    );
+    assert!(!t.contains("NaN"), "{t}");
+}
+
+#[test]
+fn emit_carries_the_deployment_of_input_limits_or_drops_it_on_purpose() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = system("double_integrator_limits.rasp");
+    let with = dir.path().join("with");
+    let o = rasp(&[
+        "emit",
+        file.as_str(),
+        "--lang",
+        "c",
+        "-o",
+        with.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let header = std::fs::read_dir(&with)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|x| x == "h"))
+        .expect("a header");
+    let h = std::fs::read_to_string(header).unwrap();
+    assert!(h.contains("_LEVEL "), "{h}");
+    let without = dir.path().join("without");
+    let o = rasp(&[
+        "emit",
+        file.as_str(),
+        "--lang",
+        "c",
+        "--ignore-limits",
+        "-o",
+        without.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(text(&o).contains("--ignore-limits: the emitted law carries no deployment"));
+    let header = std::fs::read_dir(&without)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|x| x == "h"))
+        .expect("a header");
+    assert!(!std::fs::read_to_string(header).unwrap().contains("_LEVEL "));
+}
+
+#[test]
+fn a_target_outside_the_safe_set_is_named_and_no_guide_is_suggested() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let src = std::fs::read_to_string(root().join("examples/poly4.rasp")).expect("poly4");
+    // poly4's target spans two lines, up to its constant `- 0.01`.
+    let start = src.find("target phi").expect("a target");
+    let end = start + src[start..].find("- 0.01").expect("its end") + "- 0.01".len();
+    let moved = format!(
+        "{}target phi = (y1 - 3)^2 + y2^2 - 1/100{}",
+        &src[..start],
+        &src[end..]
+    );
+    let file = dir.path().join("far_target.rasp");
+    std::fs::write(&file, moved).unwrap();
+    let o = rasp(&["synth", file.to_str().unwrap(), "--no-simulate"]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(3), "{t}");
+    assert!(
+        t.contains("NOT CERTIFIED: the target set does not meet the safe set"),
+        "{t}"
+    );
+    assert!(t.contains("apart in the outputs"), "{t}");
+    assert!(!t.contains("Add a guide"), "{t}");
+}
