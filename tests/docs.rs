@@ -149,17 +149,21 @@ struct Ran {
     text: String,
 }
 
-fn rasp_in(dir: &Path, args: &[&str]) -> Ran {
-    let out = Command::new(env!("CARGO_BIN_EXE_rasp"))
-        .args(args)
+/// Runs `command` in `dir` without colours.
+fn run(command: &mut Command, dir: &Path) -> Ran {
+    let out = command
         .current_dir(dir)
         .env("NO_COLOR", "1")
         .output()
-        .expect("rasp runs");
+        .unwrap_or_else(|e| panic!("{command:?}: {e}"));
     Ran {
         code: out.status.code().unwrap_or(-1),
         text: common::text(&out),
     }
+}
+
+fn rasp_in(dir: &Path, args: &[&str]) -> Ran {
+    run(Command::new(env!("CARGO_BIN_EXE_rasp")).args(args), dir)
 }
 
 /// A scratch directory that looks like the checkout to a command.
@@ -179,18 +183,13 @@ fn shell(dir: &Path, command: &str) -> Ran {
     let path = std::env::var_os("PATH").unwrap_or_default();
     let mut dirs = vec![bin];
     dirs.extend(std::env::split_paths(&path));
-    let out = Command::new("sh")
-        .arg("-c")
-        .arg(command)
-        .current_dir(dir)
-        .env("PATH", std::env::join_paths(dirs).expect("PATH"))
-        .env("NO_COLOR", "1")
-        .output()
-        .expect("sh runs");
-    Ran {
-        code: out.status.code().unwrap_or(-1),
-        text: common::text(&out),
-    }
+    run(
+        Command::new("sh")
+            .arg("-c")
+            .arg(command)
+            .env("PATH", std::env::join_paths(dirs).expect("PATH")),
+        dir,
+    )
 }
 
 /// Writes a model block to `dir/NAME.rasp`, named after its `model` line.
@@ -219,14 +218,22 @@ fn every_rasp_block_is_checked() {
             let file = path.to_str().expect("path");
             let check = rasp_in(dir.path(), &["check", file]);
             if b.has("fails") {
-                let want = b
-                    .expectation("error")
-                    .unwrap_or_else(|| panic!("{at}: a failing block starts with `// error: TEXT`"));
+                let want = b.expectation("error").unwrap_or_else(|| {
+                    panic!("{at}: a failing block starts with `// error: TEXT`")
+                });
                 assert_eq!(check.code, 1, "{at}: meant to fail\n{}", check.text);
-                assert!(check.text.contains(&want), "{at}: no `{want}` in\n{}", check.text);
+                assert!(
+                    check.text.contains(&want),
+                    "{at}: no `{want}` in\n{}",
+                    check.text
+                );
                 continue;
             }
-            assert_eq!(check.code, 0, "{at}: `rasp check` rejects it\n{}", check.text);
+            assert_eq!(
+                check.code, 0,
+                "{at}: `rasp check` rejects it\n{}",
+                check.text
+            );
             if b.has("uncertified") {
                 let want = b.expectation("reason").unwrap_or_else(|| {
                     panic!("{at}: an uncertified block starts with `// reason: TEXT`")
@@ -234,10 +241,20 @@ fn every_rasp_block_is_checked() {
                 let out = dir.path().join(format!("out-{model}"));
                 let synth = rasp_in(
                     dir.path(),
-                    &["synth", file, "--no-simulate", "-o", out.to_str().expect("path")],
+                    &[
+                        "synth",
+                        file,
+                        "--no-simulate",
+                        "-o",
+                        out.to_str().expect("path"),
+                    ],
                 );
                 assert_eq!(synth.code, 3, "{at}: meant not to certify\n{}", synth.text);
-                assert!(synth.text.contains(&want), "{at}: no `{want}` in\n{}", synth.text);
+                assert!(
+                    synth.text.contains(&want),
+                    "{at}: no `{want}` in\n{}",
+                    synth.text
+                );
             }
         }
     }
@@ -583,7 +600,10 @@ fn every_key_rasp_writes_is_in_the_outputs_page() {
     }
     // The timing keys are documented under their full names too.
     let missing: Vec<&String> = report_keys.iter().filter(|k| !documented(k)).collect();
-    assert!(missing.is_empty(), "docs/outputs.md lacks report keys {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "docs/outputs.md lacks report keys {missing:?}"
+    );
     let missing: Vec<&String> = certificate_keys.iter().filter(|k| !documented(k)).collect();
     assert!(
         missing.is_empty(),
@@ -597,7 +617,10 @@ fn every_key_rasp_writes_is_in_the_outputs_page() {
         .keys()
         .filter(|k| !documented(k))
         .collect();
-    assert!(missing.is_empty(), "docs/outputs.md lacks check keys {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "docs/outputs.md lacks check keys {missing:?}"
+    );
 }
 
 /// The long options and short flags a text names.
@@ -605,7 +628,8 @@ fn flags(text: &str) -> BTreeSet<String> {
     let mut out = BTreeSet::new();
     for word in text.split(|c: char| !(c.is_ascii_alphanumeric() || c == '-')) {
         let long = word.starts_with("--") && word.len() > 2;
-        let short = word.len() == 2 && word.starts_with('-') && word.as_bytes()[1].is_ascii_alphabetic();
+        let short =
+            word.len() == 2 && word.starts_with('-') && word.as_bytes()[1].is_ascii_alphabetic();
         if long || short {
             out.insert(word.to_string());
         }
@@ -648,7 +672,11 @@ fn the_command_table_matches_the_help() {
         let Some(rest) = cell.strip_prefix("`rasp ") else {
             continue;
         };
-        let sub = rest.split([' ', '`']).next().expect("a subcommand").to_string();
+        let sub = rest
+            .split([' ', '`'])
+            .next()
+            .expect("a subcommand")
+            .to_string();
         table.insert(sub, flags(&cell));
     }
     let top = rasp_in(&root(), &["--help"]);
@@ -666,7 +694,10 @@ fn the_command_table_matches_the_help() {
         .map(String::from)
         .collect();
     let documented: BTreeSet<String> = table.keys().cloned().collect();
-    assert_eq!(documented, subs, "README's command table against `rasp --help`");
+    assert_eq!(
+        documented, subs,
+        "README's command table against `rasp --help`"
+    );
     for (sub, listed) in &table {
         let options = help_flags(sub);
         for option in &options {
@@ -784,8 +815,14 @@ fn the_tutorials_figures_are_what_rasp_gives() {
     assert_eq!(ran.code, 0, "{}", ran.text);
     let r = json_file(&out.join("report.json"));
     let coverage = format!("{:.1}%", 100.0 * r["coverage"].as_f64().expect("coverage"));
-    let eps = format!("`eps = {}`", r["guide_containment"]["eps"].as_str().expect("eps"));
-    let lambda = format!("`lambda = {}`", r["sos"]["lambda"].as_str().expect("lambda"));
+    let eps = format!(
+        "`eps = {}`",
+        r["guide_containment"]["eps"].as_str().expect("eps")
+    );
+    let lambda = format!(
+        "`lambda = {}`",
+        r["sos"]["lambda"].as_str().expect("lambda")
+    );
     for fact in [coverage, eps, lambda] {
         assert!(says(&fact), "the tutorial lacks {fact}");
     }
@@ -797,10 +834,19 @@ fn the_tutorials_figures_are_what_rasp_gives() {
     let (_, path) = model_file(dir.path(), &wall);
     let ran = rasp_in(
         dir.path(),
-        &["synth", path.to_str().expect("path"), "--search-guide", "--no-simulate"],
+        &[
+            "synth",
+            path.to_str().expect("path"),
+            "--search-guide",
+            "--no-simulate",
+        ],
     );
     assert_eq!(ran.code, 3, "{}", ran.text);
-    assert!(ran.text.contains("found no certified guide"), "{}", ran.text);
+    assert!(
+        ran.text.contains("found no certified guide"),
+        "{}",
+        ran.text
+    );
     assert!(says("it finds none that certifies"));
 }
 
