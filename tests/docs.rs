@@ -660,13 +660,7 @@ fn help_flags(sub: &str) -> Vec<BTreeSet<String>> {
 #[test]
 fn the_command_table_matches_the_help() {
     let readme = read(&root().join("README.md"));
-    let section = readme
-        .split("## Commands")
-        .nth(1)
-        .expect("a Commands section")
-        .split("\n## ")
-        .next()
-        .expect("section");
+    let section = between(&readme, "## Commands", "\n## ");
     let mut table = std::collections::BTreeMap::new();
     for cell in first_cells(section) {
         let Some(rest) = cell.strip_prefix("`rasp ") else {
@@ -715,6 +709,16 @@ fn the_command_table_matches_the_help() {
     }
 }
 
+/// The text after the first `start` up to the next `end`.
+fn between<'a>(text: &'a str, start: &str, end: &str) -> &'a str {
+    let from = text
+        .find(start)
+        .unwrap_or_else(|| panic!("no `{start}` in the page"))
+        + start.len();
+    let rest = &text[from..];
+    &rest[..rest.find(end).unwrap_or(rest.len())]
+}
+
 /// Two significant digits, as the tutorial's tables print them.
 fn two_digits(x: f64) -> String {
     let decimals = (1 - x.abs().log10().floor() as i32).max(0) as usize;
@@ -727,13 +731,7 @@ fn the_tutorials_figures_are_what_rasp_gives() {
     let flat = |t: &str| t.split_whitespace().collect::<Vec<_>>().join(" ");
     let says = |fact: &str| flat(&tutorial).contains(&flat(fact));
     let model = read(&root().join("examples/vtol.rasp"));
-    let table = tutorial
-        .split("<!-- tuning table")
-        .nth(1)
-        .expect("the tuning table")
-        .split("\n\n")
-        .next()
-        .expect("table");
+    let table = between(&tutorial, "<!-- tuning table", "\n\n");
     let dir = scratch();
     let mut rows = 0;
     for line in table.lines().skip(3) {
