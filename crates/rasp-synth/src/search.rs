@@ -280,7 +280,7 @@ pub fn search_guide(
         return Ok(failed(
             problem,
             t_start,
-            "no point of the target lies in the safe set",
+            "no point of a grid over the output box lies in both the target and the safe set (a target smaller than the grid's spacing is missed: a plot box closer to the target refines it)",
         ));
     };
     let samples = start::safe_samples(&sets, opts.objective_samples, opts.seed);
@@ -341,16 +341,35 @@ fn grow_level(
     let st = step_settings(opts);
     let m = sets.psi.nvars();
     let factor = to_f64(&sets.psi_factor);
-    let obstruction =
-        find_obstructions(&problem.psi, &problem.phi, &problem.domain, &problem.region)
-            .critical_points
-            .iter()
-            .map(|c| c.psi / factor)
-            .fold(0.0f64, f64::max);
+    let crits = find_obstructions(&problem.psi, &problem.phi, &problem.domain, &problem.region)
+        .critical_points;
+    let obstruction = crits.iter().map(|c| c.psi / factor).fold(0.0f64, f64::max);
     let top = sets.psi.eval_f64(centre);
-    if top <= obstruction {
+    // An obstruction above the target's level (a maximum of psi outside
+    // the target) leaves no level set to start from: then start from psi
+    // minus a bowl centred in the target, steep enough that the bowl
+    // pushes every obstruction out of the guide's positive set.
+    let bowl = top <= obstruction;
+    if bowl && crits.is_empty() {
         return Ok(None);
     }
+    // The obstructions in scaled coordinates, with psi in units of its
+    // value at the target's centre.
+    let obstacles: Vec<(f64, f64)> = crits
+        .iter()
+        .map(|c| {
+            let d2: f64 =
+                c.y.iter()
+                    .enumerate()
+                    .map(|(i, y)| {
+                        let z = (y - to_f64(&problem.scaling.centre[i]))
+                            / to_f64(&problem.scaling.half[i]);
+                        (z - centre[i]) * (z - centre[i])
+                    })
+                    .sum();
+            (c.psi / factor / top, d2)
+        })
+        .collect();
     // psi in units of its largest value in the target: normalised by its
     // largest coefficient, psi may be small all over the safe set, and the
     // margins (eps, the Gram margins) would then be out of proportion.
@@ -362,7 +381,7 @@ fn grow_level(
         domain: sets.domain.clone(),
     };
     let sets = &unit;
-    let obstruction = obstruction / top;
+    let obstruction = if bowl { 0.0 } else { obstruction / top };
     let eps = opts.eps;
     let lift = |h: &Poly| (h.clone() + Poly::constant(m, steps::q(eps))).scale(&sets.psi_factor);
     let samples: Vec<(Vec<f64>, f64)> =
@@ -379,9 +398,32 @@ fn grow_level(
     // The lowest level above the obstructions whose set the guidance
     // condition accepts: lower levels cover more from the start.
     let mut start = None;
-    for f in [0.01, 0.03, 0.1, 0.25, 0.5] {
+    // Without a bowl one steepness (none); with one, steeper bowls move the
+    // guide's peak closer to the target's centre.
+    let steepness: &[f64] = if bowl {
+        &[2.0, 8.0, 32.0, 128.0]
+    } else {
+        &[0.0]
+    };
+    let starts = [0.01, 0.03, 0.1, 0.25, 0.5]
+        .into_iter()
+        .flat_map(|f| steepness.iter().map(move |&k| (f, k)));
+    for (f, k) in starts {
         let c = obstruction + f * (1.0 - obstruction);
-        let h = Poly::constant(m, steps::q(c - eps));
+        let mut h = Poly::constant(m, steps::q(c - eps));
+        if bowl {
+            // g = psi - c - B |z - centre|^2 is negative at every
+            // obstruction once B exceeds (psi_i - c) / d_i^2; k times that.
+            let b = obstacles
+                .iter()
+                .filter(|(_, d2)| *d2 > 0.0)
+                .map(|(p, d2)| k * (p - c).max(0.0) / d2)
+                .fold(0.0f64, f64::max);
+            for (i, zc) in centre.iter().enumerate() {
+                let d = Poly::var(m, i) - Poly::constant(m, steps::q(*zc));
+                h += &(&(&d * &d) * &steps::q(b));
+            }
+        }
         let g = level::guide_of(sets, eps, &h);
         if let Some(gd) = steps::guidance(&g, sets, &deg, &st)? {
             start = Some((h, g, gd));
@@ -623,7 +665,12 @@ fn certify_best(
             });
         }
     }
-    let mut out = failed(problem, t_start, "no iterate certified after rounding");
+    let why = if iterations.is_empty() {
+        "no starting guide admitted a k1 (tried: levels of psi above its obstructions, or, when a maximum of psi lies outside the target, psi minus bowls centred in the target; then balls grown from inside the target)"
+    } else {
+        "no iterate certified after rounding"
+    };
+    let mut out = failed(problem, t_start, why);
     out.start = problem.scaling_point(centre);
     out.iterations = iterations;
     Ok(out)
