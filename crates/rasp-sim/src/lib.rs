@@ -24,7 +24,10 @@ pub use config::{DisturbanceDrive, DisturbanceMode, SimConfig};
 pub use dopri5::{IntegrateError, IntegratorConfig, Stepper, integrate};
 pub use error::{PlotError, SimError};
 pub use monte_carlo::{SimResult, simulate, simulate_from};
-pub use plot::{PlotOptions, SliceCertificate, plot_certificate, plot_output_plane, plot_slices};
+pub use plot::{
+    FigureFile, PlotOptions, SliceCertificate, certificate_files, output_plane_files,
+    plot_certificate, plot_output_plane, plot_slices, slices_files,
+};
 pub use sampling::{Samples, admissible, candidate, sample_initial_states};
 pub use summary::Summary;
 pub use trajectory::{Outcome, Path, Trajectory, simulate_one};

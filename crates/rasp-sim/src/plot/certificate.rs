@@ -4,10 +4,10 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use super::PlotOptions;
 use super::chart::*;
-use super::render::{ensure_font, write_figure};
+use super::render::{ensure_font, figure_files, write_figure};
 use super::style::*;
+use super::{FigureFile, PlotOptions};
 use crate::error::PlotError;
 use crate::monte_carlo::SimResult;
 
@@ -20,6 +20,15 @@ pub fn plot_certificate(
 ) -> Result<Vec<PathBuf>, PlotError> {
     let svg = certificate_svg(result, opts)?;
     write_figure(dir, &opts.file("certificate"), &svg, opts.png_scale)
+}
+
+/// The files of [`plot_certificate`], in memory.
+pub fn certificate_files(
+    result: &SimResult,
+    opts: &PlotOptions,
+) -> Result<Vec<FigureFile>, PlotError> {
+    let svg = certificate_svg(result, opts)?;
+    figure_files(&opts.file("certificate"), &svg, opts.png_scale)
 }
 
 fn certificate_svg(result: &SimResult, opts: &PlotOptions) -> Result<String, PlotError> {

@@ -4,11 +4,11 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use super::PlotOptions;
 use super::chart::*;
 use super::contour::Grid;
-use super::render::{ensure_font, write_figure};
+use super::render::{ensure_font, figure_files, write_figure};
 use super::style::*;
+use super::{FigureFile, PlotOptions};
 use crate::closed_loop::ClosedLoop;
 use crate::error::PlotError;
 use crate::monte_carlo::SimResult;
@@ -25,6 +25,16 @@ pub fn plot_output_plane(
 ) -> Result<Vec<PathBuf>, PlotError> {
     let svg = output_plane_svg(loop_, result, opts)?;
     write_figure(dir, &opts.file("output_plane"), &svg, opts.png_scale)
+}
+
+/// The files of [`plot_output_plane`], in memory.
+pub fn output_plane_files(
+    loop_: &dyn ClosedLoop,
+    result: &SimResult,
+    opts: &PlotOptions,
+) -> Result<Vec<FigureFile>, PlotError> {
+    let svg = output_plane_svg(loop_, result, opts)?;
+    figure_files(&opts.file("output_plane"), &svg, opts.png_scale)
 }
 
 fn output_plane_svg(

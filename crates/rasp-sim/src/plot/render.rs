@@ -6,6 +6,7 @@ use std::sync::{Arc, Once, OnceLock};
 
 use resvg::{tiny_skia, usvg};
 
+use super::FigureFile;
 use crate::error::PlotError;
 
 /// DejaVu Sans, shipped in `assets/fonts` (Bitstream Vera licence).
@@ -93,6 +94,25 @@ pub(crate) fn write_atomic(dir: &Path, name: &str, bytes: &[u8]) -> Result<PathB
     Ok(target)
 }
 
+/// `stem.svg` and its rendering `stem.png`, as files in memory.
+pub(crate) fn figure_files(
+    stem: &str,
+    svg: &str,
+    scale: f32,
+) -> Result<Vec<FigureFile>, PlotError> {
+    let png = svg_to_png(svg, scale)?;
+    Ok(vec![
+        FigureFile {
+            name: format!("{stem}.svg"),
+            bytes: svg.as_bytes().to_vec(),
+        },
+        FigureFile {
+            name: format!("{stem}.png"),
+            bytes: png,
+        },
+    ])
+}
+
 /// Writes `stem.svg` and its rendering `stem.png`, returning both paths.
 pub(crate) fn write_figure(
     dir: &Path,
@@ -100,8 +120,8 @@ pub(crate) fn write_figure(
     svg: &str,
     scale: f32,
 ) -> Result<Vec<PathBuf>, PlotError> {
-    let png = svg_to_png(svg, scale)?;
-    let svg_path = write_atomic(dir, &format!("{stem}.svg"), svg.as_bytes())?;
-    let png_path = write_atomic(dir, &format!("{stem}.png"), &png)?;
-    Ok(vec![svg_path, png_path])
+    figure_files(stem, svg, scale)?
+        .iter()
+        .map(|f| write_atomic(dir, &f.name, &f.bytes))
+        .collect()
 }

@@ -4,11 +4,11 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use super::PlotOptions;
 use super::chart::*;
 use super::contour::Grid;
-use super::render::{ensure_font, write_figure};
+use super::render::{ensure_font, figure_files, write_figure};
 use super::style::*;
+use super::{FigureFile, PlotOptions};
 use crate::closed_loop::ClosedLoop;
 use crate::error::PlotError;
 
@@ -35,6 +35,17 @@ pub fn plot_slices(
 ) -> Result<Vec<PathBuf>, PlotError> {
     let svg = slices_svg(loop_, slice, certificates, opts)?;
     write_figure(dir, &opts.file("slices"), &svg, opts.png_scale)
+}
+
+/// The files of [`plot_slices`], in memory.
+pub fn slices_files(
+    loop_: &dyn ClosedLoop,
+    slice: &(dyn Fn(&[f64], &mut [f64]) + Sync),
+    certificates: &[SliceCertificate<'_>],
+    opts: &PlotOptions,
+) -> Result<Vec<FigureFile>, PlotError> {
+    let svg = slices_svg(loop_, slice, certificates, opts)?;
+    figure_files(&opts.file("slices"), &svg, opts.png_scale)
 }
 
 /// "slice x2 = x4 = 0": the states the slice holds fixed, grouped by value,
