@@ -2,9 +2,7 @@
 //! sweep that chose the default backstepping gain. Figures are medians over
 //! repeated runs in one process; nothing here is asserted.
 
-use crate::artifacts::{DEFAULT_SEED, lowered, sim_config};
 use crate::cli::BenchArgs;
-use crate::closed_loop::Loop;
 use crate::load::{EXIT_OK, load};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -12,8 +10,12 @@ use rasp_cas::Id;
 use rasp_codegen::LoweredLaw;
 use rasp_codegen::timing::{time_generated, time_interpreter};
 use rasp_dsl::Gains;
+use rasp_pipeline::closed_loop::Loop;
+use rasp_pipeline::law::lowered;
+use rasp_pipeline::simulation::sim_config;
+use rasp_pipeline::{DEFAULT_SEED, Run, Silent, synthesise};
+use rasp_synth::SynthConfig;
 use rasp_synth::Synthesis;
-use rasp_synth::{SynthConfig, synthesize};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -75,11 +77,13 @@ pub fn run(args: &BenchArgs) -> ExitCode {
                 return ExitCode::from(crate::load::EXIT_INVALID);
             };
             let parse = t.elapsed();
-            let Ok(s) = synthesize(&loaded.model, &SynthConfig::default()) else {
+            name = loaded.model.name.clone();
+            let Ok(run) = synthesise(loaded, &SynthConfig::default(), &mut Silent) else {
                 eprintln!("{}: synthesis failed", file.display());
                 return ExitCode::from(crate::load::EXIT_INTERNAL);
             };
             let total = t.elapsed();
+            let s = &run.synthesis;
             let x = &s.times;
             rows.push([
                 ms(parse),
@@ -94,7 +98,6 @@ pub fn run(args: &BenchArgs) -> ExitCode {
                 ms(total),
             ]);
             certified = s.certified;
-            name = loaded.model.name.clone();
         }
         let cols: Vec<String> = (0..10)
             .map(|k| format!("{:.1}", median(rows.iter().map(|r| r[k]).collect())))
@@ -134,17 +137,12 @@ fn kappa_sweep(files: &[PathBuf], samples: usize) -> ExitCode {
                     Some(Gains::Uniform(rasp_poly::q_parse(kappa).expect("kappa")));
                 SynthConfig::default()
             };
-            let Ok(s) = synthesize(&model, &cfg) else {
-                continue;
+            let loaded = rasp_pipeline::Model {
+                model,
+                ..loaded.clone()
             };
-            let mut run = crate::synth::Run {
-                loaded: crate::load::Loaded {
-                    model,
-                    ..clone_loaded(&loaded)
-                },
-                report: serde_json::Value::Null,
-                synthesis: s,
-                simulation: None,
+            let Ok(mut run) = synthesise(loaded, &cfg, &mut Silent) else {
+                continue;
             };
             let (Ok(Some(law)), Some(mut sim)) =
                 (lowered(&run), sim_config(&run, Some(samples), 1, samples))
@@ -178,20 +176,15 @@ fn kappa_sweep(files: &[PathBuf], samples: usize) -> ExitCode {
 /// Loads and synthesises `file` with the default settings: `Err` ends the
 /// bench (the model is invalid), `Ok(None)` skips the model (the synthesis
 /// failed, said on standard error).
-pub(crate) fn synthesised(file: &Path) -> Result<Option<crate::synth::Run>, ExitCode> {
+pub(crate) fn synthesised(file: &Path) -> Result<Option<Run>, ExitCode> {
     let Ok(loaded) = load(file) else {
         return Err(ExitCode::from(crate::load::EXIT_INVALID));
     };
-    let Ok(synthesis) = synthesize(&loaded.model, &SynthConfig::default()) else {
+    let Ok(run) = synthesise(loaded, &SynthConfig::default(), &mut Silent) else {
         eprintln!("{}: synthesis failed", file.display());
         return Ok(None);
     };
-    Ok(Some(crate::synth::Run {
-        loaded,
-        report: serde_json::Value::Null,
-        synthesis,
-        simulation: None,
-    }))
+    Ok(Some(run))
 }
 
 /// For each model: synthesise, then time `samples` closed-loop trajectories
@@ -361,7 +354,7 @@ fn codegen(files: &[PathBuf]) -> ExitCode {
 }
 
 /// `n` states drawn uniformly (seeded) from the model's `simulate { box }`.
-fn box_states(run: &crate::synth::Run, n: usize) -> Option<Vec<Vec<f64>>> {
+fn box_states(run: &Run, n: usize) -> Option<Vec<Vec<f64>>> {
     let bounds = sim_config(run, None, DEFAULT_SEED, n)?.bounds;
     let mut rng = ChaCha8Rng::seed_from_u64(DEFAULT_SEED);
     Some(
@@ -414,13 +407,4 @@ fn time_cas(s: &Synthesis, law: &LoweredLaw, states: &[Vec<f64>]) -> Option<(f64
         }
     }
     Some((best, diff))
-}
-
-fn clone_loaded(l: &crate::load::Loaded) -> crate::load::Loaded {
-    crate::load::Loaded {
-        path: l.path.clone(),
-        source: l.source.clone(),
-        model: l.model.clone(),
-        parse_time: l.parse_time,
-    }
 }

@@ -9,10 +9,12 @@ use std::time::Instant;
 use num_traits::ToPrimitive;
 use rasp_bound::Problem;
 
-use crate::artifacts::{DEFAULT_SEED, SYNTH_SAMPLES, prepare, sim_config};
 use crate::bench::{median, synthesised};
-use crate::deployment::{SAMPLE_SEED, SAMPLED_STATES, before_level, limits_f64};
 use crate::load::EXIT_OK;
+use rasp_pipeline::deployment::{SAMPLE_SEED, SAMPLED_STATES, before_level, limits_f64};
+use rasp_pipeline::law::prepare;
+use rasp_pipeline::simulation::sim_config;
+use rasp_pipeline::{DEFAULT_SEED, Run, SYNTH_SAMPLES};
 
 /// The shipped examples with a certified level (poly4 and arm2-searched
 /// have none: their analysis ends in a second or two with that answer).
@@ -34,7 +36,7 @@ struct Parts {
 
 /// One analysis of the synthesised `run` on `threads` threads: its parts'
 /// times and the level it certified; `None` (said why) without one.
-fn analyse(run: &mut crate::synth::Run, threads: usize) -> Option<(Parts, f64)> {
+fn analyse(run: &mut Run, threads: usize) -> Option<(Parts, f64)> {
     let name = run.loaded.model.name.clone();
     let limits = run.loaded.model.input_limits.clone();
     // The closed loop and the simulation box, as `synth` builds them

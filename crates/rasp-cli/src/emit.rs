@@ -1,17 +1,16 @@
 //! `rasp emit` and `rasp simulate`: the synthesis followed by one stage.
 
-use crate::artifacts::{
-    DEFAULT_SEED, clean, final_law, limit_violations, prepare, sim_config, simulate_and_plot,
-    summary_line, write_sources,
-};
 use crate::cli::{EmitArgs, EmitLang, PrecisionArg, SimulateArgs, SynthArgs};
-use crate::closed_loop::{Loop, control_law};
 use crate::load::{EXIT_OK, EXIT_UNCERTIFIED, EXIT_USAGE};
 use crate::output::{Outputs, check_target};
 use crate::synth::run_pipeline;
-use rasp_codegen::{Config, Lang, LoweredLaw, Precision, Status};
-use rasp_sim::{ClosedLoop, SimConfig, admissible, candidate};
-use serde::Serialize;
+use rasp_codegen::{Lang, Precision, sources};
+use rasp_pipeline::closed_loop::control_law;
+use rasp_pipeline::law::{final_law, law_in, prepare};
+use rasp_pipeline::simulation::{
+    Simulated, clean, limit_violations, sim_config, simulate_and_plot, summary_line,
+};
+use rasp_pipeline::{DEFAULT_SEED, Run, deployment};
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -77,11 +76,20 @@ pub fn run(args: &EmitArgs) -> ExitCode {
         let cannot = |e: std::io::Error| format!("cannot write {}: {e}", args.out.display());
         let files = match lang {
             Some(lang) => {
-                let (law, single) = law_in(&run, &closed, cfg.as_ref(), args.precision)?;
+                let precision = match args.precision {
+                    PrecisionArg::Double => Precision::Double,
+                    PrecisionArg::Single => Precision::Single,
+                };
+                let (law, single) = law_in(&run, &closed, cfg.as_ref(), precision)?;
                 if let Some(s) = single {
                     println!("{}", s.line());
                 }
-                write_sources(&law, &outputs, &[lang]).map_err(cannot)?
+                let mut names = Vec::new();
+                for (name, text) in sources(&law, lang) {
+                    outputs.write(&name, text).map_err(cannot)?;
+                    names.push(name);
+                }
+                names
             }
             None => {
                 let law = control_law(&run.synthesis, &run.loaded.model.name, &run.loaded.path)
@@ -128,7 +136,10 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
         Ok(r) => r,
         Err(code) => return ExitCode::from(code),
     };
-    let Some(mut cfg) = sim_config(&run, args.samples, args.seed, 1000) else {
+    let Some(mut cfg) = sim_config(&run, args.samples, args.seed, 1000).map(|mut c| {
+        c.progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
+        c
+    }) else {
         eprintln!(
             "rasp: {}: the model has no `simulate {{ box ... }}` to sample initial states from",
             run.loaded.path
@@ -141,16 +152,16 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
     };
     // With declared input limits (or `--deploy`) the trajectories start in
     // the certified level set S_c, where the bounds are proven.
-    let initial = crate::deployment::wanted(&run, args.deploy)
+    let initial = deployment::wanted(&run, args.deploy)
         .then(|| {
-            let n = crate::deployment::SAMPLED_STATES;
-            crate::deployment::analyse(&mut run, &closed, Some(&cfg), n, args.decision_boxes)
+            let n = deployment::SAMPLED_STATES;
+            deployment::analyse(&mut run, &closed, Some(&cfg), n, args.decision_boxes)
         })
         .flatten()
         .map(|d| d.initial_states(cfg.samples));
     cfg.period = args.period;
     if let Some(mode) = args.disturbance {
-        let bounds = match crate::disturbance::simulated_box(&run) {
+        let bounds = match rasp_pipeline::disturbance::simulated_box(&run) {
             Ok(b) => b,
             Err(e) => {
                 eprintln!("rasp: {}: {e}", run.loaded.path);
@@ -176,10 +187,17 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
             .map(Outputs::new)
             .transpose()
             .map_err(|e| e.to_string())?;
-        let (summary, json) = simulate_and_plot(&run, &closed, &cfg, outputs.as_ref(), initial)
+        let Simulated {
+            summary,
+            json,
+            plots,
+        } = simulate_and_plot(&run, &closed, &cfg, outputs.is_some(), initial)
             .map_err(|e| e.to_string())?;
         let ok = run.synthesis.certified && clean(&summary) && limit_violations(&json) == 0;
         if let Some(outputs) = outputs.filter(|_| ok || args.allow_uncertified) {
+            for p in plots {
+                outputs.write(&p.name, p.bytes).map_err(|e| e.to_string())?;
+            }
             outputs
                 .write(
                     "simulation.json",
@@ -250,10 +268,7 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
 
 /// The range along the trajectories of each state outside the chains: the
 /// internal dynamics the certificate says nothing about.
-fn outside_chains(
-    run: &crate::synth::Run,
-    summary: &rasp_sim::Summary,
-) -> Vec<(String, (f64, f64))> {
+fn outside_chains(run: &Run, summary: &rasp_sim::Summary) -> Vec<(String, (f64, f64))> {
     let a = &run.synthesis.analysis.system;
     let outside: Vec<&String> = a
         .warnings
@@ -278,114 +293,9 @@ fn outside_chains(
 }
 
 /// Says why there is no controller to emit or simulate.
-fn no_controller(run: &crate::synth::Run) {
+fn no_controller(run: &Run) {
     eprintln!(
         "NOT CERTIFIED: {}",
         run.synthesis.reason.as_deref().unwrap_or("no controller")
     );
-}
-
-/// Single-precision code against the double-precision law, at the states of
-/// the certified set that the floating-point check also draws.
-#[derive(Clone, Debug, Default, Serialize)]
-pub struct SingleCheck {
-    /// Certified states compared (both precisions returned status 0).
-    pub states: usize,
-    /// Certified states where the two precisions returned different statuses.
-    pub status_differs: usize,
-    /// Largest `max_i |u32_i - u64_i| / max_i |u64_i|` over the compared states.
-    pub max_relative_error_u: f64,
-    /// Largest `|Psi32 - Psi64|` over the compared states, relative to the largest `|Psi64|` there.
-    pub max_relative_error_psi: f64,
-}
-
-impl SingleCheck {
-    /// The comparison in one line.
-    pub fn line(&self) -> String {
-        format!(
-            "single precision against double at {} states of the certified set: largest relative error of u {:.3e}, of Psi {:.3e} (relative to max |Psi|); statuses differ at {}",
-            self.states,
-            self.max_relative_error_u,
-            self.max_relative_error_psi,
-            self.status_differs
-        )
-    }
-}
-
-/// Box states drawn at most for the single-precision comparison.
-const SINGLE_CANDIDATES: u64 = 20_000;
-/// Certified states compared at most.
-const SINGLE_STATES: usize = 1_000;
-/// Seed of the comparison's draw (the floating-point check's seed).
-const SINGLE_SEED: u64 = 0x5EED_F10A7;
-
-/// The law to write in `precision`, with the run's verdict in its header;
-/// for single precision also its comparison with double (when the model
-/// has a simulation box to draw states from).
-pub fn law_in(
-    run: &crate::synth::Run,
-    closed: &Loop,
-    cfg: Option<&SimConfig>,
-    precision: PrecisionArg,
-) -> Result<(LoweredLaw, Option<SingleCheck>), String> {
-    let double = final_law(run, closed);
-    if precision == PrecisionArg::Double {
-        return Ok((double, None));
-    }
-    let law = control_law(&run.synthesis, &run.loaded.model.name, &run.loaded.path)
-        .ok_or("the run has no control law")?;
-    let config = Config {
-        precision: Precision::Single,
-        ..*double.config()
-    };
-    let mut single = LoweredLaw::with_config(&law, config)
-        .map_err(|e| format!("single-precision code generation failed: {e}"))?;
-    single.set_certification(double.info().certified.clone());
-    let check = cfg.map(|cfg| compare(closed, &double, &single, cfg));
-    Ok((single, check))
-}
-
-/// Evaluates both precisions at seeded certified states.
-fn compare(
-    closed: &Loop,
-    double: &LoweredLaw,
-    single: &LoweredLaw,
-    cfg: &SimConfig,
-) -> SingleCheck {
-    let mut c = SingleCheck::default();
-    let (mut u64s, mut u32s) = (vec![0.0; double.nu()], vec![0.0; double.nu()]);
-    let (mut psi_err, mut psi_max) = (0.0f64, 0.0f64);
-    for i in 0..SINGLE_CANDIDATES {
-        if c.states + c.status_differs == SINGLE_STATES {
-            break;
-        }
-        let x = candidate(&cfg.bounds, SINGLE_SEED, i);
-        if !admissible(closed as &dyn ClosedLoop, &x) {
-            continue;
-        }
-        let (s64, s32) = (double.control(&x, &mut u64s), single.control(&x, &mut u32s));
-        if s64 != s32 {
-            c.status_differs += 1;
-            continue;
-        }
-        if s64 != Status::Ok {
-            continue;
-        }
-        c.states += 1;
-        let norm = u64s.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let err = u64s
-            .iter()
-            .zip(&u32s)
-            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-        if norm > 0.0 {
-            c.max_relative_error_u = c.max_relative_error_u.max(err / norm);
-        }
-        let (p64, p32) = (double.certificate(&x), single.certificate(&x));
-        psi_err = psi_err.max((p64 - p32).abs());
-        psi_max = psi_max.max(p64.abs());
-    }
-    if psi_max > 0.0 {
-        c.max_relative_error_psi = psi_err / psi_max;
-    }
-    c
 }

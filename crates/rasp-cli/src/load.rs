@@ -2,10 +2,11 @@
 //! or into rendered diagnostics.
 
 use rasp_cas::CasError;
-use rasp_dsl::{Diagnostics, Model};
+use rasp_dsl::Diagnostics;
+use rasp_pipeline::{Model, PipelineError};
 use std::io::IsTerminal;
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// Exit status of a valid model / certified run.
 pub const EXIT_OK: u8 = 0;
@@ -18,31 +19,19 @@ pub const EXIT_UNCERTIFIED: u8 = 3;
 /// Exit status of an internal failure (a bug in rasp, such as a failed identity check).
 pub const EXIT_INTERNAL: u8 = 4;
 
-/// A model read from disk, with its source for later diagnostics.
-pub struct Loaded {
-    /// The path as given.
-    pub path: String,
-    /// The file's text.
-    pub source: String,
-    /// The validated model.
-    pub model: Model,
-    /// Time to read and parse.
-    pub parse_time: Duration,
-}
-
 /// Whether diagnostics on stderr should be coloured.
 pub fn stderr_color() -> bool {
     std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none()
 }
 
 /// Reads and parses `file`; on failure prints what went wrong and returns the exit status.
-pub fn load(file: &Path) -> Result<Loaded, u8> {
+pub fn load(file: &Path) -> Result<Model, u8> {
     load_as(file, false)
 }
 
 /// [`load`], printing the errors of an invalid model as the JSON of
 /// `rasp check --json` on stdout when `json` is set.
-pub fn load_as(file: &Path, json: bool) -> Result<Loaded, u8> {
+pub fn load_as(file: &Path, json: bool) -> Result<Model, u8> {
     let path = file.display().to_string();
     let t = Instant::now();
     let source = match std::fs::read(file) {
@@ -61,15 +50,18 @@ pub fn load_as(file: &Path, json: bool) -> Result<Loaded, u8> {
             return Err(EXIT_USAGE);
         }
     };
-    match rasp_dsl::parse_model(&source, &path) {
-        Ok(model) => Ok(Loaded {
-            path,
-            source,
-            model,
+    match Model::parse(source.clone(), &path) {
+        // The time to read the file counts as parsing.
+        Ok(model) => Ok(Model {
             parse_time: t.elapsed(),
+            ..model
         }),
-        Err(d) => {
+        Err(PipelineError::Invalid(d)) => {
             report_invalid(&d, &source, &path, json);
+            Err(EXIT_INVALID)
+        }
+        Err(e) => {
+            eprintln!("{path}: {e}");
             Err(EXIT_INVALID)
         }
     }
@@ -79,7 +71,7 @@ pub fn load_as(file: &Path, json: bool) -> Result<Loaded, u8> {
 /// `rasp check --json` on stdout.
 pub fn report_invalid(d: &Diagnostics, source: &str, path: &str, json: bool) {
     if json {
-        println!("{}", crate::check::invalid_json(path, source, d));
+        println!("{}", rasp_pipeline::check::invalid_json(path, source, d));
     } else {
         print_diagnostics(d, source, path);
     }

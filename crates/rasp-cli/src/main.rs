@@ -1,19 +1,12 @@
 //! The `rasp` command line.
 
-mod artifacts;
 mod bench;
 mod bench_deploy;
 mod check;
 mod cli;
-mod closed_loop;
-mod deployment;
-mod disturbance;
 mod emit;
-mod float_check;
 mod load;
 mod output;
-mod period;
-mod refute;
 mod spinner;
 mod synth;
 mod verify;

@@ -138,7 +138,8 @@ impl Outputs {
         })
     }
 
-    /// The scratch directory, for writers that take a directory (the plots).
+    /// The scratch directory the files are collected in.
+    #[cfg(test)]
     pub fn dir(&self) -> &Path {
         self.scratch.path()
     }

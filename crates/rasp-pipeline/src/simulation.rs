@@ -1,18 +1,15 @@
-//! What `rasp synth` produces beyond the reports: the controller, checked in
-//! floating point, its sources, the closed-loop simulation and plots.
+//! The closed-loop simulation of a run: its settings from the model, the
+//! Monte Carlo counts, and the plots as files in memory.
 
-use crate::cli::SynthArgs;
-use crate::closed_loop::{Loop, control_law};
-use crate::float_check;
-use crate::output::Outputs;
-use crate::synth::Run;
+use crate::closed_loop::Loop;
+use crate::error::PipelineError;
+use crate::synthesis::Run;
 use num_traits::ToPrimitive;
 use rasp_backstep::{Design, backstep};
-use rasp_codegen::{Certification, Lang, LoweredLaw, sources};
 use rasp_poly::Q;
 use rasp_sim::{
-    ClosedLoop, PlotOptions, Samples, SimConfig, SliceCertificate, Summary, plot_certificate,
-    plot_output_plane, plot_slices, simulate, simulate_from,
+    ClosedLoop, FigureFile, PlotError, PlotOptions, Samples, SimConfig, SliceCertificate, Summary,
+    certificate_files, output_plane_files, simulate, simulate_from, slices_files,
 };
 use serde_json::json;
 
@@ -21,87 +18,8 @@ pub const DEFAULT_SEED: u64 = 1;
 /// Samples of the simulation `rasp synth` runs (the model's `samples`, else this).
 pub const SYNTH_SAMPLES: usize = 100;
 
-fn io(e: impl std::fmt::Display) -> std::io::Error {
-    std::io::Error::other(e.to_string())
-}
-
-/// Withdraws the certificate of a run: the proof holds, but the controller
-/// does not work as certified (or adds the finding to the reason of a run
-/// that was never certified).
-pub fn revoke(run: &mut Run, why: String) {
-    let s = &mut run.synthesis;
-    let reason = match (&s.reason, s.certified) {
-        (Some(r), false) => format!("{r}; also, {why}"),
-        _ => why,
-    };
-    s.certified = false;
-    s.reason = Some(reason.clone());
-    run.report["certified"] = json!(false);
-    run.report["reason"] = json!(reason);
-    run.report["coverage"] = serde_json::Value::Null;
-}
-
-/// Lowers the law of a run, if it has one.
-pub fn lowered(run: &Run) -> Result<Option<LoweredLaw>, rasp_codegen::CodegenError> {
-    control_law(&run.synthesis, &run.loaded.model.name, &run.loaded.path)
-        .map(|law| LoweredLaw::new(&law))
-        .transpose()
-}
-
-/// The run's controller as a closed loop, checked in floating point at
-/// sampled states when the model has a simulation box; `None` without a
-/// controller or when it cannot be lowered (the run is then revoked).
-pub fn prepare(run: &mut Run, cfg: Option<&SimConfig>) -> Option<Loop> {
-    let law = match lowered(run) {
-        Ok(Some(l)) => l,
-        Ok(None) => return None,
-        Err(e) => {
-            revoke(run, format!("code generation failed: {e}"));
-            return None;
-        }
-    };
-    let closed = match Loop::new(&mut run.synthesis, law) {
-        Ok(c) => c,
-        Err(e) => {
-            revoke(run, format!("the closed loop cannot be lowered: {e}"));
-            return None;
-        }
-    };
-    if let Some(cfg) = cfg {
-        let fc = float_check::check(&closed, cfg);
-        run.report["floating_point_check"] = json!(fc);
-        if let Some(why) = fc.problem() {
-            revoke(run, why);
-        }
-    }
-    Some(closed)
-}
-
-/// The lowered law, its header stating the run's final verdict.
-pub fn final_law(run: &Run, closed: &Loop) -> LoweredLaw {
-    let mut law = closed.law().clone();
-    if !run.synthesis.certified {
-        law.set_certification(Certification::NotCertified {
-            reason: run.synthesis.reason.clone().unwrap_or_default(),
-        });
-    }
-    law
-}
-
-/// Writes the C and Rust sources of the law into `outputs`.
-pub fn write_sources(
-    law: &LoweredLaw,
-    outputs: &Outputs,
-    langs: &[Lang],
-) -> std::io::Result<Vec<String>> {
-    let mut names = Vec::new();
-    for &lang in langs {
-        for (name, text) in sources(law, lang) {
-            outputs.write(&name, text)?;
-            names.push(name);
-        }
-    }
-    Ok(names)
+fn sim_error(e: impl std::fmt::Display) -> PipelineError {
+    PipelineError::Simulation(e.to_string())
 }
 
 /// The simulation's count of trajectories whose inputs left the limits.
@@ -132,7 +50,9 @@ pub fn summary_line(s: &Summary) -> String {
     )
 }
 
-/// Simulation settings from the model (box, horizon, samples) with `samples` as fallback.
+/// Simulation settings from the model (box, horizon, samples) with
+/// `samples` first and `default_samples` as fallback; `None` without a
+/// `simulate { box }`. No progress bar (`progress` is false).
 pub fn sim_config(
     run: &Run,
     samples: Option<usize>,
@@ -160,29 +80,39 @@ pub fn sim_config(
         .samples
         .saturating_mul(20_000)
         .clamp(100_000, 20_000_000);
-    cfg.progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
     Some(cfg)
 }
 
-/// Simulates, and plots into `outputs` when given.
+/// What one simulation produced: its counts, their JSON (the report's
+/// `"simulation"` entry) and the plots' files when they were asked for.
+pub struct Simulated {
+    /// The counts.
+    pub summary: Summary,
+    /// The counts as JSON, with the plots' names and the limit violations.
+    pub json: serde_json::Value,
+    /// The plots' SVG and PNG files (empty without `plots`).
+    pub plots: Vec<FigureFile>,
+}
+
+/// Simulates, and plots when `plots` is set.
 /// Initial states, when given, are used as they are (the certified level
 /// set's); the trajectories whose inputs leave the model's limits are counted.
 pub fn simulate_and_plot(
     run: &Run,
     closed: &Loop,
     cfg: &SimConfig,
-    outputs: Option<&Outputs>,
+    plots: bool,
     initial: Option<Vec<Vec<f64>>>,
-) -> std::io::Result<(Summary, serde_json::Value)> {
+) -> Result<Simulated, PipelineError> {
     let from_level = initial.is_some();
     let result = match initial {
         Some(states) => {
             let attempts = states.len();
-            simulate_from(closed, cfg, Samples { states, attempts }).map_err(io)?
+            simulate_from(closed, cfg, Samples { states, attempts }).map_err(sim_error)?
         }
-        None => simulate(closed, cfg).map_err(io)?,
+        None => simulate(closed, cfg).map_err(sim_error)?,
     };
-    let mut summary = serde_json::to_value(&result.summary).map_err(io)?;
+    let mut summary = serde_json::to_value(&result.summary).map_err(sim_error)?;
     if from_level {
         summary["initial_states"] =
             json!("sampled uniformly from the certified level set S_c outside the target");
@@ -205,9 +135,13 @@ pub fn simulate_and_plot(
         summary["limit_violations"] =
             json!(result.trajectories.iter().filter(|t| outside(t)).count());
     }
-    let Some(outputs) = outputs else {
-        return Ok((result.summary, summary));
-    };
+    if !plots {
+        return Ok(Simulated {
+            summary: result.summary,
+            json: summary,
+            plots: Vec::new(),
+        });
+    }
     let m = closed.ny();
     let region = &run.synthesis.region;
     let opts = PlotOptions {
@@ -215,42 +149,35 @@ pub fn simulate_and_plot(
         window: (m == 2).then(|| [(region.lo[0], region.hi[0]), (region.lo[1], region.hi[1])]),
         ..PlotOptions::default()
     };
-    let dir = outputs.dir();
     let mut plots = Vec::new();
     let mut problems = Vec::new();
     // A plot that cannot be drawn (no accepted sample, say) is reported, not
     // fatal: the controller and its certificate do not depend on it.
-    let mut keep = |r: Result<Vec<std::path::PathBuf>, String>| match r {
+    let mut keep = |r: Result<Vec<FigureFile>, String>| match r {
         Ok(p) => plots.extend(p),
         Err(e) => problems.push(e),
     };
     if m == 2 {
-        keep(plot_output_plane(closed, &result, &opts, dir).map_err(|e| e.to_string()));
-        keep(slices(run, closed, &opts, dir).map_err(|e| e.to_string()));
+        keep(output_plane_files(closed, &result, &opts).map_err(|e| e.to_string()));
+        keep(slices(run, closed, &opts).map_err(|e| e.to_string()));
     }
-    keep(plot_certificate(&result, &opts, dir).map_err(|e| e.to_string()));
-    summary["plots"] = json!(
-        plots
-            .iter()
-            .filter_map(|p| p.file_name().and_then(|n| n.to_str()).map(String::from))
-            .collect::<Vec<_>>()
-    );
+    keep(certificate_files(&result, &opts).map_err(|e| e.to_string()));
+    summary["plots"] = json!(plots.iter().map(|p| p.name.clone()).collect::<Vec<_>>());
     if !problems.is_empty() {
         summary["plot_problems"] = json!(problems);
     }
-    Ok((result.summary, summary))
+    Ok(Simulated {
+        summary: result.summary,
+        json: summary,
+        plots,
+    })
 }
 
 /// A certificate on states, shareable across the plotting threads.
 type CertificateFn<'a> = dyn Fn(&[f64]) -> f64 + Sync + 'a;
 
 /// `C_Psi` on the slice where every non-output coordinate is zero, for several `mu`.
-fn slices(
-    run: &Run,
-    closed: &Loop,
-    opts: &PlotOptions,
-    dir: &std::path::Path,
-) -> std::io::Result<Vec<std::path::PathBuf>> {
+fn slices(run: &Run, closed: &Loop, opts: &PlotOptions) -> Result<Vec<FigureFile>, PlotError> {
     let s = &run.synthesis;
     let (Some(design), Some(map)) = (s.design.as_ref(), SliceMap::new(run, closed)) else {
         return Ok(Vec::new());
@@ -296,7 +223,7 @@ fn slices(
         })
         .collect();
     let slice = |y: &[f64], x: &mut [f64]| map.state_at(closed, y, x);
-    plot_slices(closed, &slice, &list, opts, dir).map_err(io)
+    slices_files(closed, &slice, &list, opts)
 }
 
 /// Maps a point of the output plane to the state with the same outputs and
@@ -366,73 +293,4 @@ impl SliceMap {
             x.iter_mut().for_each(|v| *v = f64::NAN);
         }
     }
-}
-
-/// Checks the controller in floating point, simulates it and writes its
-/// sources and plots into `outputs`, adding their summaries to the report;
-/// a failed check or an unclean simulation revokes the certificate before
-/// the sources are written, so their headers tell the truth.
-pub fn write_artifacts(run: &mut Run, outputs: &Outputs, args: &SynthArgs) -> std::io::Result<()> {
-    let cfg = sim_config(run, args.samples, DEFAULT_SEED, SYNTH_SAMPLES);
-    let Some(closed) = prepare(run, cfg.as_ref()) else {
-        return Ok(());
-    };
-    let deployed = crate::deployment::wanted(run, args.deploy)
-        .then(|| {
-            let n = args
-                .deploy_samples
-                .unwrap_or(crate::deployment::SAMPLED_STATES);
-            crate::deployment::analyse(run, &closed, cfg.as_ref(), n, args.decision_boxes)
-        })
-        .flatten();
-    let cfg_all = cfg.clone();
-    if let Some(cfg) = cfg.filter(|_| !args.no_simulate) {
-        let initial = deployed.as_ref().map(|d| d.initial_states(cfg.samples));
-        let (summary, json) = simulate_and_plot(run, &closed, &cfg, Some(outputs), initial)?;
-        run.report["simulation"] = json;
-        // No drawn state in the certified set is no evidence either way; the
-        // report says so, and the proof stands.
-        if summary.samples == 0 {
-            run.report["simulation_note"] =
-                json!("no initial state of the simulation box was drawn inside the certified set");
-        } else if !clean(&summary) {
-            revoke(
-                run,
-                format!(
-                    "the closed-loop simulation is not clean: {}",
-                    summary_line(&summary)
-                ),
-            );
-        }
-        if limit_violations(&run.report["simulation"]) > 0 && run.synthesis.certified {
-            revoke(
-                run,
-                "a simulated input left its declared limits from the certified level set".into(),
-            );
-        }
-        // Only from a level set: in all of C_Psi the inputs are unbounded
-        // near the singular set, and so is the rate a held input needs.
-        if let Some(d) = deployed
-            .as_ref()
-            .filter(|_| run.synthesis.certified && clean(&summary))
-        {
-            let initial = d.initial_states(cfg.samples);
-            run.report["sampled_data"] = crate::period::search(&closed, &cfg, &summary, &initial);
-        }
-        run.simulation = Some(summary);
-    }
-    let (mut law, single) =
-        crate::emit::law_in(run, &closed, cfg_all.as_ref(), args.precision).map_err(io)?;
-    if let Some(d) = deployed.filter(|_| run.synthesis.certified) {
-        law.set_deployment(Some(
-            d.for_code(crate::disturbance::code_notes(&run.report)),
-        ));
-    }
-    if let Some(single) = single {
-        run.report["single_precision"] = json!(single);
-    }
-    let files = write_sources(&law, outputs, &[Lang::C, Lang::Rust])?;
-    run.report["generated"] = json!(files);
-    run.report["ssa_instructions"] = json!(law.control_program().op_count());
-    Ok(())
 }

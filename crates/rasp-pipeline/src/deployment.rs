@@ -10,10 +10,9 @@ use rasp_poly::Q;
 use rasp_sim::{ClosedLoop, SimConfig, admissible, candidate};
 use serde_json::{Value, json};
 
-use crate::artifacts::revoke;
 use crate::closed_loop::Loop;
 use crate::refute::{self, Point};
-use crate::synth::Run;
+use crate::synthesis::{Run, revoke};
 
 /// States of `S_c` sampled for the largest input beside each bound, by
 /// default.
@@ -275,7 +274,7 @@ fn sampled_max(closed: &Loop, states: &[Vec<f64>], nu: usize) -> Vec<f64> {
 }
 
 /// The declared limits in doubles.
-pub(crate) fn limits_f64(limits: &[Option<(Q, Q)>]) -> Vec<Option<(f64, f64)>> {
+pub fn limits_f64(limits: &[Option<(Q, Q)>]) -> Vec<Option<(f64, f64)>> {
     limits
         .iter()
         .map(|l| {
@@ -292,7 +291,7 @@ pub(crate) fn limits_f64(limits: &[Option<(Q, Q)>]) -> Vec<Option<(f64, f64)>> {
 /// States of `C_Psi` drawn from the simulation box, the inputs' sizes
 /// there, and the highest refuting state a local search finds from them
 /// (with limits), before any level is chosen.
-pub(crate) struct CPsi {
+pub struct CPsi {
     sampled: Vec<Point>,
     abs_u: Vec<Vec<f64>>,
     draws: u64,
@@ -302,16 +301,16 @@ pub(crate) struct CPsi {
 
 impl CPsi {
     /// `Psi` at the highest refuting state found, the level search's hint.
-    pub(crate) fn hint_psi(&self) -> Option<f64> {
+    pub fn hint_psi(&self) -> Option<f64> {
         self.hint.as_ref().map(|p| p.psi)
     }
 }
 
 /// With limits, the states of `C_Psi` drawn before the level search (see
-/// [`sample_c_psi`]), whose highest state found breaking a limit starts
+/// `sample_c_psi`), whose highest state found breaking a limit starts
 /// the search above it; `None` without limits or a simulation box, where
 /// they are drawn after it, for the coverage only.
-pub(crate) fn before_level(
+pub fn before_level(
     closed: &Loop,
     cfg: Option<&SimConfig>,
     limits: &[Option<(f64, f64)>],

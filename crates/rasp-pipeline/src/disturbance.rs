@@ -134,7 +134,7 @@ pub fn summary_line(t: &Value) -> String {
 
 /// The box a simulation drives the disturbances in: the declared bounds,
 /// else the proven joint box (or the tolerance alone of a single one).
-pub fn simulated_box(run: &crate::synth::Run) -> Result<Vec<f64>, String> {
+pub fn simulated_box(run: &crate::synthesis::Run) -> Result<Vec<f64>, String> {
     let model = &run.loaded.model;
     if model.disturbances.is_empty() {
         return Err("the model declares no disturbance to drive".into());

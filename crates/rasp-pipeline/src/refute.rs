@@ -182,9 +182,11 @@ mod tests {
             "{}/../../tests/systems/double_integrator_limits.rasp",
             env!("CARGO_MANIFEST_DIR")
         );
-        let args = crate::emit::synth_args(std::path::Path::new(&file), false);
-        let mut run = crate::synth::run_pipeline(&args).unwrap();
-        let closed = crate::artifacts::prepare(&mut run, None).unwrap();
+        let source = std::fs::read_to_string(&file).unwrap();
+        let model = crate::Model::parse(source, &file).unwrap();
+        let cfg = rasp_synth::SynthConfig::default();
+        let mut run = crate::synthesise(model, &cfg, &mut crate::Silent).unwrap();
+        let closed = crate::law::prepare(&mut run, None).unwrap();
         let s = &run.synthesis;
         let k1 = &s.k1.as_ref().unwrap().k1[0];
         let (k0, k) = (
