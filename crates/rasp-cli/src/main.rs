@@ -1,7 +1,6 @@
 //! The `rasp` command line.
 
 mod bench;
-mod bench_deploy;
 mod check;
 mod cli;
 mod emit;

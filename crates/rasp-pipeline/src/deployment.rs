@@ -46,6 +46,19 @@ pub struct InputReport {
     pub sampled: f64,
 }
 
+/// Seconds of the three parts of one analysis that `rasp bench --deploy`
+/// reports.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct DeployTimes {
+    /// Building the bound problem.
+    pub problem: f64,
+    /// Choosing and proving the level (with limits, after drawing states
+    /// of `C_Psi` and searching a refuting state from them).
+    pub level: f64,
+    /// Sampling the states of `S_c`.
+    pub sampling: f64,
+}
+
 /// What the generated code states about the level (issue 13).
 #[derive(Clone, Debug)]
 pub struct Deployed {
@@ -55,6 +68,8 @@ pub struct Deployed {
     pub inputs: Vec<InputReport>,
     /// States sampled uniformly from `S_c \ Xr`.
     pub states: Vec<Vec<f64>>,
+    /// How long its parts took.
+    pub times: DeployTimes,
 }
 
 impl Deployed {
@@ -115,6 +130,11 @@ pub fn analyse(
         Ok(p) => p,
         Err(e) => return fail(run, has_limits, e.to_string(), boxes),
     };
+    let mut times = DeployTimes {
+        problem: t0.elapsed().as_secs_f64(),
+        ..DeployTimes::default()
+    };
+    let t = std::time::Instant::now();
     let lim_f = limits_f64(&limits);
     let mut c_psi = before_level(closed, cfg, &lim_f);
     let hint = c_psi.as_ref().and_then(CPsi::hint_psi);
@@ -122,6 +142,7 @@ pub fn analyse(
         Ok(l) => l,
         Err(e) => return fail(run, has_limits, e.to_string(), boxes),
     };
+    times.level = t.elapsed().as_secs_f64();
     let model = &run.loaded.model;
     let (level, refused) = if problem.nd() > 0 {
         let names: Vec<String> = model.disturbances.iter().map(|w| w.name.clone()).collect();
@@ -131,7 +152,9 @@ pub fn analyse(
     } else {
         (level, None)
     };
+    let t = std::time::Instant::now();
     let states = problem.sample(&level.region, &level.bounds, samples, SAMPLE_SEED);
+    times.sampling = t.elapsed().as_secs_f64();
     let sampled = sampled_max(closed, &states, problem.nu());
     let seconds = t0.elapsed().as_secs_f64();
     let inputs: Vec<InputReport> = (0..problem.nu())
@@ -202,6 +225,7 @@ pub fn analyse(
         level,
         inputs,
         states,
+        times,
     })
 }
 

@@ -78,6 +78,7 @@
 //! ```
 
 pub mod artifacts;
+pub mod bench;
 pub mod check;
 pub mod closed_loop;
 pub mod deployment;
