@@ -69,7 +69,7 @@ pub enum Command {
 }
 
 /// Arguments of `rasp synth`.
-#[derive(Debug, Args)]
+#[derive(Debug, Default, Args)]
 pub struct SynthArgs {
     /// The model file (`.rasp`).
     pub file: PathBuf,

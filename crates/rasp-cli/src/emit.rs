@@ -1,45 +1,26 @@
 //! `rasp emit` and `rasp simulate`: the synthesis followed by one stage.
 
-use crate::cli::{EmitArgs, EmitLang, PrecisionArg, SimulateArgs, SynthArgs};
+use crate::cli::{DisturbanceArg, EmitArgs, EmitLang, PrecisionArg, SimulateArgs, SynthArgs};
 use crate::load::{EXIT_OK, EXIT_UNCERTIFIED, EXIT_USAGE};
-use crate::output::{Outputs, check_target};
+use crate::output::{Outputs, usable};
 use crate::synth::run_pipeline;
-use rasp_codegen::{Lang, Precision, sources};
-use rasp_pipeline::closed_loop::control_law;
-use rasp_pipeline::law::{final_law, law_in, prepare};
+use rasp_codegen::{Lang, Precision};
+use rasp_pipeline::law::{Emitted, Target, emit, prepare};
 use rasp_pipeline::simulation::{
-    Simulated, clean, limit_violations, sim_config, simulate_and_plot, summary_line,
+    SimulateOptions, Simulated, clean, limit_violations, sim_config, simulate_run, simulation_text,
+    summary_line,
 };
-use rasp_pipeline::{DEFAULT_SEED, Run, deployment};
+use rasp_pipeline::{DEFAULT_SEED, PipelineError, Run, Silent};
 use std::path::Path;
 use std::process::ExitCode;
 
-pub(crate) fn synth_args(file: &Path, allow_uncertified: bool) -> SynthArgs {
+/// The synthesis `rasp emit` and `rasp simulate` start from: `synth`'s defaults.
+fn synth_args(file: &Path, allow_uncertified: bool) -> SynthArgs {
     SynthArgs {
         file: file.to_path_buf(),
-        out: None,
-        json: false,
         allow_uncertified,
-        paper_form: false,
-        paper_kappa: false,
-        samples: None,
         no_simulate: true,
-        search_guide: false,
-        deploy: false,
-        deploy_samples: None,
-        decision_boxes: None,
-        precision: PrecisionArg::Double,
-    }
-}
-
-/// Checks `-o` before any work; prints the usage error.
-fn usable(dir: Option<&Path>) -> Result<(), ExitCode> {
-    match dir.map(check_target) {
-        Some(Err(e)) => {
-            eprintln!("rasp: {e}");
-            Err(ExitCode::from(EXIT_USAGE))
-        }
-        _ => Ok(()),
+        ..SynthArgs::default()
     }
 }
 
@@ -52,10 +33,14 @@ pub fn run(args: &EmitArgs) -> ExitCode {
         Ok(r) => r,
         Err(code) => return ExitCode::from(code),
     };
-    let lang = match args.lang {
-        EmitLang::C => Some(Lang::C),
-        EmitLang::Rust => Some(Lang::Rust),
-        EmitLang::Casadi => None,
+    let precision = match args.precision {
+        PrecisionArg::Double => Precision::Double,
+        PrecisionArg::Single => Precision::Single,
+    };
+    let target = match args.lang {
+        EmitLang::C => Target::Code(Lang::C, precision),
+        EmitLang::Rust => Target::Code(Lang::Rust, precision),
+        EmitLang::Casadi => Target::Casadi,
     };
     let cfg = sim_config(&run, None, DEFAULT_SEED, 0);
     let Some(closed) = prepare(&mut run, cfg.as_ref()) else {
@@ -74,37 +59,15 @@ pub fn run(args: &EmitArgs) -> ExitCode {
     let result = (|| -> Result<Vec<String>, String> {
         let outputs = Outputs::new(&args.out).map_err(|e| e.to_string())?;
         let cannot = |e: std::io::Error| format!("cannot write {}: {e}", args.out.display());
-        let files = match lang {
-            Some(lang) => {
-                let precision = match args.precision {
-                    PrecisionArg::Double => Precision::Double,
-                    PrecisionArg::Single => Precision::Single,
-                };
-                let (law, single) = law_in(&run, &closed, cfg.as_ref(), precision)?;
-                if let Some(s) = single {
-                    println!("{}", s.line());
-                }
-                let mut names = Vec::new();
-                for (name, text) in sources(&law, lang) {
-                    outputs.write(&name, text).map_err(cannot)?;
-                    names.push(name);
-                }
-                names
-            }
-            None => {
-                let law = control_law(&run.synthesis, &run.loaded.model.name, &run.loaded.path)
-                    .ok_or("the run has no control law")?;
-                let mut law = law;
-                law.certified = final_law(&run, &closed).info().certified.clone();
-                let bounds = cfg.as_ref().map(|c| c.bounds.as_slice());
-                let name = format!("{}_casadi.py", law.ident());
-                let text = rasp_codegen::emit_casadi(&law, bounds);
-                outputs.write(&name, text).map_err(cannot)?;
-                vec![name]
-            }
-        };
+        let Emitted { files, single } = emit(&run, &closed, cfg.as_ref(), target)?;
+        if let Some(s) = single {
+            println!("{}", s.line());
+        }
+        for (name, text) in &files {
+            outputs.write(name, text).map_err(cannot)?;
+        }
         outputs.commit().map_err(|e| e.to_string())?;
-        Ok(files)
+        Ok(files.into_iter().map(|(name, _)| name).collect())
     })();
     match result {
         Ok(files) => {
@@ -132,124 +95,76 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
     if let Err(code) = usable(args.out.as_deref()) {
         return code;
     }
-    let mut run = match run_pipeline(&synth_args(&args.file, args.allow_uncertified)) {
+    let run = match run_pipeline(&synth_args(&args.file, args.allow_uncertified)) {
         Ok(r) => r,
         Err(code) => return ExitCode::from(code),
     };
-    let Some(mut cfg) = sim_config(&run, args.samples, args.seed, 1000).map(|mut c| {
-        c.progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
-        c
-    }) else {
-        eprintln!(
-            "rasp: {}: the model has no `simulate {{ box ... }}` to sample initial states from",
-            run.loaded.path
-        );
-        return ExitCode::from(EXIT_USAGE);
+    let path = run.loaded.path.clone();
+    let opts = SimulateOptions {
+        samples: args.samples,
+        seed: args.seed,
+        period: args.period,
+        disturbance: args.disturbance.map(|d| match d {
+            DisturbanceArg::Worst => rasp_sim::DisturbanceMode::Worst,
+            DisturbanceArg::Random => rasp_sim::DisturbanceMode::Random,
+        }),
+        disturbance_hold: args.disturbance_hold,
+        deploy: args.deploy,
+        decision_boxes: args.decision_boxes,
+        plots: args.out.is_some(),
+        progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
     };
-    let Some(closed) = prepare(&mut run, Some(&cfg)) else {
-        no_controller(&run);
-        return ExitCode::from(EXIT_UNCERTIFIED);
-    };
-    // With declared input limits (or `--deploy`) the trajectories start in
-    // the certified level set S_c, where the bounds are proven.
-    let initial = deployment::wanted(&run, args.deploy)
-        .then(|| {
-            let n = deployment::SAMPLED_STATES;
-            deployment::analyse(&mut run, &closed, Some(&cfg), n, args.decision_boxes)
-        })
-        .flatten()
-        .map(|d| d.initial_states(cfg.samples));
-    cfg.period = args.period;
-    if let Some(mode) = args.disturbance {
-        let bounds = match rasp_pipeline::disturbance::simulated_box(&run) {
-            Ok(b) => b,
-            Err(e) => {
-                eprintln!("rasp: {}: {e}", run.loaded.path);
-                return ExitCode::from(EXIT_USAGE);
-            }
-        };
-        cfg.disturbance = Some(rasp_sim::DisturbanceDrive {
-            mode: match mode {
-                crate::cli::DisturbanceArg::Worst => rasp_sim::DisturbanceMode::Worst,
-                crate::cli::DisturbanceArg::Random => rasp_sim::DisturbanceMode::Random,
-            },
-            bounds,
-            hold: args.disturbance_hold,
-        });
-        // Under a certified bound the certificate keeps half its rate.
-        cfg.rate_share = 0.5;
-    }
-    let result = (|| -> Result<_, String> {
-        // Plots only with -o, collected so that a failed run writes nothing.
-        let outputs = args
-            .out
-            .as_deref()
-            .map(Outputs::new)
-            .transpose()
-            .map_err(|e| e.to_string())?;
-        let Simulated {
-            summary,
-            json,
-            plots,
-        } = simulate_and_plot(&run, &closed, &cfg, outputs.is_some(), initial)
-            .map_err(|e| e.to_string())?;
-        let ok = run.synthesis.certified && clean(&summary) && limit_violations(&json) == 0;
-        if let Some(outputs) = outputs.filter(|_| ok || args.allow_uncertified) {
-            for p in plots {
-                outputs.write(&p.name, p.bytes).map_err(|e| e.to_string())?;
-            }
-            outputs
-                .write(
-                    "simulation.json",
-                    serde_json::to_string_pretty(&json).unwrap_or_default(),
-                )
-                .map_err(|e| e.to_string())?;
-            outputs.commit().map_err(|e| e.to_string())?;
+    let (run, simulated) = match simulate_run(run, &opts, &mut Silent) {
+        Ok((run, Some(s))) => (run, s),
+        Ok((run, None)) => {
+            no_controller(&run);
+            return ExitCode::from(EXIT_UNCERTIFIED);
         }
-        Ok((summary, json, ok))
-    })();
-    let (summary, json, ok) = match result {
-        Ok(r) => r,
+        Err(e @ (PipelineError::NoSimulationBox | PipelineError::Disturbance(_))) => {
+            eprintln!("rasp: {path}: {e}");
+            return ExitCode::from(EXIT_USAGE);
+        }
         Err(e) => {
             eprintln!("rasp: {e}");
             return ExitCode::from(EXIT_USAGE);
         }
     };
+    let Simulated {
+        summary,
+        json,
+        plots,
+    } = simulated;
+    let ok = run.synthesis.certified && clean(&summary) && limit_violations(&json) == 0;
+    // Plots only with -o, collected so that a failed run writes nothing.
+    let written = (|| -> Result<(), String> {
+        let Some(dir) = args.out.as_deref() else {
+            return Ok(());
+        };
+        let outputs = Outputs::new(dir).map_err(|e| e.to_string())?;
+        if !(ok || args.allow_uncertified) {
+            return Ok(());
+        }
+        for p in plots {
+            outputs.write(&p.name, p.bytes).map_err(|e| e.to_string())?;
+        }
+        let text = serde_json::to_string_pretty(&json).unwrap_or_default();
+        outputs
+            .write("simulation.json", text)
+            .map_err(|e| e.to_string())?;
+        outputs.commit().map_err(|e| e.to_string())?;
+        Ok(())
+    })();
+    if let Err(e) = written {
+        eprintln!("rasp: {e}");
+        return ExitCode::from(EXIT_USAGE);
+    }
     if args.json {
         println!(
             "{}",
             serde_json::to_string_pretty(&json).unwrap_or_default()
         );
     } else {
-        let get = |k: &str| json.get(k).map(|v| v.to_string()).unwrap_or_default();
-        println!(
-            "{}: {} trajectories (seed {}, acceptance rate {})",
-            run.loaded.path,
-            get("samples"),
-            get("seed"),
-            get("acceptance_rate")
-        );
-        for k in [
-            "reached",
-            "left_safe_set",
-            "singular",
-            "timed_out",
-            "non_finite",
-            "step_limit",
-            "stalled",
-            "certificate_violations",
-            "min_psi_margin",
-            "max_abs_u",
-            "limit_violations",
-            "mean_time_to_target",
-            "period",
-            "disturbance",
-        ] {
-            println!("  {k:<24} {}", get(k));
-        }
-        for (name, (lo, hi)) in outside_chains(&run, &summary) {
-            println!("  range of {name} (outside the chains) [{lo:.6e}, {hi:.6e}]");
-        }
+        print!("{}", simulation_text(&run, &json, &summary));
         if let Some(dir) = &args.out {
             if ok || args.allow_uncertified {
                 println!("wrote plots and simulation.json to {}", dir.display());
@@ -264,32 +179,6 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
         eprintln!("NOT CLEAN: {}", summary_line(&summary));
     }
     ExitCode::from(if ok { EXIT_OK } else { EXIT_UNCERTIFIED })
-}
-
-/// The range along the trajectories of each state outside the chains: the
-/// internal dynamics the certificate says nothing about.
-fn outside_chains(run: &Run, summary: &rasp_sim::Summary) -> Vec<(String, (f64, f64))> {
-    let a = &run.synthesis.analysis.system;
-    let outside: Vec<&String> = a
-        .warnings
-        .iter()
-        .flat_map(|w| match w {
-            rasp_cas::CasWarning::InternalDynamics { outside, .. } => outside.iter().collect(),
-            _ => Vec::new(),
-        })
-        .collect();
-    let names: Vec<String> = run
-        .loaded
-        .model
-        .states
-        .iter()
-        .map(|s| s.name.clone())
-        .collect();
-    names
-        .into_iter()
-        .zip(summary.state_ranges.iter().copied())
-        .filter(|(n, _)| outside.contains(&n))
-        .collect()
 }
 
 /// Says why there is no controller to emit or simulate.

@@ -1,7 +1,6 @@
 //! Reading a model file: the one place the CLI turns a path into a `Model`
 //! or into rendered diagnostics.
 
-use rasp_cas::CasError;
 use rasp_dsl::Diagnostics;
 use rasp_pipeline::{Model, PipelineError};
 use std::io::IsTerminal;
@@ -82,9 +81,4 @@ pub fn print_diagnostics(d: &Diagnostics, source: &str, path: &str) {
     eprint!("{}", d.render(source, path, stderr_color()));
     let n = d.len();
     eprintln!("{path}: {n} error{}", if n == 1 { "" } else { "s" });
-}
-
-/// The CAS's errors as diagnostics pointing into the source.
-pub fn cas_diagnostics(errors: &[CasError]) -> Diagnostics {
-    rasp_cas::error_diagnostics(errors)
 }

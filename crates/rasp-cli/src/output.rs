@@ -115,6 +115,17 @@ pub fn check_target(dir: &Path) -> Result<(), OutputError> {
     }
 }
 
+/// Checks `-o` before any work; prints the usage error (exit status 2).
+pub fn usable(dir: Option<&Path>) -> Result<(), std::process::ExitCode> {
+    match dir.map(check_target) {
+        Some(Err(e)) => {
+            eprintln!("rasp: {e}");
+            Err(std::process::ExitCode::from(2))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Files of a run, collected in a scratch directory until the run succeeds.
 pub struct Outputs {
     target: PathBuf,

@@ -1,10 +1,8 @@
 //! `rasp synth`: from a model file to a certified controller in a directory.
 
 use crate::cli::{PrecisionArg, SynthArgs};
-use crate::load::{
-    EXIT_INTERNAL, EXIT_OK, EXIT_UNCERTIFIED, EXIT_USAGE, cas_diagnostics, load_as, report_invalid,
-};
-use crate::output::{Outputs, check_target};
+use crate::load::{EXIT_INTERNAL, EXIT_OK, EXIT_UNCERTIFIED, EXIT_USAGE, load_as, report_invalid};
+use crate::output::{Outputs, usable};
 use rasp_codegen::Precision;
 use rasp_pipeline::synthesis::pretty;
 use rasp_pipeline::{Options, PipelineError, Run, Silent, deliver, synthesise};
@@ -66,7 +64,7 @@ fn failed(e: PipelineError, path: &str, source: &str, args: &SynthArgs) -> u8 {
             crate::load::EXIT_INVALID
         }
         PipelineError::Synthesis(SynthError::Cas(errors)) => {
-            let d = cas_diagnostics(&errors);
+            let d = rasp_cas::error_diagnostics(&errors);
             report_invalid(&d, source, path, args.json);
             crate::load::EXIT_INVALID
         }
@@ -90,10 +88,7 @@ fn failed(e: PipelineError, path: &str, source: &str, args: &SynthArgs) -> u8 {
             );
             EXIT_INTERNAL
         }
-        e @ PipelineError::Synthesis(_) => {
-            let PipelineError::Synthesis(e) = e else {
-                unreachable!()
-            };
+        PipelineError::Synthesis(e) => {
             eprintln!("rasp: internal error: {e}");
             eprintln!(
                 "rasp: this is a bug in rasp, not in the model; please report it with the model file"
@@ -117,11 +112,8 @@ pub fn out_dir(args: &SynthArgs, model: &str) -> PathBuf {
 /// Runs `rasp synth`.
 pub fn run(args: &SynthArgs) -> ExitCode {
     // A bad -o is a usage error found before any solving, touching nothing.
-    if let Some(dir) = &args.out
-        && let Err(e) = check_target(dir)
-    {
-        eprintln!("rasp: {e}");
-        return ExitCode::from(EXIT_USAGE);
+    if let Err(code) = usable(args.out.as_deref()) {
+        return code;
     }
     let run = match run_pipeline(args) {
         Ok(r) => r,

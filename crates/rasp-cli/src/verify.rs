@@ -2,9 +2,7 @@
 //! model. The libraries re-derive the certificates and the backstepping and
 //! regenerate the C and Rust, compared byte for byte with the directory's.
 
-use crate::load::{
-    EXIT_INVALID, EXIT_OK, EXIT_UNCERTIFIED, EXIT_USAGE, cas_diagnostics, load, print_diagnostics,
-};
+use crate::load::{EXIT_INVALID, EXIT_OK, EXIT_UNCERTIFIED, EXIT_USAGE, load, print_diagnostics};
 use clap::Args;
 use rasp_pipeline::verify::code_checks;
 use rasp_synth::verify::{Files, VerifyError, verify};
@@ -48,7 +46,11 @@ fn verify_dir(args: &VerifyArgs) -> Result<u8, u8> {
     let mut v = match verify(&loaded.model, &files) {
         Ok(v) => v,
         Err(VerifyError::Cas(errors)) => {
-            print_diagnostics(&cas_diagnostics(&errors), &loaded.source, &loaded.path);
+            print_diagnostics(
+                &rasp_cas::error_diagnostics(&errors),
+                &loaded.source,
+                &loaded.path,
+            );
             return Err(EXIT_INVALID);
         }
     };

@@ -22,6 +22,27 @@ use rasp_synth::{SynthConfig, Synthesis};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+/// The shipped examples that certify.
+pub const CERTIFIED_EXAMPLES: [&str; 6] = [
+    "examples/poly4.rasp",
+    "examples/arm2-guided.rasp",
+    "examples/arm2-searched.rasp",
+    "examples/dubins-guided.rasp",
+    "examples/mixed13.rasp",
+    "examples/pointmass3.rasp",
+];
+
+/// The shipped examples with a certified level (poly4 and arm2-searched
+/// have none: their analysis ends in a second or two with that answer).
+pub const DEPLOYED_EXAMPLES: [&str; 6] = [
+    "examples/mixed13.rasp",
+    "examples/pointmass3.rasp",
+    "examples/arm2-guided.rasp",
+    "examples/arm2-reach.rasp",
+    "examples/dubins-guided.rasp",
+    "examples/dubins-deploy.rasp",
+];
+
 /// The median (the upper one of an even count); NaN of nothing.
 pub fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -34,6 +55,21 @@ pub fn median(mut v: Vec<f64>) -> f64 {
 
 fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
+}
+
+/// The header of the stage-times table.
+pub const STAGE_HEADER: &str = "| model | parse | CAS | obstruction | guide | SOS set-up | SOS solve | certification | backstepping | controller | total | certified |\n|---|---|---|---|---|---|---|---|---|---|---|---|";
+
+/// The row of the stage-times table: the median of each column of `rows`.
+pub fn stage_row(name: &str, rows: &[[f64; 10]], certified: bool) -> String {
+    let cols: Vec<String> = (0..10)
+        .map(|k| format!("{:.1}", median(rows.iter().map(|r| r[k]).collect())))
+        .collect();
+    format!(
+        "| {name} | {} | {} |",
+        cols.join(" | "),
+        if certified { "yes" } else { "no" }
+    )
 }
 
 /// The stage times of one synthesis in milliseconds: parse, CAS,
@@ -66,6 +102,27 @@ pub struct KappaRow {
     pub certified: bool,
     /// The simulation's counts.
     pub summary: rasp_sim::Summary,
+}
+
+/// The header of the kappa-sweep table.
+pub const KAPPA_HEADER: &str = "| model | kappa | certified | reached | mean time to target | max time to target | max abs u |\n|---|---|---|---|---|---|---|";
+
+impl KappaRow {
+    /// The row of the kappa-sweep table.
+    pub fn row(&self, model: &str) -> String {
+        let f = |v: Option<f64>| v.map(|x| format!("{x:.3}")).unwrap_or_else(|| "-".into());
+        let s = &self.summary;
+        format!(
+            "| {model} | {} | {} | {}/{} | {} | {} | {:.3e} |",
+            self.kappa,
+            if self.certified { "yes" } else { "no" },
+            s.reached,
+            s.samples,
+            f(s.mean_time_to_target),
+            f(s.max_time_to_target),
+            s.max_abs_u
+        )
+    }
 }
 
 /// For each candidate kappa: synthesise and simulate `samples`
@@ -126,6 +183,33 @@ pub struct SimSpeed {
     pub native_one: f64,
     /// Native code, on every core.
     pub native_all: f64,
+}
+
+/// The header of the simulation-speed table, with `threads` cores.
+pub fn sim_header(threads: usize) -> String {
+    format!(
+        "| model | trajectories | steps per trajectory | sampling s | interpreted, 1 thread traj/s | interpreted, {threads} threads | native, 1 thread | native, {threads} threads | native / interpreted ({threads} threads) |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|"
+    )
+}
+
+/// What the simulation-speed table says under its rows.
+pub const SIM_FOOTER: &str = "best of three runs each, the same seeded initial states in every column; the rates leave out the sampling; native: the law, dynamics, outputs and certificate rate compiled by Cranelift (the default), interpreted: their flat operation lists";
+
+impl SimSpeed {
+    /// The row of the simulation-speed table.
+    pub fn row(&self, name: &str) -> String {
+        format!(
+            "| {name} | {} | {:.0} | {:.2} | {:.0} | {:.0} | {:.0} | {:.0} | {:.2} |",
+            self.trajectories,
+            self.steps,
+            self.sampling,
+            self.interpreted_one,
+            self.interpreted_all,
+            self.native_one,
+            self.native_all,
+            self.native_all / self.interpreted_all
+        )
+    }
 }
 
 /// Times `samples` closed-loop trajectories on one thread and on the
@@ -210,6 +294,37 @@ pub struct CodegenTiming {
     pub ok: usize,
     /// States timed.
     pub states: usize,
+}
+
+/// The header of the code-speed table.
+pub const CODEGEN_HEADER: &str = "| model | SSA instructions | C -O2 ns/eval | Rust -O ns/eval | interpreter ns/eval | CAS eval_f64 ns/eval | max rel. diff CAS vs interpreter | status ok |\n|---|---:|---:|---:|---:|---:|---:|---:|";
+
+impl CodegenTiming {
+    /// The row of the code-speed table; a column that could not be
+    /// measured is `-`, and why is told to `problem`.
+    pub fn row(&self, name: &str, problem: &mut dyn FnMut(&str)) -> String {
+        let (c_ns, rs_ns) = match &self.generated {
+            Ok((c, r)) => (format!("{c:.1}"), format!("{r:.1}")),
+            Err(e) => {
+                problem(e);
+                ("-".to_string(), "-".to_string())
+            }
+        };
+        let it_ns = match &self.interpreter {
+            Ok(t) => format!("{t:.1}"),
+            Err(e) => {
+                problem(e);
+                "-".to_string()
+            }
+        };
+        let (cas_ns, diff) = self.cas.map_or(("-".into(), "-".into()), |(t, d)| {
+            (format!("{t:.0}"), format!("{d:.1e}"))
+        });
+        format!(
+            "| {name} | {} | {c_ns} | {rs_ns} | {it_ns} | {cas_ns} | {diff} | {}/{} |",
+            self.ops, self.ok, self.states
+        )
+    }
 }
 
 /// Lowers the law of `run` and times it as generated C, generated Rust,
@@ -300,6 +415,30 @@ fn time_cas(s: &Synthesis, law: &LoweredLaw, states: &[Vec<f64>]) -> Option<(f64
         }
     }
     Some((best, diff))
+}
+
+/// The header of the deployment-time table, with `cores` cores.
+pub fn deploy_header(cores: usize) -> String {
+    format!(
+        "| model | level `c` | bound problem s | level search s, 1 thread | level search s, {cores} threads | sampling s, 1 thread | sampling s, {cores} threads | total s, 1 thread | total s, {cores} threads | 1 thread / {cores} threads |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"
+    )
+}
+
+/// The row of the deployment-time table: the medians of the analyses on
+/// one thread (`one`) and on every core (`all`), and the level certified.
+pub fn deploy_row(file: &str, level: f64, one: &[DeployTimes], all: &[DeployTimes]) -> String {
+    let m = |v: &[DeployTimes], f: fn(&DeployTimes) -> f64| median(v.iter().map(f).collect());
+    let total = |p: &DeployTimes| p.problem + p.level + p.sampling;
+    let (t1, ta) = (m(one, total), m(all, total));
+    format!(
+        "| {file} | {level:.3e} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {t1:.2} | {ta:.2} | {:.2} |",
+        m(all, |p| p.problem),
+        m(one, |p| p.level),
+        m(all, |p| p.level),
+        m(one, |p| p.sampling),
+        m(all, |p| p.sampling),
+        t1 / ta
+    )
 }
 
 /// One deployment analysis of the synthesised `run` on `threads` threads,

@@ -255,3 +255,65 @@ pub fn invalid_json(path: &str, source: &str, diagnostics: &Diagnostics) -> Stri
     let report = build_report(path, source, &Err(diagnostics.clone()));
     serde_json::to_string_pretty(&report).unwrap_or_default()
 }
+
+/// Parses, validates and analyses `source`: the report, and what to
+/// render beside it, the warnings of a valid model or the errors of an
+/// invalid one.
+pub fn check(path: &str, source: &str) -> (CheckReport, Result<Diagnostics, Diagnostics>) {
+    let result = rasp_dsl::parse_model(source, path);
+    let mut report = build_report(path, source, &result);
+    let rendered = match result {
+        Ok(model) => add_analysis(&mut report, &model, source),
+        Err(d) => Err(d),
+    };
+    (report, rendered)
+}
+
+/// The readable summary of a valid model with what the CAS found, and
+/// its `warnings` rendered against the source.
+pub fn render_valid(
+    report: &CheckReport,
+    warnings: &Diagnostics,
+    source: &str,
+    color: bool,
+) -> String {
+    let mut out = render_summary(report);
+    if let Some(cas) = &report.cas {
+        for line in cas.to_string().lines() {
+            let _ = writeln!(out, "  {line}");
+        }
+        // Warnings without a place in the source stay in the summary.
+        for w in &cas.warnings {
+            if !report.located_warnings.iter().any(|l| &l.message == w) {
+                let _ = writeln!(out, "  warning: {w}");
+            }
+        }
+        out.push_str(&warnings.render(source, &report.path, color));
+    }
+    out
+}
+
+/// The report of a file that is not UTF-8 text: an invalid model, located
+/// at the first bad byte, `valid_up_to` bytes in.
+pub fn not_utf8(path: &str, bytes: &[u8], valid_up_to: usize) -> CheckReport {
+    let prefix = String::from_utf8_lossy(&bytes[..valid_up_to]).into_owned();
+    let (line, column) = line_col(&prefix, prefix.len());
+    let message = format!("the file is not UTF-8 text (invalid byte at offset {valid_up_to})");
+    let stem = std::path::Path::new(path)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("model")
+        .to_string();
+    CheckReport::invalid(
+        path,
+        stem,
+        vec![ErrorReport {
+            line,
+            column,
+            end_line: line,
+            end_column: column + 1,
+            message,
+            help: None,
+        }],
+    )
+}

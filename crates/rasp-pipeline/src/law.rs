@@ -5,7 +5,7 @@
 use crate::closed_loop::{Loop, control_law};
 use crate::float_check;
 use crate::synthesis::{Run, revoke};
-use rasp_codegen::{Certification, Config, LoweredLaw, Precision, Status};
+use rasp_codegen::{Certification, Config, Lang, LoweredLaw, Precision, Status, sources};
 use rasp_sim::{ClosedLoop, SimConfig, admissible, candidate};
 use serde::Serialize;
 use serde_json::json;
@@ -55,6 +55,53 @@ pub fn final_law(run: &Run, closed: &Loop) -> LoweredLaw {
         });
     }
     law
+}
+
+/// What `rasp emit` writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Target {
+    /// Standalone C or Rust source in a precision.
+    Code(Lang, Precision),
+    /// Python: the same law built in CasADi SX.
+    Casadi,
+}
+
+/// What [`emit`] made.
+pub struct Emitted {
+    /// The files, by name, with the run's verdict in their headers.
+    pub files: Vec<(String, String)>,
+    /// For single precision, its comparison with double.
+    pub single: Option<SingleCheck>,
+}
+
+/// The files of `target` for the closed loop of `run`.
+pub fn emit(
+    run: &Run,
+    closed: &Loop,
+    cfg: Option<&SimConfig>,
+    target: Target,
+) -> Result<Emitted, String> {
+    match target {
+        Target::Code(lang, precision) => {
+            let (law, single) = law_in(run, closed, cfg, precision)?;
+            let files = sources(&law, lang);
+            Ok(Emitted { files, single })
+        }
+        Target::Casadi => {
+            let law = control_law(&run.synthesis, &run.loaded.model.name, &run.loaded.path)
+                .ok_or("the run has no control law")?;
+            let mut law = law;
+            law.certified = final_law(run, closed).info().certified.clone();
+            let bounds = cfg.map(|c| c.bounds.as_slice());
+            let name = format!("{}_casadi.py", law.ident());
+            let text = rasp_codegen::emit_casadi(&law, bounds);
+            let files = vec![(name, text)];
+            Ok(Emitted {
+                files,
+                single: None,
+            })
+        }
+    }
 }
 
 /// Single-precision code against the double-precision law, at the states of

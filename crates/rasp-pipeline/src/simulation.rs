@@ -2,7 +2,10 @@
 //! Monte Carlo counts, and the plots as files in memory.
 
 use crate::closed_loop::Loop;
+use crate::deployment;
 use crate::error::PipelineError;
+use crate::law::prepare;
+use crate::observer::{Observer, Stage, stage};
 use crate::synthesis::Run;
 use num_traits::ToPrimitive;
 use rasp_backstep::{Design, backstep};
@@ -171,6 +174,161 @@ pub fn simulate_and_plot(
         json: summary,
         plots,
     })
+}
+
+/// What `rasp simulate` asks for beyond the model's `simulate` block.
+#[derive(Clone, Debug)]
+pub struct SimulateOptions {
+    /// Trajectories (default `None`: the model's `samples`, else 1000).
+    pub samples: Option<usize>,
+    /// Seed of the sampler (default 1).
+    pub seed: u64,
+    /// Sampled-data control: `u` held over each period (default `None`:
+    /// continuous).
+    pub period: Option<f64>,
+    /// How to drive the model's disturbances (default `None`: not at all).
+    pub disturbance: Option<rasp_sim::DisturbanceMode>,
+    /// Time each random disturbance value is held (default 0.1).
+    pub disturbance_hold: f64,
+    /// Prove a level set and start there even without limits or
+    /// disturbances (default `false`).
+    pub deploy: bool,
+    /// Boxes per decision of the level search (default `None`).
+    pub decision_boxes: Option<usize>,
+    /// Draw the plots (default `false`).
+    pub plots: bool,
+    /// Let the simulator draw its progress bar on stderr (default `false`).
+    pub progress: bool,
+}
+
+impl Default for SimulateOptions {
+    fn default() -> SimulateOptions {
+        SimulateOptions {
+            samples: None,
+            seed: DEFAULT_SEED,
+            period: None,
+            disturbance: None,
+            disturbance_hold: 0.1,
+            deploy: false,
+            decision_boxes: None,
+            plots: false,
+            progress: false,
+        }
+    }
+}
+
+/// Simulates the controller of a synthesised run as `rasp simulate`
+/// does: checked in floating point, from the certified level set when
+/// the model has limits or disturbances (or `deploy` asks), held over a
+/// period and disturbed when asked. `None` in the second place: there is
+/// no controller to simulate (the run says why).
+pub fn simulate_run(
+    mut run: Run,
+    opts: &SimulateOptions,
+    observer: &mut dyn Observer,
+) -> Result<(Run, Option<Simulated>), PipelineError> {
+    let Some(mut cfg) = sim_config(&run, opts.samples, opts.seed, 1000) else {
+        return Err(PipelineError::NoSimulationBox);
+    };
+    cfg.progress = opts.progress;
+    let Some(closed) = stage(observer, Stage::FloatCheck, || {
+        prepare(&mut run, Some(&cfg))
+    }) else {
+        return Ok((run, None));
+    };
+    // With declared input limits (or `--deploy`) the trajectories start in
+    // the certified level set S_c, where the bounds are proven.
+    let initial = deployment::wanted(&run, opts.deploy)
+        .then(|| {
+            stage(observer, Stage::Deployment, || {
+                let n = deployment::SAMPLED_STATES;
+                deployment::analyse(&mut run, &closed, Some(&cfg), n, opts.decision_boxes)
+            })
+        })
+        .flatten()
+        .map(|d| d.initial_states(cfg.samples));
+    cfg.period = opts.period;
+    if let Some(mode) = opts.disturbance {
+        let bounds = crate::disturbance::simulated_box(&run).map_err(PipelineError::Disturbance)?;
+        cfg.disturbance = Some(rasp_sim::DisturbanceDrive {
+            mode,
+            bounds,
+            hold: opts.disturbance_hold,
+        });
+        // Under a certified bound the certificate keeps half its rate.
+        cfg.rate_share = 0.5;
+    }
+    let simulated = stage(observer, Stage::Simulation, || {
+        simulate_and_plot(&run, &closed, &cfg, opts.plots, initial)
+    })?;
+    Ok((run, Some(simulated)))
+}
+
+/// The simulation's counts as `rasp simulate` prints them: `json` is the
+/// report of the simulation of `run` whose counts are `summary`.
+pub fn simulation_text(run: &Run, json: &serde_json::Value, summary: &Summary) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let get = |k: &str| json.get(k).map(|v| v.to_string()).unwrap_or_default();
+    let _ = writeln!(
+        out,
+        "{}: {} trajectories (seed {}, acceptance rate {})",
+        run.loaded.path,
+        get("samples"),
+        get("seed"),
+        get("acceptance_rate")
+    );
+    for k in [
+        "reached",
+        "left_safe_set",
+        "singular",
+        "timed_out",
+        "non_finite",
+        "step_limit",
+        "stalled",
+        "certificate_violations",
+        "min_psi_margin",
+        "max_abs_u",
+        "limit_violations",
+        "mean_time_to_target",
+        "period",
+        "disturbance",
+    ] {
+        let _ = writeln!(out, "  {k:<24} {}", get(k));
+    }
+    for (name, (lo, hi)) in outside_chains(run, summary) {
+        let _ = writeln!(
+            out,
+            "  range of {name} (outside the chains) [{lo:.6e}, {hi:.6e}]"
+        );
+    }
+    out
+}
+
+/// The range along the trajectories of each state outside the chains: the
+/// internal dynamics the certificate says nothing about.
+fn outside_chains(run: &Run, summary: &Summary) -> Vec<(String, (f64, f64))> {
+    let a = &run.synthesis.analysis.system;
+    let outside: Vec<&String> = a
+        .warnings
+        .iter()
+        .flat_map(|w| match w {
+            rasp_cas::CasWarning::InternalDynamics { outside, .. } => outside.iter().collect(),
+            _ => Vec::new(),
+        })
+        .collect();
+    let names: Vec<String> = run
+        .loaded
+        .model
+        .states
+        .iter()
+        .map(|s| s.name.clone())
+        .collect();
+    names
+        .into_iter()
+        .zip(summary.state_ranges.iter().copied())
+        .filter(|(n, _)| outside.contains(&n))
+        .collect()
 }
 
 /// A certificate on states, shareable across the plotting threads.
