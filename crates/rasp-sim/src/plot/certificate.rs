@@ -4,10 +4,10 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
+use super::PlotOptions;
 use super::chart::*;
-use super::render::{ensure_font, figure_files, write_figure};
+use super::render::{FigureFile, ensure_font, figure_files, write_figure};
 use super::style::*;
-use super::{FigureFile, PlotOptions};
 use crate::error::PlotError;
 use crate::monte_carlo::SimResult;
 

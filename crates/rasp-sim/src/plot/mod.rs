@@ -11,23 +11,13 @@ mod style;
 
 pub use certificate::{certificate_files, plot_certificate};
 pub use output_plane::{output_plane_files, plot_output_plane};
-pub use render::svg_to_png;
+pub use render::{FigureFile, svg_to_png};
 pub use slices::{SliceCertificate, plot_slices, slices_files};
 
 use serde::{Deserialize, Serialize};
 
 use crate::monte_carlo::SimResult;
 use crate::trajectory::Trajectory;
-
-/// One file of a figure rendered in memory: its name (`stem.svg` or
-/// `stem.png`) and its bytes, exactly what the `plot_*` functions write.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct FigureFile {
-    /// The file name.
-    pub name: String,
-    /// The file's contents.
-    pub bytes: Vec<u8>,
-}
 
 /// Settings shared by the plot functions.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -6,7 +6,6 @@ use std::sync::{Arc, Once, OnceLock};
 
 use resvg::{tiny_skia, usvg};
 
-use super::FigureFile;
 use crate::error::PlotError;
 
 /// DejaVu Sans, shipped in `assets/fonts` (Bitstream Vera licence).
@@ -92,6 +91,16 @@ pub(crate) fn write_atomic(dir: &Path, name: &str, bytes: &[u8]) -> Result<PathB
         return Err(io(&target)(e));
     }
     Ok(target)
+}
+
+/// One file of a figure rendered in memory: its name (`stem.svg` or
+/// `stem.png`) and its bytes, exactly what the `plot_*` functions write.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FigureFile {
+    /// The file name.
+    pub name: String,
+    /// The file's contents.
+    pub bytes: Vec<u8>,
 }
 
 /// `stem.svg` and its rendering `stem.png`, as files in memory.

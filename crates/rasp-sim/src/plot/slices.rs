@@ -4,11 +4,11 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
+use super::PlotOptions;
 use super::chart::*;
 use super::contour::Grid;
-use super::render::{ensure_font, figure_files, write_figure};
+use super::render::{FigureFile, ensure_font, figure_files, write_figure};
 use super::style::*;
-use super::{FigureFile, PlotOptions};
 use crate::closed_loop::ClosedLoop;
 use crate::error::PlotError;
 
