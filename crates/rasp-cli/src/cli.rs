@@ -69,7 +69,7 @@ pub enum Command {
 }
 
 /// Arguments of `rasp synth`.
-#[derive(Debug, Args)]
+#[derive(Debug, Default, Args)]
 pub struct SynthArgs {
     /// The model file (`.rasp`).
     pub file: PathBuf,
@@ -164,9 +164,7 @@ pub struct EmitArgs {
     /// Floating-point type of the generated C and Rust.
     #[arg(long, value_enum, default_value_t = PrecisionArg::Double)]
     pub precision: PrecisionArg,
-    /// Emit the law without the deployment its input limits or disturbances
-    /// call for (no level, no status 3), on purpose; by default `emit`
-    /// proves the deployment as `synth` does and writes it into the code.
+    /// Emit without the deployment that input limits or disturbances call for (no level, no status 3).
     #[arg(long)]
     pub ignore_limits: bool,
 }

@@ -1,46 +1,27 @@
 //! `rasp emit` and `rasp simulate`: the synthesis followed by one stage.
 
-use crate::artifacts::{
-    DEFAULT_SEED, clean, final_law, limit_violations, prepare, sim_config, simulate_and_plot,
-    summary_line, write_sources,
-};
-use crate::cli::{EmitArgs, EmitLang, PrecisionArg, SimulateArgs, SynthArgs};
-use crate::closed_loop::{Loop, control_law};
+use crate::cli::{DisturbanceArg, EmitArgs, EmitLang, PrecisionArg, SimulateArgs, SynthArgs};
 use crate::load::{EXIT_OK, EXIT_UNCERTIFIED, EXIT_USAGE};
-use crate::output::{Outputs, check_target};
+use crate::output::{Outputs, usable};
 use crate::synth::run_pipeline;
-use rasp_codegen::{Config, Lang, LoweredLaw, Precision, Status};
-use rasp_sim::{ClosedLoop, SimConfig, admissible, candidate};
-use serde::Serialize;
+use rasp_codegen::{Lang, Precision};
+use rasp_pipeline::deployment::for_emit;
+use rasp_pipeline::law::{Emitted, Target, emit, prepare};
+use rasp_pipeline::simulation::{
+    SimulateOptions, Simulated, clean, limit_violations, sim_config, simulate_run, simulation_text,
+    summary_line,
+};
+use rasp_pipeline::{DEFAULT_SEED, PipelineError, Run, Silent};
 use std::path::Path;
 use std::process::ExitCode;
 
-pub(crate) fn synth_args(file: &Path, allow_uncertified: bool) -> SynthArgs {
+/// The synthesis `rasp emit` and `rasp simulate` start from: `synth`'s defaults.
+fn synth_args(file: &Path, allow_uncertified: bool) -> SynthArgs {
     SynthArgs {
         file: file.to_path_buf(),
-        out: None,
-        json: false,
         allow_uncertified,
-        paper_form: false,
-        paper_kappa: false,
-        samples: None,
         no_simulate: true,
-        search_guide: false,
-        deploy: false,
-        deploy_samples: None,
-        decision_boxes: None,
-        precision: PrecisionArg::Double,
-    }
-}
-
-/// Checks `-o` before any work; prints the usage error.
-fn usable(dir: Option<&Path>) -> Result<(), ExitCode> {
-    match dir.map(check_target) {
-        Some(Err(e)) => {
-            eprintln!("rasp: {e}");
-            Err(ExitCode::from(EXIT_USAGE))
-        }
-        _ => Ok(()),
+        ..SynthArgs::default()
     }
 }
 
@@ -53,10 +34,14 @@ pub fn run(args: &EmitArgs) -> ExitCode {
         Ok(r) => r,
         Err(code) => return ExitCode::from(code),
     };
-    let lang = match args.lang {
-        EmitLang::C => Some(Lang::C),
-        EmitLang::Rust => Some(Lang::Rust),
-        EmitLang::Casadi => None,
+    let precision = match args.precision {
+        PrecisionArg::Double => Precision::Double,
+        PrecisionArg::Single => Precision::Single,
+    };
+    let target = match args.lang {
+        EmitLang::C => Target::Code(Lang::C, precision),
+        EmitLang::Rust => Target::Code(Lang::Rust, precision),
+        EmitLang::Casadi => Target::Casadi,
     };
     let cfg = sim_config(&run, None, DEFAULT_SEED, 0);
     let Some(closed) = prepare(&mut run, cfg.as_ref()) else {
@@ -66,23 +51,9 @@ pub fn run(args: &EmitArgs) -> ExitCode {
         );
         return ExitCode::from(EXIT_UNCERTIFIED);
     };
-    // Limits and disturbances call for the deployment: the code carries its
-    // level and status 3, as `synth` writes it, unless dropped on purpose.
-    let deployed = if args.ignore_limits || !crate::deployment::wanted(&run, false) {
-        None
-    } else {
-        crate::deployment::analyse(
-            &mut run,
-            &closed,
-            cfg.as_ref(),
-            crate::deployment::SAMPLED_STATES,
-            None,
-        )
-    };
-    if args.ignore_limits && crate::deployment::wanted(&run, false) {
-        eprintln!(
-            "rasp: --ignore-limits: the emitted law carries no deployment (no certified level, no status 3); its inputs are not proven within the model's limits"
-        );
+    let (deployed, ignored) = for_emit(&mut run, &closed, cfg.as_ref(), args.ignore_limits);
+    if let Some(why) = ignored {
+        eprintln!("rasp: --ignore-limits: {why}");
     }
     let certified = run.synthesis.certified;
     if !certified && !args.allow_uncertified {
@@ -93,41 +64,19 @@ pub fn run(args: &EmitArgs) -> ExitCode {
     let result = (|| -> Result<Vec<String>, String> {
         let outputs = Outputs::new(&args.out).map_err(|e| e.to_string())?;
         let cannot = |e: std::io::Error| format!("cannot write {}: {e}", args.out.display());
-        let files = match lang {
-            Some(lang) => {
-                let (mut law, single) = law_in(&run, &closed, cfg.as_ref(), args.precision)?;
-                if let Some(d) = deployed.as_ref().filter(|_| certified) {
-                    law.set_deployment(Some(
-                        d.for_code(crate::disturbance::code_notes(&run.report)),
-                    ));
-                }
-                if let Some(s) = single {
-                    println!("{}", s.line());
-                }
-                write_sources(&law, &outputs, &[lang]).map_err(cannot)?
-            }
-            None => {
-                let law = control_law(&run.synthesis, &run.loaded.model.name, &run.loaded.path)
-                    .ok_or("the run has no control law")?;
-                let mut law = law;
-                law.certified = final_law(&run, &closed).info().certified.clone();
-                let bounds = cfg.as_ref().map(|c| c.bounds.as_slice());
-                let name = format!("{}_casadi.py", law.ident());
-                let text = rasp_codegen::emit_casadi(&law, bounds);
-                outputs.write(&name, text).map_err(cannot)?;
-                vec![name]
-            }
-        };
+        let Emitted { files, single } = emit(&run, &closed, cfg.as_ref(), target, deployed)?;
+        if let Some(s) = single {
+            println!("{}", s.line());
+        }
+        for (name, text) in &files {
+            outputs.write(name, text).map_err(cannot)?;
+        }
         outputs.commit().map_err(|e| e.to_string())?;
-        Ok(files)
+        Ok(files.into_iter().map(|(name, _)| name).collect())
     })();
     match result {
         Ok(files) => {
-            let mark = if certified {
-                "certified"
-            } else {
-                "NOT CERTIFIED"
-            };
+            let mark = ["NOT CERTIFIED", "certified"][usize::from(certified)];
             println!(
                 "wrote {} ({mark}) to {}",
                 files.join(", "),
@@ -147,114 +96,76 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
     if let Err(code) = usable(args.out.as_deref()) {
         return code;
     }
-    let mut run = match run_pipeline(&synth_args(&args.file, args.allow_uncertified)) {
+    let run = match run_pipeline(&synth_args(&args.file, args.allow_uncertified)) {
         Ok(r) => r,
         Err(code) => return ExitCode::from(code),
     };
-    let Some(mut cfg) = sim_config(&run, args.samples, args.seed, 1000) else {
-        eprintln!(
-            "rasp: {}: the model has no `simulate {{ box ... }}` to sample initial states from",
-            run.loaded.path
-        );
-        return ExitCode::from(EXIT_USAGE);
+    let path = run.loaded.path.clone();
+    let opts = SimulateOptions {
+        samples: args.samples,
+        seed: args.seed,
+        period: args.period,
+        disturbance: args.disturbance.map(|d| match d {
+            DisturbanceArg::Worst => rasp_sim::DisturbanceMode::Worst,
+            DisturbanceArg::Random => rasp_sim::DisturbanceMode::Random,
+        }),
+        disturbance_hold: args.disturbance_hold,
+        deploy: args.deploy,
+        decision_boxes: args.decision_boxes,
+        plots: args.out.is_some(),
+        progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
     };
-    let Some(closed) = prepare(&mut run, Some(&cfg)) else {
-        no_controller(&run);
-        return ExitCode::from(EXIT_UNCERTIFIED);
-    };
-    // With declared input limits (or `--deploy`) the trajectories start in
-    // the certified level set S_c, where the bounds are proven.
-    let initial = crate::deployment::wanted(&run, args.deploy)
-        .then(|| {
-            let n = crate::deployment::SAMPLED_STATES;
-            crate::deployment::analyse(&mut run, &closed, Some(&cfg), n, args.decision_boxes)
-        })
-        .flatten()
-        .map(|d| d.initial_states(cfg.samples));
-    cfg.period = args.period;
-    if let Some(mode) = args.disturbance {
-        let bounds = match crate::disturbance::simulated_box(&run) {
-            Ok(b) => b,
-            Err(e) => {
-                eprintln!("rasp: {}: {e}", run.loaded.path);
-                return ExitCode::from(EXIT_USAGE);
-            }
-        };
-        cfg.disturbance = Some(rasp_sim::DisturbanceDrive {
-            mode: match mode {
-                crate::cli::DisturbanceArg::Worst => rasp_sim::DisturbanceMode::Worst,
-                crate::cli::DisturbanceArg::Random => rasp_sim::DisturbanceMode::Random,
-            },
-            bounds,
-            hold: args.disturbance_hold,
-        });
-        // Under a certified bound the certificate keeps half its rate.
-        cfg.rate_share = 0.5;
-    }
-    let result = (|| -> Result<_, String> {
-        // Plots only with -o, collected so that a failed run writes nothing.
-        let outputs = args
-            .out
-            .as_deref()
-            .map(Outputs::new)
-            .transpose()
-            .map_err(|e| e.to_string())?;
-        let (summary, json) = simulate_and_plot(&run, &closed, &cfg, outputs.as_ref(), initial)
-            .map_err(|e| e.to_string())?;
-        let ok = run.synthesis.certified && clean(&summary) && limit_violations(&json) == 0;
-        if let Some(outputs) = outputs.filter(|_| ok || args.allow_uncertified) {
-            outputs
-                .write(
-                    "simulation.json",
-                    serde_json::to_string_pretty(&json).unwrap_or_default(),
-                )
-                .map_err(|e| e.to_string())?;
-            outputs.commit().map_err(|e| e.to_string())?;
+    let (run, simulated) = match simulate_run(run, &opts, &mut Silent) {
+        Ok((run, Some(s))) => (run, s),
+        Ok((run, None)) => {
+            no_controller(&run);
+            return ExitCode::from(EXIT_UNCERTIFIED);
         }
-        Ok((summary, json, ok))
-    })();
-    let (summary, json, ok) = match result {
-        Ok(r) => r,
+        Err(e @ (PipelineError::NoSimulationBox | PipelineError::Disturbance(_))) => {
+            eprintln!("rasp: {path}: {e}");
+            return ExitCode::from(EXIT_USAGE);
+        }
         Err(e) => {
             eprintln!("rasp: {e}");
             return ExitCode::from(EXIT_USAGE);
         }
     };
+    let Simulated {
+        summary,
+        json,
+        plots,
+    } = simulated;
+    let ok = run.synthesis.certified && clean(&summary) && limit_violations(&json) == 0;
+    // Plots only with -o, collected so that a failed run writes nothing.
+    let written = (|| -> Result<(), String> {
+        let Some(dir) = args.out.as_deref() else {
+            return Ok(());
+        };
+        let outputs = Outputs::new(dir).map_err(|e| e.to_string())?;
+        if !(ok || args.allow_uncertified) {
+            return Ok(());
+        }
+        for p in plots {
+            outputs.write(&p.name, p.bytes).map_err(|e| e.to_string())?;
+        }
+        let text = serde_json::to_string_pretty(&json).unwrap_or_default();
+        outputs
+            .write("simulation.json", text)
+            .map_err(|e| e.to_string())?;
+        outputs.commit().map_err(|e| e.to_string())?;
+        Ok(())
+    })();
+    if let Err(e) = written {
+        eprintln!("rasp: {e}");
+        return ExitCode::from(EXIT_USAGE);
+    }
     if args.json {
         println!(
             "{}",
             serde_json::to_string_pretty(&json).unwrap_or_default()
         );
     } else {
-        let get = |k: &str| json.get(k).map(|v| v.to_string()).unwrap_or_default();
-        println!(
-            "{}: {} trajectories (seed {}, acceptance rate {})",
-            run.loaded.path,
-            get("samples"),
-            get("seed"),
-            get("acceptance_rate")
-        );
-        for k in [
-            "reached",
-            "left_safe_set",
-            "singular",
-            "timed_out",
-            "non_finite",
-            "step_limit",
-            "stalled",
-            "certificate_violations",
-            "min_psi_margin",
-            "max_abs_u",
-            "limit_violations",
-            "mean_time_to_target",
-            "period",
-            "disturbance",
-        ] {
-            println!("  {k:<24} {}", get(k));
-        }
-        for (name, (lo, hi)) in outside_chains(&run, &summary) {
-            println!("  range of {name} (outside the chains) [{lo:.6e}, {hi:.6e}]");
-        }
+        print!("{}", simulation_text(&run, &json, &summary));
         if let Some(dir) = &args.out {
             if ok || args.allow_uncertified {
                 println!("wrote plots and simulation.json to {}", dir.display());
@@ -271,144 +182,10 @@ pub fn simulate(args: &SimulateArgs) -> ExitCode {
     ExitCode::from(if ok { EXIT_OK } else { EXIT_UNCERTIFIED })
 }
 
-/// The range along the trajectories of each state outside the chains: the
-/// internal dynamics the certificate says nothing about.
-fn outside_chains(
-    run: &crate::synth::Run,
-    summary: &rasp_sim::Summary,
-) -> Vec<(String, (f64, f64))> {
-    let a = &run.synthesis.analysis.system;
-    let outside: Vec<&String> = a
-        .warnings
-        .iter()
-        .flat_map(|w| match w {
-            rasp_cas::CasWarning::InternalDynamics { outside, .. } => outside.iter().collect(),
-            _ => Vec::new(),
-        })
-        .collect();
-    let names: Vec<String> = run
-        .loaded
-        .model
-        .states
-        .iter()
-        .map(|s| s.name.clone())
-        .collect();
-    names
-        .into_iter()
-        .zip(summary.state_ranges.iter().copied())
-        .filter(|(n, _)| outside.contains(&n))
-        .collect()
-}
-
 /// Says why there is no controller to emit or simulate.
-fn no_controller(run: &crate::synth::Run) {
+fn no_controller(run: &Run) {
     eprintln!(
         "NOT CERTIFIED: {}",
         run.synthesis.reason.as_deref().unwrap_or("no controller")
     );
-}
-
-/// Single-precision code against the double-precision law, at the states of
-/// the certified set that the floating-point check also draws.
-#[derive(Clone, Debug, Default, Serialize)]
-pub struct SingleCheck {
-    /// Certified states compared (both precisions returned status 0).
-    pub states: usize,
-    /// Certified states where the two precisions returned different statuses.
-    pub status_differs: usize,
-    /// Largest `max_i |u32_i - u64_i| / max_i |u64_i|` over the compared states.
-    pub max_relative_error_u: f64,
-    /// Largest `|Psi32 - Psi64|` over the compared states, relative to the largest `|Psi64|` there.
-    pub max_relative_error_psi: f64,
-}
-
-impl SingleCheck {
-    /// The comparison in one line.
-    pub fn line(&self) -> String {
-        format!(
-            "single precision against double at {} states of the certified set: largest relative error of u {:.3e}, of Psi {:.3e} (relative to max |Psi|); statuses differ at {}",
-            self.states,
-            self.max_relative_error_u,
-            self.max_relative_error_psi,
-            self.status_differs
-        )
-    }
-}
-
-/// Box states drawn at most for the single-precision comparison.
-const SINGLE_CANDIDATES: u64 = 20_000;
-/// Certified states compared at most.
-const SINGLE_STATES: usize = 1_000;
-/// Seed of the comparison's draw (the floating-point check's seed).
-const SINGLE_SEED: u64 = 0x5EED_F10A7;
-
-/// The law to write in `precision`, with the run's verdict in its header;
-/// for single precision also its comparison with double (when the model
-/// has a simulation box to draw states from).
-pub fn law_in(
-    run: &crate::synth::Run,
-    closed: &Loop,
-    cfg: Option<&SimConfig>,
-    precision: PrecisionArg,
-) -> Result<(LoweredLaw, Option<SingleCheck>), String> {
-    let double = final_law(run, closed);
-    if precision == PrecisionArg::Double {
-        return Ok((double, None));
-    }
-    let law = control_law(&run.synthesis, &run.loaded.model.name, &run.loaded.path)
-        .ok_or("the run has no control law")?;
-    let config = Config {
-        precision: Precision::Single,
-        ..*double.config()
-    };
-    let mut single = LoweredLaw::with_config(&law, config)
-        .map_err(|e| format!("single-precision code generation failed: {e}"))?;
-    single.set_certification(double.info().certified.clone());
-    let check = cfg.map(|cfg| compare(closed, &double, &single, cfg));
-    Ok((single, check))
-}
-
-/// Evaluates both precisions at seeded certified states.
-fn compare(
-    closed: &Loop,
-    double: &LoweredLaw,
-    single: &LoweredLaw,
-    cfg: &SimConfig,
-) -> SingleCheck {
-    let mut c = SingleCheck::default();
-    let (mut u64s, mut u32s) = (vec![0.0; double.nu()], vec![0.0; double.nu()]);
-    let (mut psi_err, mut psi_max) = (0.0f64, 0.0f64);
-    for i in 0..SINGLE_CANDIDATES {
-        if c.states + c.status_differs == SINGLE_STATES {
-            break;
-        }
-        let x = candidate(&cfg.bounds, SINGLE_SEED, i);
-        if !admissible(closed as &dyn ClosedLoop, &x) {
-            continue;
-        }
-        let (s64, s32) = (double.control(&x, &mut u64s), single.control(&x, &mut u32s));
-        if s64 != s32 {
-            c.status_differs += 1;
-            continue;
-        }
-        if s64 != Status::Ok {
-            continue;
-        }
-        c.states += 1;
-        let norm = u64s.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let err = u64s
-            .iter()
-            .zip(&u32s)
-            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-        if norm > 0.0 {
-            c.max_relative_error_u = c.max_relative_error_u.max(err / norm);
-        }
-        let (p64, p32) = (double.certificate(&x), single.certificate(&x));
-        psi_err = psi_err.max((p64 - p32).abs());
-        psi_max = psi_max.max(p64.abs());
-    }
-    if psi_max > 0.0 {
-        c.max_relative_error_psi = psi_err / psi_max;
-    }
-    c
 }

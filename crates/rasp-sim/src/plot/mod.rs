@@ -9,10 +9,10 @@ mod render;
 mod slices;
 mod style;
 
-pub use certificate::plot_certificate;
-pub use output_plane::plot_output_plane;
-pub use render::svg_to_png;
-pub use slices::{SliceCertificate, plot_slices};
+pub use certificate::{certificate_files, plot_certificate};
+pub use output_plane::{output_plane_files, plot_output_plane};
+pub use render::{FigureFile, svg_to_png};
+pub use slices::{SliceCertificate, plot_slices, slices_files};
 
 use serde::{Deserialize, Serialize};
 

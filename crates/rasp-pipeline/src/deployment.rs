@@ -10,10 +10,9 @@ use rasp_poly::Q;
 use rasp_sim::{ClosedLoop, SimConfig, admissible, candidate};
 use serde_json::{Value, json};
 
-use crate::artifacts::revoke;
 use crate::closed_loop::Loop;
 use crate::refute::{self, Point};
-use crate::synth::Run;
+use crate::synthesis::{Run, revoke};
 
 /// States of `S_c` sampled for the largest input beside each bound, by
 /// default.
@@ -47,6 +46,19 @@ pub struct InputReport {
     pub sampled: f64,
 }
 
+/// Seconds of the three parts of one analysis that `rasp bench --deploy`
+/// reports.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct DeployTimes {
+    /// Building the bound problem.
+    pub problem: f64,
+    /// Choosing and proving the level (with limits, after drawing states
+    /// of `C_Psi` and searching a refuting state from them).
+    pub level: f64,
+    /// Sampling the states of `S_c`.
+    pub sampling: f64,
+}
+
 /// What the generated code states about the level (issue 13).
 #[derive(Clone, Debug)]
 pub struct Deployed {
@@ -56,6 +68,8 @@ pub struct Deployed {
     pub inputs: Vec<InputReport>,
     /// States sampled uniformly from `S_c \ Xr`.
     pub states: Vec<Vec<f64>>,
+    /// How long its parts took.
+    pub times: DeployTimes,
 }
 
 impl Deployed {
@@ -95,6 +109,28 @@ pub fn wanted(run: &Run, flag: bool) -> bool {
     flag || m.input_limits.iter().any(Option::is_some) || !m.disturbances.is_empty()
 }
 
+/// The deployment `rasp emit` carries into the code: limits and
+/// disturbances call for it (the code then has its level and status 3, as
+/// `synth` writes it), unless `ignore` drops it on purpose; then the second
+/// value says what was dropped.
+pub fn for_emit(
+    run: &mut Run,
+    closed: &Loop,
+    cfg: Option<&SimConfig>,
+    ignore: bool,
+) -> (Option<Deployed>, Option<&'static str>) {
+    match (wanted(run, false), ignore) {
+        (false, _) => (None, None),
+        (true, true) => (
+            None,
+            Some(
+                "the emitted law carries no deployment (no certified level, no status 3); its inputs are not proven within the model's limits",
+            ),
+        ),
+        (true, false) => (analyse(run, closed, cfg, SAMPLED_STATES, None), None),
+    }
+}
+
 /// Chooses and proves the level; adds the report keys. A model whose
 /// limits no level meets, or whose level cannot be proven, loses its
 /// certificate (exit 3); without limits only the report says why.
@@ -116,6 +152,11 @@ pub fn analyse(
         Ok(p) => p,
         Err(e) => return fail(run, has_limits, e.to_string(), boxes),
     };
+    let mut times = DeployTimes {
+        problem: t0.elapsed().as_secs_f64(),
+        ..DeployTimes::default()
+    };
+    let t = std::time::Instant::now();
     let lim_f = limits_f64(&limits);
     let mut c_psi = before_level(closed, cfg, &lim_f);
     let hint = c_psi.as_ref().and_then(CPsi::hint_psi);
@@ -123,6 +164,7 @@ pub fn analyse(
         Ok(l) => l,
         Err(e) => return fail(run, has_limits, e.to_string(), boxes),
     };
+    times.level = t.elapsed().as_secs_f64();
     let model = &run.loaded.model;
     let (level, refused) = if problem.nd() > 0 {
         let names: Vec<String> = model.disturbances.iter().map(|w| w.name.clone()).collect();
@@ -132,7 +174,9 @@ pub fn analyse(
     } else {
         (level, None)
     };
+    let t = std::time::Instant::now();
     let states = problem.sample(&level.region, &level.bounds, samples, SAMPLE_SEED);
+    times.sampling = t.elapsed().as_secs_f64();
     let sampled = sampled_max(closed, &states, problem.nu());
     let seconds = t0.elapsed().as_secs_f64();
     let inputs: Vec<InputReport> = (0..problem.nu())
@@ -208,6 +252,7 @@ pub fn analyse(
         level,
         inputs,
         states,
+        times,
     })
 }
 
@@ -314,7 +359,7 @@ fn sampled_max(closed: &Loop, states: &[Vec<f64>], nu: usize) -> Vec<f64> {
 }
 
 /// The declared limits in doubles.
-pub(crate) fn limits_f64(limits: &[Option<(Q, Q)>]) -> Vec<Option<(f64, f64)>> {
+pub fn limits_f64(limits: &[Option<(Q, Q)>]) -> Vec<Option<(f64, f64)>> {
     limits
         .iter()
         .map(|l| {
@@ -331,7 +376,7 @@ pub(crate) fn limits_f64(limits: &[Option<(Q, Q)>]) -> Vec<Option<(f64, f64)>> {
 /// States of `C_Psi` drawn from the simulation box, the inputs' sizes
 /// there, and the highest refuting state a local search finds from them
 /// (with limits), before any level is chosen.
-pub(crate) struct CPsi {
+pub struct CPsi {
     sampled: Vec<Point>,
     abs_u: Vec<Vec<f64>>,
     draws: u64,
@@ -341,16 +386,16 @@ pub(crate) struct CPsi {
 
 impl CPsi {
     /// `Psi` at the highest refuting state found, the level search's hint.
-    pub(crate) fn hint_psi(&self) -> Option<f64> {
+    pub fn hint_psi(&self) -> Option<f64> {
         self.hint.as_ref().map(|p| p.psi)
     }
 }
 
 /// With limits, the states of `C_Psi` drawn before the level search (see
-/// [`sample_c_psi`]), whose highest state found breaking a limit starts
+/// `sample_c_psi`), whose highest state found breaking a limit starts
 /// the search above it; `None` without limits or a simulation box, where
 /// they are drawn after it, for the coverage only.
-pub(crate) fn before_level(
+pub fn before_level(
     closed: &Loop,
     cfg: Option<&SimConfig>,
     limits: &[Option<(f64, f64)>],
