@@ -306,3 +306,69 @@ fn a_target_outside_the_safe_set_is_named_and_no_guide_is_suggested() {
     assert!(t.contains("apart in the outputs"), "{t}");
     assert!(!t.contains("Add a guide"), "{t}");
 }
+
+#[test]
+fn the_guide_search_starts_from_a_bowl_when_the_peak_of_psi_is_outside_the_target() {
+    let file = system("offcentre.rasp");
+    let o = rasp(&["synth", file.as_str(), "--no-simulate", "--json"]);
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    // Without the search: the maximum of psi is the obstruction.
+    assert_eq!(o.status.code(), Some(3), "{r}");
+    assert!(
+        r["reason"].as_str().unwrap().contains("psi has a maximum"),
+        "{r}"
+    );
+    let dir = tempfile::tempdir().expect("tempdir");
+    let o = rasp(&[
+        "synth",
+        file.as_str(),
+        "--search-guide",
+        "--no-simulate",
+        "--json",
+        "-o",
+        dir.path().to_str().unwrap(),
+    ]);
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert_eq!(o.status.code(), Some(0), "{r}");
+    let search = &r["guide_search"];
+    assert_eq!(search["certified"], true, "{search}");
+    assert!(
+        !search["iterations"].as_array().unwrap().is_empty(),
+        "{search}"
+    );
+    assert!(r["coverage"].as_f64().unwrap() > 0.01, "{r}");
+}
+
+#[test]
+fn the_proven_reach_time_stands_beside_the_simulated_one() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = system("double_integrator_limits.rasp");
+    let o = rasp(&["synth", file.as_str(), "-o", dir.path().to_str().unwrap()]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{t}");
+    let line = t
+        .lines()
+        .find(|l| l.starts_with("simulation: "))
+        .expect("a simulation line");
+    assert!(
+        line.contains("0 trajectories broke an input limit"),
+        "{line}"
+    );
+    let report: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("report.json")).expect("report"),
+    )
+    .expect("json");
+    let bound = report["deployment"]["reach_time_bound"]
+        .as_f64()
+        .expect("bound");
+    let longest = report["simulation"]["max_time_to_target"]
+        .as_f64()
+        .expect("longest");
+    assert!(longest <= bound, "{longest} {bound}");
+    assert!(
+        line.contains(&format!(
+            "longest time to the target {longest:.4e}, proven at most {bound:.4e} from S_c"
+        )),
+        "{line}"
+    );
+}
