@@ -170,7 +170,9 @@ fn find_witnesses(
         let point: Vec<(Id, f64)> = sys.states.iter().copied().zip(x.iter().copied()).collect();
         let v = cas.eval_f64(&roots, &point);
         let (psi, y) = (v[0], &v[1..first_arg]);
-        if !(psi > 0.0) || !(phi.eval(y) >= 0.0) {
+        // NaN compares false: a state where Psi or phi is undefined is no witness.
+        let in_set = psi > 0.0 && phi.eval(y) >= 0.0;
+        if !in_set {
             continue;
         }
         for (c, &value) in conds.iter_mut().zip(&v[first_arg..]) {
