@@ -27,38 +27,47 @@ fn synth(name: &str, extra: &[&str]) -> (i32, String) {
     (o.status.code().unwrap_or(-1), text(&o))
 }
 
+/// `rasp synth` on `name` ends in exit 3 and its output says each of `said`.
+fn refused(name: &str, said: &[&str]) {
+    let (code, out) = synth(name, &[]);
+    assert_eq!(code, 3, "{out}");
+    for s in said {
+        assert!(out.contains(s), "{s:?} not in:\n{out}");
+    }
+}
+
 #[test]
 fn sqrt_of_a_state_the_safe_set_lets_go_negative_is_not_certified() {
-    let (code, out) = synth("tanks_open.rasp", &[]);
-    assert_eq!(code, 3, "{out}");
-    assert!(
-        out.contains("NOT CERTIFIED: sqrt in der(h1) needs 981*h1/50 >= 0"),
-        "{out}"
+    refused(
+        "tanks_open.rasp",
+        &[
+            "NOT CERTIFIED: sqrt in der(h1) needs 981*h1/50 >= 0",
+            "inside the certified set) it is",
+            "so the model is undefined there",
+        ],
     );
-    assert!(out.contains("inside the certified set) it is"), "{out}");
-    assert!(out.contains("so the model is undefined there"), "{out}");
 }
 
 #[test]
 fn division_by_zero_inside_the_safe_set_is_not_certified() {
-    let (code, out) = synth("pole.rasp", &[]);
-    assert_eq!(code, 3, "{out}");
-    assert!(
-        out.contains("NOT CERTIFIED: division in der(x2) needs x2 - 1/2 != 0"),
-        "{out}"
+    refused(
+        "pole.rasp",
+        &[
+            "NOT CERTIFIED: division in der(x2) needs x2 - 1/2 != 0",
+            "x2 = 0.5000",
+        ],
     );
-    assert!(out.contains("x2 = 0.5000"), "{out}");
 }
 
 #[test]
 fn log_of_a_negative_argument_inside_the_safe_set_is_not_certified() {
-    let (code, out) = synth("logs.rasp", &[]);
-    assert_eq!(code, 3, "{out}");
-    assert!(
-        out.contains("NOT CERTIFIED: log in der(x2) needs x2 + 1/2 > 0"),
-        "{out}"
+    refused(
+        "logs.rasp",
+        &[
+            "NOT CERTIFIED: log in der(x2) needs x2 + 1/2 > 0",
+            "inside the certified set) it is",
+        ],
     );
-    assert!(out.contains("inside the certified set) it is"), "{out}");
 }
 
 #[test]
@@ -241,6 +250,16 @@ fn limits_no_level_meets_are_told_with_the_factors_the_report_holds() {
     assert!(!t.contains("NaN"), "{t}");
 }
 
+/// The text of the one C header in `dir`.
+fn header_in(dir: &Path) -> String {
+    let header = std::fs::read_dir(dir)
+        .expect("the output folder")
+        .map(|e| e.expect("an entry").path())
+        .find(|p| p.extension().is_some_and(|x| x == "h"))
+        .expect("a header");
+    std::fs::read_to_string(header).expect("readable")
+}
+
 #[test]
 fn emit_carries_the_deployment_of_input_limits_or_drops_it_on_purpose() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -255,12 +274,7 @@ fn emit_carries_the_deployment_of_input_limits_or_drops_it_on_purpose() {
         with.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let header = std::fs::read_dir(&with)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .find(|p| p.extension().is_some_and(|x| x == "h"))
-        .expect("a header");
-    let h = std::fs::read_to_string(header).unwrap();
+    let h = header_in(&with);
     assert!(h.contains("_LEVEL "), "{h}");
     let without = dir.path().join("without");
     let o = rasp(&[
@@ -274,12 +288,7 @@ fn emit_carries_the_deployment_of_input_limits_or_drops_it_on_purpose() {
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     assert!(text(&o).contains("--ignore-limits: the emitted law carries no deployment"));
-    let header = std::fs::read_dir(&without)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .find(|p| p.extension().is_some_and(|x| x == "h"))
-        .expect("a header");
-    assert!(!std::fs::read_to_string(header).unwrap().contains("_LEVEL "));
+    assert!(!header_in(&without).contains("_LEVEL "));
 }
 
 #[test]
