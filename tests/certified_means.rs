@@ -381,3 +381,54 @@ fn the_proven_reach_time_stands_beside_the_simulated_one() {
         "{line}"
     );
 }
+
+#[test]
+fn verify_re_proves_a_deployed_folder_and_rejects_an_edited_claim() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("out");
+    let file = system("double_integrator_limits.rasp");
+    let o = rasp(&["synth", file.as_str(), "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let verify = |d: &Path| rasp(&["verify", file.as_str(), d.to_str().unwrap()]);
+    // The untouched folder, with its level in the code, verifies.
+    let o = verify(&out);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(text(&o).starts_with("VALID"), "{}", text(&o));
+    // A lowered bound in report.json is caught and named.
+    let report_path = out.join("report.json");
+    let report = std::fs::read_to_string(&report_path).unwrap();
+    let mut r: serde_json::Value = serde_json::from_str(&report).unwrap();
+    let bound = r["deployment"]["input_bounds"][0]["bound"]
+        .as_f64()
+        .unwrap();
+    r["deployment"]["input_bounds"][0]["bound"] = serde_json::json!(bound / 2.0);
+    std::fs::write(&report_path, serde_json::to_string_pretty(&r).unwrap()).unwrap();
+    let o = verify(&out);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    assert!(
+        text(&o).contains("INVALID: the report claims the input bounds"),
+        "{}",
+        text(&o)
+    );
+    // A changed level in the header is caught too.
+    std::fs::write(&report_path, report).unwrap();
+    let header = out.join("double_integrator_limits_controller.h");
+    let h = std::fs::read_to_string(&header).unwrap();
+    let line = h
+        .lines()
+        .find(|l| l.contains("_LEVEL "))
+        .expect("a level")
+        .to_string();
+    std::fs::write(
+        &header,
+        h.replace(&line, &line.replace("_LEVEL ", "_LEVEL 0.5 + ")),
+    )
+    .unwrap();
+    let o = verify(&out);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    assert!(
+        text(&o).contains("differs from the one regenerated, with its deployment"),
+        "{}",
+        text(&o)
+    );
+}

@@ -4,7 +4,7 @@
 
 use crate::load::{EXIT_INVALID, EXIT_OK, EXIT_UNCERTIFIED, EXIT_USAGE, load, print_diagnostics};
 use clap::Args;
-use rasp_pipeline::verify::code_checks;
+use rasp_pipeline::verify::add_folder_checks;
 use rasp_synth::verify::{Files, VerifyError, verify};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -56,7 +56,7 @@ fn verify_dir(args: &VerifyArgs) -> Result<u8, u8> {
     };
     if let Some(r) = &v.rebuilt {
         let read = |file: &str| std::fs::read(args.dir.join(file));
-        v.checks.extend(code_checks(r, &loaded.model.name, &read));
+        add_folder_checks(&mut v.checks, r, &loaded.model, &loaded.source, &read);
     }
     // A run that stopped early has not rebuilt the law: that alone is a failure.
     let valid = v.rebuilt.is_some() && v.first_failure().is_none();
