@@ -1,5 +1,6 @@
 //! Prints a markdown table of the n-link arm analysis (time, DAG size of
-//! A(x) and the size it would have as a tree) for the README.
+//! A(x) and the size it would have as a tree), the table recorded in
+//! CHANGELOG.md.
 
 use std::time::Instant;
 

@@ -615,7 +615,7 @@ fn outside_the_certified_set_is_status_3() {
 
 /// Largest relative error of single- against double-precision `u` allowed
 /// at the sampled states of `{Psi > 0}` where `A(x)` has a condition number
-/// of at most `WELL_CONDITIONED` (the README states the same bound).
+/// of at most `WELL_CONDITIONED`.
 const SINGLE_REL_ERROR_BOUND: f64 = 1e-4;
 
 /// Single precision: the generated `float` C and `f32` Rust compile under

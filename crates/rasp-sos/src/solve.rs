@@ -38,7 +38,7 @@ pub enum SdpForm {
 /// Which sparse LDL^T factorisation Clarabel uses for its KKT systems.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
 pub enum DirectSolver {
-    /// Chosen per program by [`DirectSolver::resolve`] (measured rule, see the README).
+    /// Chosen per program by [`DirectSolver::resolve`] (a measured rule, recorded in CHANGELOG.md).
     #[default]
     Auto,
     /// Clarabel's QDLDL (simplicial, single-threaded).
@@ -48,7 +48,7 @@ pub enum DirectSolver {
 }
 
 /// Largest Gram side from which [`DirectSolver::Auto`] picks faer; measured
-/// on the `sos_table` problems (README, "SOS library").
+/// on the `sos_table` problems (CHANGELOG.md, "SOS library").
 pub const FAER_FROM_SIDE: usize = 24;
 
 impl DirectSolver {

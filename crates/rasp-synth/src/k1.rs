@@ -68,8 +68,8 @@ pub struct K1Options {
     pub progress: Option<Progress>,
 }
 
-/// Largest Gram matrix side rasp hands to the solver (documented in the
-/// README): a side-66 block with about 3000 free coefficients already takes
+/// Largest Gram matrix side rasp hands to the solver (documented in
+/// docs/method.md): a side-66 block with about 3000 free coefficients already takes
 /// minutes on 2 cores, and memory grows with the fourth power of the side.
 pub const MAX_GRAM_SIDE: usize = 120;
 

@@ -23,7 +23,8 @@ pub const DEFAULT_K1_DEGREE: u32 = 3;
 /// Default `mu` when the model does not give one.
 pub const DEFAULT_MU: &str = "1";
 /// Default `kappa` when the model does not give one (chosen by measurement,
-/// see the README: it damps the backstepping errors).
+/// recorded in CHANGELOG.md; docs/tutorial.md shows its effect: it damps
+/// the backstepping errors).
 pub const DEFAULT_KAPPA: &str = "-1/2";
 /// Seed of the Monte Carlo coverage estimate.
 pub const COVERAGE_SEED: u64 = 20261213;
