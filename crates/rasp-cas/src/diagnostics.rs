@@ -26,7 +26,7 @@ pub fn error_diagnostics(errors: &[CasError]) -> Diagnostics {
                     CasError::Undefined { .. } => d.with_primary("undefined"),
                     CasError::RelativeDegreeNotDefined { .. } => {
                         d.with_primary("these outputs").with_help(
-                            "choose outputs whose derivatives are steered by independent inputs",
+                            "choose outputs whose derivatives are steered by independent inputs, or extend an input by integrators (a dynamic extension: make it a state whose second derivative is the new input, as examples/vtol.rasp does with its thrust)",
                         )
                     }
                     CasError::RelativeDegreeNotReached { .. } => d

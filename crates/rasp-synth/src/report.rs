@@ -412,7 +412,10 @@ pub fn report_md(report: &Value) -> String {
             ("timed_out", "timed out"),
             ("mean_time_to_target", "mean time to target"),
             ("max_time_to_target", "longest time to target"),
-            ("min_psi_margin", "smallest psi along the trajectories"),
+            (
+                "min_psi_margin",
+                "least dPsi/dt - lambda Psi along the trajectories (outside the target)",
+            ),
             ("max_abs_u", "largest |u|"),
             ("horizon", "horizon"),
             ("seed", "seed"),
