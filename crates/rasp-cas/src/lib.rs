@@ -45,7 +45,9 @@ pub use analysis::{
     Analysis, CasWarning, ControlSystem, Shown, SystemAnalysis, TEXT_LIMIT, analyse, analyse_system,
 };
 pub use lower::{Lowered, Site};
-pub use partial::{PartialOp, Requirement, Source, model_operations, partial_operations};
+pub use partial::{
+    PartialOp, Requirement, Source, model_operations, operations_with, partial_operations,
+};
 mod diagnostics;
 mod summary;
 

@@ -83,6 +83,18 @@ impl PartialOp {
 
 /// The model's own partial operations (dynamics and outputs), for `rasp check`.
 pub fn model_operations(cas: &mut Cas, model: &Model, analysis: &Analysis) -> Vec<PartialOp> {
+    operations_with(cas, model, analysis, &[])
+}
+
+/// The partial operations of the model's dynamics and outputs and of
+/// `more` (the law's expressions), merged as [`partial_operations`] merges:
+/// an operation the model and `more` share is named by the model's site.
+pub fn operations_with(
+    cas: &mut Cas,
+    model: &Model,
+    analysis: &Analysis,
+    more: &[Source<'_>],
+) -> Vec<PartialOp> {
     let sys = &analysis.system;
     let names: Vec<String> = model
         .states
@@ -120,6 +132,11 @@ pub fn model_operations(cas: &mut Cas, model: &Model, analysis: &Analysis) -> Ve
             span,
         });
     }
+    sources.extend(more.iter().map(|m| Source {
+        root: m.root,
+        site: m.site,
+        span: m.span,
+    }));
     partial_operations(cas, &sources, &sys.states)
 }
 

@@ -33,20 +33,15 @@ pub(crate) fn internal_blowup(
     cfg: &SimConfig,
     summary: &rasp_sim::Summary,
 ) -> Option<String> {
-    let internal = run.synthesis.internal.as_ref()?;
-    let states = &run.loaded.model.states;
-    states
-        .iter()
-        .zip(&summary.state_ranges)
-        .zip(&cfg.bounds)
-        .filter(|((s, _), _)| internal.states.contains(&s.name))
-        .find_map(|((s, &(lo, hi)), &(a, b))| {
+    outside_chains(run, summary)
+        .into_iter()
+        .find_map(|(k, name, (lo, hi))| {
+            let (a, b) = cfg.bounds[k];
             let (c, w) = ((a + b) / 2.0, ((b - a) / 2.0).max(1.0));
             let far = (lo - c).abs().max((hi - c).abs());
             (far > INTERNAL_BLOWUP * w || !far.is_finite()).then(|| {
                 format!(
-                    "the internal dynamics are unbounded in simulation: {} reached [{lo:.4e}, {hi:.4e}] from the box [{a}, {b}], more than {INTERNAL_BLOWUP} half-widths away",
-                    s.name
+                    "the internal dynamics are unbounded in simulation: {name} reached [{lo:.4e}, {hi:.4e}] from the box [{a}, {b}], more than {INTERNAL_BLOWUP} half-widths away"
                 )
             })
         })
@@ -327,7 +322,7 @@ pub fn simulation_text(run: &Run, json: &serde_json::Value, summary: &Summary) -
     ] {
         let _ = writeln!(out, "  {k:<24} {}", get(k));
     }
-    for (name, (lo, hi)) in outside_chains(run, summary) {
+    for (_, name, (lo, hi)) in outside_chains(run, summary) {
         let _ = writeln!(
             out,
             "  range of {name} (outside the chains) [{lo:.6e}, {hi:.6e}]"
@@ -336,9 +331,10 @@ pub fn simulation_text(run: &Run, json: &serde_json::Value, summary: &Summary) -
     out
 }
 
-/// The range along the trajectories of each state outside the chains: the
-/// internal dynamics the certificate says nothing about.
-fn outside_chains(run: &Run, summary: &Summary) -> Vec<(String, (f64, f64))> {
+/// The range along the trajectories of each state outside the chains, with
+/// the state's index: the internal dynamics the certificate says nothing
+/// about.
+pub(crate) fn outside_chains(run: &Run, summary: &Summary) -> Vec<(usize, String, (f64, f64))> {
     let a = &run.synthesis.analysis.system;
     let outside: Vec<&String> = a
         .warnings
@@ -348,17 +344,14 @@ fn outside_chains(run: &Run, summary: &Summary) -> Vec<(String, (f64, f64))> {
             _ => Vec::new(),
         })
         .collect();
-    let names: Vec<String> = run
-        .loaded
+    run.loaded
         .model
         .states
         .iter()
-        .map(|s| s.name.clone())
-        .collect();
-    names
-        .into_iter()
         .zip(summary.state_ranges.iter().copied())
-        .filter(|(n, _)| outside.contains(&n))
+        .enumerate()
+        .filter(|(_, (s, _))| outside.contains(&&s.name))
+        .map(|(k, (s, range))| (k, s.name.clone(), range))
         .collect()
 }
 

@@ -142,17 +142,12 @@ pub fn summary(run: &Run, color: bool) -> String {
 /// `; in simulation theta in [-5.4, 5.5]`: the range of each state outside
 /// the chains, when a simulation ran.
 fn simulated_ranges(run: &Run) -> String {
-    let (Some(sim), Some(i)) = (&run.simulation, &run.synthesis.internal) else {
+    let Some(sim) = &run.simulation else {
         return String::new();
     };
-    let parts: Vec<String> = run
-        .loaded
-        .model
-        .states
-        .iter()
-        .zip(&sim.state_ranges)
-        .filter(|(s, _)| i.states.contains(&s.name))
-        .map(|(s, (lo, hi))| format!("{} in [{lo:.4}, {hi:.4}]", s.name))
+    let parts: Vec<String> = crate::simulation::outside_chains(run, sim)
+        .into_iter()
+        .map(|(_, name, (lo, hi))| format!("{name} in [{lo:.4}, {hi:.4}]"))
         .collect();
     if parts.is_empty() {
         String::new()

@@ -13,11 +13,10 @@
 //! solves `A u = v - alpha` itself and reports a singular matrix as its
 //! own status, and the deployment proves the clearance from it.
 
+use num_traits::ToPrimitive;
 use rand::{Rng, SeedableRng};
 use rasp_bound::domain::{DOMAIN_BUDGET, DomainProof, DomainSets, prove_on_safe_set};
-use rasp_cas::{
-    Analysis, Cas, Id, PartialOp, Requirement, Source, model_operations, partial_operations,
-};
+use rasp_cas::{Analysis, Cas, Id, PartialOp, Source, operations_with};
 use rasp_dsl::Model;
 use rasp_poly::Poly;
 
@@ -83,7 +82,6 @@ pub fn check_domain(
     certificate: Id,
 ) -> Vec<DomainCondition> {
     let sys = &analysis.system;
-    let mut ops = model_operations(cas, model, analysis);
     let mut law: Vec<Id> = sys.eta.iter().flatten().copied().collect();
     law.extend(sys.a.iter().flatten());
     law.extend(&sys.alpha);
@@ -96,20 +94,9 @@ pub fn check_domain(
             span: None,
         })
         .collect();
-    for op in partial_operations(cas, &sources, &sys.states) {
-        match ops.iter_mut().find(|p| p.argument == op.argument) {
-            // The law's derivatives of `sqrt(a)` divide by it: the model's
-            // operation then needs `a > 0`.
-            Some(p) if p.requirement != op.requirement => {
-                p.requirement = Requirement::Positive;
-                p.everywhere = op
-                    .everywhere
-                    .filter(|_| op.requirement == Requirement::Positive);
-            }
-            Some(_) => {}
-            None => ops.push(op),
-        }
-    }
+    // The law's derivatives of `sqrt(a)` divide by it: merged with the
+    // model's `sqrt`, the operation then needs `a > 0`.
+    let ops = operations_with(cas, model, analysis, &sources);
     let sets = DomainSets {
         cas,
         states: &sys.states,
@@ -152,7 +139,8 @@ fn find_witnesses(
     let sys = &analysis.system;
     let bounds: Vec<(f64, f64)> = match &model.synthesis.simulation.initial_box {
         Some(b) if b.len() == sys.states.len() => {
-            b.iter().map(|(lo, hi)| (q_f64(lo), q_f64(hi))).collect()
+            let f = |q: &rasp_poly::Q| q.to_f64().unwrap_or(0.0);
+            b.iter().map(|(lo, hi)| (f(lo), f(hi))).collect()
         }
         _ => vec![(-10.0, 10.0); sys.states.len()],
     };
@@ -189,10 +177,6 @@ fn find_witnesses(
             }
         }
     }
-}
-
-fn q_f64(q: &rasp_poly::Q) -> f64 {
-    num_traits::ToPrimitive::to_f64(q).unwrap_or(0.0)
 }
 
 /// The first unproven condition as the reason the certificate is withdrawn.

@@ -72,17 +72,20 @@ pub fn certified_note(internal: Option<&InternalDynamics>) -> String {
 }
 
 /// The internal dynamics of an analysed model, `None` when there are none.
-/// `bounded` says whether the certified set is bounded in the chain
-/// coordinates (the guiding function or a domain fact is coercive).
+/// `guiding` is the function that guides: the certified set is bounded in
+/// the chain coordinates when it or a domain fact is coercive.
 pub fn internal_dynamics(
     cas: &mut Cas,
     analysis: &Analysis,
-    bounded: bool,
+    guiding: &Poly,
 ) -> Option<InternalDynamics> {
     let sys = &analysis.system;
     if sys.internal_dynamics_dim == 0 {
         return None;
     }
+    let bounded = std::iter::once(guiding)
+        .chain(&analysis.domain)
+        .any(|p| rasp_bound::coercive_radius(p, 0.0).is_some());
     let eta: Vec<Id> = sys.eta.iter().flatten().copied().collect();
     let outside: Vec<usize> = (0..sys.states.len())
         .filter(|&k| !eta.iter().any(|&e| cas.depends_on(e, &[sys.states[k]])))

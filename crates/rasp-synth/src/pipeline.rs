@@ -509,10 +509,7 @@ pub fn synthesize(model: &Model, cfg: &SynthConfig) -> Result<Synthesis, SynthEr
                 crate::domain::failure(&domain, &cas, &analysis.system.states, guide.is_some());
         }
     }
-    let bounded = std::iter::once(&guiding)
-        .chain(&analysis.domain)
-        .any(|p| rasp_bound::coercive_radius(p, 0.0).is_some());
-    let internal = crate::internal::internal_dynamics(&mut cas, &analysis, bounded);
+    let internal = crate::internal::internal_dynamics(&mut cas, &analysis, &guiding);
     let certified = reason.is_none()
         && k1
             .as_ref()

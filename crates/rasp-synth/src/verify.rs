@@ -505,10 +505,7 @@ fn step_two(
             Some(why) => Err(why),
         },
     );
-    let bounded = std::iter::once(&bound.guiding)
-        .chain(&analysis.domain)
-        .any(|p| rasp_bound::coercive_radius(p, 0.0).is_some());
-    let internal = crate::internal::internal_dynamics(&mut cas, &analysis, bounded);
+    let internal = crate::internal::internal_dynamics(&mut cas, &analysis, &bound.guiding);
     let source = cert["model"]["source"]
         .as_str()
         .unwrap_or_default()
